@@ -1,0 +1,91 @@
+//! Release-mode benchmarks behind `bodyfit bench`: each case is run repeatedly on one
+//! thread and reported as median, min and max wall time.
+
+use crate::model::synthetic::synthetic_model;
+use crate::model::Pose;
+use std::time::Instant;
+
+/// One benchmark result (milliseconds).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchResult {
+    pub name: String,
+    pub reps: usize,
+    pub median_ms: f64,
+    pub min_ms: f64,
+    pub max_ms: f64,
+}
+
+/// The whole report, with the machine facts that make it comparable.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BenchReport {
+    pub cores: usize,
+    pub profile: String,
+    pub threads_used: usize,
+    pub results: Vec<BenchResult>,
+}
+
+/// Time `f` `reps` times after one warm-up call.
+pub fn measure<F: FnMut()>(name: &str, reps: usize, mut f: F) -> BenchResult {
+    f();
+    let mut t: Vec<f64> = (0..reps.max(1))
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    BenchResult {
+        name: name.into(),
+        reps: t.len(),
+        median_ms: t[t.len() / 2],
+        min_ms: t[0],
+        max_ms: t[t.len() - 1],
+    }
+}
+
+/// Run every benchmark; `quick` uses fewer repetitions.
+pub fn run(quick: bool) -> BenchReport {
+    let reps = if quick { 10 } else { 100 };
+    let mut results = Vec::new();
+    let model = synthetic_model(50, 1);
+    let shape: Vec<f64> = (0..50)
+        .map(|k| 0.5 * model.eigenvalues[k].sqrt() * if k % 2 == 0 { 1.0 } else { -1.0 })
+        .collect();
+    let mut pose = Pose::zero(model.n_joints());
+    for (k, a) in pose.angles.iter_mut().enumerate() {
+        *a = 0.1 * ((k as f64) * 0.7).sin();
+    }
+    pose.rotation = crate::geometry::Vec3::new(0.1, -0.2, 0.3);
+    let label = format!(
+        "{} vertices, {} components",
+        model.n_vertices(),
+        model.n_components()
+    );
+    results.push(measure(
+        &format!("model forward pass ({label})"),
+        reps,
+        || {
+            std::hint::black_box(model.posed(&shape, &pose));
+        },
+    ));
+    results.push(measure(
+        &format!("model forward pass + full Jacobian ({label})"),
+        reps,
+        || {
+            std::hint::black_box(model.posed_with_jacobian(&shape, &pose));
+        },
+    ));
+    BenchReport {
+        cores: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        profile: if cfg!(debug_assertions) {
+            "debug".into()
+        } else {
+            "release".into()
+        },
+        threads_used: 1,
+        results,
+    }
+}

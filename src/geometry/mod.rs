@@ -1,0 +1,8 @@
+//! Geometry at the bottom of the stack: triangle meshes and point clouds, normals, adjacency.
+//!
+//! Positions are millimetres unless a function says otherwise.
+
+pub mod mesh;
+pub mod rotation;
+
+pub use mesh::{Mesh, Vec3};

@@ -1,0 +1,17 @@
+//! bodyfit: statistical 3D human body shape spaces (S-SCAPE) and body reconstruction from
+//! depth sensors, after Pishchulin et al., "Building Statistical Shape Spaces for 3D Human
+//! Modeling" (Pattern Recognition 2017).
+//!
+//! Layers, bottom to top: [`geometry`] and [`io`]; the body [`model`]; fitting and learning
+//! (later modules); the command line (`src/main.rs`) on top. Units are millimetres inside the
+//! model unless a function says otherwise.
+
+pub mod bench;
+pub mod error;
+pub mod geometry;
+pub mod io;
+pub mod landmarks;
+pub mod model;
+pub mod rng;
+
+pub use error::{Error, Result};

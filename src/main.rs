@@ -1,0 +1,346 @@
+//! The `bodyfit` command line: a thin layer over the library.
+
+use bodyfit::io::{read_mesh, write_mesh};
+use bodyfit::model::{self, humanshape, Pose, SScape};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "bodyfit",
+    version,
+    about = "Statistical 3D human body shape spaces (S-SCAPE) and body reconstruction from depth sensors"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Inspect, pose or generate S-SCAPE model files (.npz).
+    Model {
+        #[command(subcommand)]
+        cmd: ModelCmd,
+    },
+    /// Import a model directory of the authors' release (model.dat, meanShape.mat,
+    /// evectors.mat, evalues.mat) as a bodyfit model file.
+    ImportHumanshape {
+        /// The release's model directory.
+        dir: PathBuf,
+        /// Output model file (.npz).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+    /// Write a model in the release's directory layout (model.dat and .mat files).
+    ExportHumanshape {
+        /// Model file (.npz).
+        model: PathBuf,
+        /// Output directory.
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+    /// Mesh and point-cloud files (PLY, OBJ).
+    Mesh {
+        #[command(subcommand)]
+        cmd: MeshCmd,
+    },
+    /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
+    Bench {
+        /// Fewer repetitions.
+        #[arg(long)]
+        quick: bool,
+        /// Also write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum ModelCmd {
+    /// Print a model's sizes, explained variance and the stature of its mean.
+    Info {
+        /// Model file (.npz).
+        model: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a posed, shaped body of a model as a mesh (PLY or OBJ, mm).
+    Pose {
+        /// Model file (.npz).
+        model: PathBuf,
+        /// Shape coefficients in standard deviations, comma separated (first components).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        shape_sd: Vec<f64>,
+        /// A joint angle in degrees, as NAME=DEG (repeatable), e.g. left_elbow=45.
+        #[arg(long = "angle")]
+        angles: Vec<String>,
+        /// Global scale.
+        #[arg(long, default_value_t = 1.0)]
+        scale: f64,
+        /// Output mesh (.ply or .obj).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+    /// Write the procedural test model (tubes on the release's skeleton; not a body).
+    Synth {
+        /// Number of shape components (at most 90).
+        #[arg(long, default_value_t = 50)]
+        components: usize,
+        /// Random seed of the shape basis.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Output model file (.npz).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum MeshCmd {
+    /// Print vertex, face and normal counts, bounds and area of a mesh file.
+    Info { file: PathBuf },
+    /// Convert between PLY (binary or ASCII) and OBJ.
+    Convert {
+        input: PathBuf,
+        output: PathBuf,
+        /// Write ASCII PLY.
+        #[arg(long)]
+        ascii: bool,
+        /// Unit of the positions, written into the file.
+        #[arg(long, default_value = "mm")]
+        units: String,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("bodyfit: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> bodyfit::Result<()> {
+    match cli.cmd {
+        Cmd::Model { cmd } => match cmd {
+            ModelCmd::Info { model, json } => model_info(&model::read_model(&model)?, json),
+            ModelCmd::Pose {
+                model,
+                shape_sd,
+                angles,
+                scale,
+                out,
+            } => {
+                let m = model::read_model(&model)?;
+                model_pose(&m, &shape_sd, &angles, scale, &out)
+            }
+            ModelCmd::Synth {
+                components,
+                seed,
+                out,
+            } => {
+                let m = model::synthetic::synthetic_model(components, seed);
+                model::write_model(&out, &m)?;
+                println!(
+                    "wrote {} ({} vertices, {} components)",
+                    out.display(),
+                    m.n_vertices(),
+                    m.n_components()
+                );
+                Ok(())
+            }
+        },
+        Cmd::ImportHumanshape { dir, out } => {
+            let m = humanshape::import_humanshape(&dir)?;
+            model::write_model(&out, &m)?;
+            println!(
+                "imported {} -> {} ({} vertices, {} components, {} joints)",
+                dir.display(),
+                out.display(),
+                m.n_vertices(),
+                m.n_components(),
+                m.n_joints()
+            );
+            Ok(())
+        }
+        Cmd::ExportHumanshape { model, out } => {
+            let m = model::read_model(&model)?;
+            humanshape::export_humanshape(&m, &out)?;
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        Cmd::Mesh { cmd } => match cmd {
+            MeshCmd::Info { file } => {
+                let m = read_mesh(&file)?;
+                let (lo, hi) = m.bounds().unwrap_or_default();
+                println!("file       {}", file.display());
+                println!("vertices   {}", m.len());
+                println!("faces      {}", m.faces.len());
+                println!(
+                    "normals    {}",
+                    if m.normals.is_some() { "yes" } else { "no" }
+                );
+                println!(
+                    "colours    {}",
+                    if m.colors.is_some() { "yes" } else { "no" }
+                );
+                println!(
+                    "bounds     [{:.2}, {:.2}, {:.2}] .. [{:.2}, {:.2}, {:.2}] (file units)",
+                    lo.x, lo.y, lo.z, hi.x, hi.y, hi.z
+                );
+                println!("area       {:.2} (file units squared)", m.area());
+                Ok(())
+            }
+            MeshCmd::Convert {
+                input,
+                output,
+                ascii,
+                units,
+            } => {
+                let m = read_mesh(&input)?;
+                if ascii && output.extension().is_some_and(|e| e == "ply") {
+                    bodyfit::io::ply::write_ply(
+                        &output,
+                        &m,
+                        &bodyfit::io::ply::PlyWriteOptions {
+                            ascii: true,
+                            units,
+                            ..Default::default()
+                        },
+                    )?;
+                } else {
+                    write_mesh(&output, &m, &units)?;
+                }
+                println!(
+                    "wrote {} ({} vertices, {} faces)",
+                    output.display(),
+                    m.len(),
+                    m.faces.len()
+                );
+                Ok(())
+            }
+        },
+        Cmd::Bench { quick, json } => {
+            let r = bodyfit::bench::run(quick);
+            println!(
+                "bodyfit bench: {} profile, {} cores on the machine, {} thread used",
+                r.profile, r.cores, r.threads_used
+            );
+            println!(
+                "{:<70} {:>6} {:>10} {:>10} {:>10}",
+                "case", "reps", "median ms", "min ms", "max ms"
+            );
+            for b in &r.results {
+                println!(
+                    "{:<70} {:>6} {:>10.3} {:>10.3} {:>10.3}",
+                    b.name, b.reps, b.median_ms, b.min_ms, b.max_ms
+                );
+            }
+            if let Some(p) = json {
+                let s = serde_json::to_vec_pretty(&r)
+                    .map_err(|e| bodyfit::Error::invalid(e.to_string()))?;
+                bodyfit::io::atomic::write_bytes_atomic(&p, &s)?;
+            }
+            Ok(())
+        }
+    }
+}
+
+fn model_info(m: &SScape, json: bool) -> bodyfit::Result<()> {
+    let mean = m.posed(&[], &m.zero_pose());
+    let stature = SScape::stature(&mean);
+    let ev = |k: usize| m.explained_variance(k);
+    if json {
+        let v = serde_json::json!({
+            "vertices": m.n_vertices(),
+            "faces": m.faces.len(),
+            "components": m.n_components(),
+            "bones": m.n_bones(),
+            "joints": m.n_joints(),
+            "pose_dof": m.n_pose(),
+            "landmarks": m.landmarks.len(),
+            "explained_variance": {"10": ev(10), "20": ev(20), "50": ev(50)},
+            "stature_mm": stature,
+            "source": m.info.source,
+            "licence": m.info.licence,
+        });
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        return Ok(());
+    }
+    println!("vertices            {}", m.n_vertices());
+    println!("faces               {}", m.faces.len());
+    println!("shape components    {}", m.n_components());
+    println!("bones (skinned)     {}", m.n_bones());
+    println!("joints              {}", m.n_joints());
+    println!("pose DOF            {} (+ scale)", m.n_pose());
+    println!("landmarks           {}", m.landmarks.len());
+    println!(
+        "explained variance  {:.1}% at 10, {:.1}% at 20, {:.1}% at 50 components (of the stored variance)",
+        100.0 * ev(10),
+        100.0 * ev(20),
+        100.0 * ev(50)
+    );
+    println!("stature of the mean {:.1} mm", stature);
+    println!("source              {}", m.info.source);
+    println!("licence             {}", m.info.licence);
+    Ok(())
+}
+
+fn model_pose(
+    m: &SScape,
+    shape_sd: &[f64],
+    angles: &[String],
+    scale: f64,
+    out: &std::path::Path,
+) -> bodyfit::Result<()> {
+    if shape_sd.len() > m.n_components() {
+        return Err(bodyfit::Error::invalid(format!(
+            "--shape-sd has {} values, the model has {} components",
+            shape_sd.len(),
+            m.n_components()
+        )));
+    }
+    let shape: Vec<f64> = shape_sd
+        .iter()
+        .zip(&m.eigenvalues)
+        .map(|(s, l)| s * l.sqrt())
+        .collect();
+    let mut pose = Pose::zero(m.n_joints());
+    pose.scale = scale;
+    for a in angles {
+        let (name, deg) = a.split_once('=').ok_or_else(|| {
+            bodyfit::Error::invalid(format!("--angle {a:?}: expected NAME=DEGREES"))
+        })?;
+        let j = m.skeleton.find(name).ok_or_else(|| {
+            let names: Vec<&str> = m.skeleton.joints.iter().map(|j| j.name.as_str()).collect();
+            bodyfit::Error::invalid(format!(
+                "--angle: unknown joint {name:?}; joints: {}",
+                names.join(", ")
+            ))
+        })?;
+        if j == m.skeleton.root {
+            return Err(bodyfit::Error::invalid(
+                "--angle: the root has no angle (it carries the global rotation)",
+            ));
+        }
+        let deg: f64 = deg.parse().map_err(|_| {
+            bodyfit::Error::invalid(format!("--angle {a:?}: {deg:?} is not a number"))
+        })?;
+        pose.angles[Pose::angle_index(m.skeleton.root, j)] = deg.to_radians();
+    }
+    let mesh = m.mesh_from(&m.posed(&shape, &pose));
+    write_mesh(out, &mesh, "mm")?;
+    println!(
+        "wrote {} ({} vertices, stature {:.1} mm)",
+        out.display(),
+        mesh.len(),
+        SScape::stature(&mesh.positions)
+    );
+    Ok(())
+}

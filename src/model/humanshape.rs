@@ -1,0 +1,476 @@
+//! Import of the paper authors' published model directory ("humanshape" release):
+//! `model.dat` (template, skinning weights, skeleton) plus `meanShape.mat`, `evectors.mat`
+//! and `evalues.mat` (MATLAB level 5). See `docs/formats.md` for the layouts.
+//!
+//! Without `evectors.mat`/`evalues.mat` the result is a pose-only model (0 components).
+
+use super::skeleton::{Joint, Skeleton, SkinWeights};
+use super::sscape::{ModelInfo, Region, SScape, SScapeParts};
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::io::mat5;
+use std::path::Path;
+
+/// The contents of a `model.dat`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelDat {
+    /// Template vertices (N, mm).
+    pub vertices: Vec<Vec3>,
+    /// Per vertex `(joint index 0-based, weight)`, zero weights dropped.
+    pub weights: Vec<Vec<(u32, f64)>>,
+    /// Triangles (0-based).
+    pub faces: Vec<[u32; 3]>,
+    /// Joints in file order: `(axis, position mm, parent index 0-based or None)`.
+    pub joints: Vec<(Vec3, Vec3, Option<usize>)>,
+}
+
+/// The release's joint names for its 25-joint skeleton, by joint id - 1.
+pub const RELEASE_JOINT_NAMES: [&str; 25] = [
+    "root",
+    "left_hip_x",
+    "left_hip_y",
+    "left_knee",
+    "left_ankle",
+    "right_hip_x",
+    "right_hip_y",
+    "right_knee",
+    "right_ankle",
+    "torso_x",
+    "torso_z",
+    "neck",
+    "left_shoulder_x",
+    "left_shoulder_y",
+    "left_shoulder_z",
+    "left_elbow",
+    "left_wrist",
+    "right_shoulder_x",
+    "right_shoulder_y",
+    "right_shoulder_z",
+    "right_elbow",
+    "right_wrist",
+    "right_hip_z",
+    "left_hip_z",
+    "torso_y",
+];
+
+/// Largest counts accepted in a `model.dat` header.
+const MAX_DAT_VERTICES: usize = 10_000_000;
+
+/// Parse a `model.dat` file.
+pub fn read_model_dat(path: &Path) -> Result<ModelDat> {
+    let data = crate::io::atomic::read_limited(path, 1 << 30)?;
+    let text =
+        std::str::from_utf8(&data).map_err(|_| Error::parse(path, 0, "model.dat is not text"))?;
+    parse_model_dat(path, text)
+}
+
+/// Parse `model.dat` text; `path` is used in errors.
+pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let mut next = |what: &str| -> Result<(usize, Vec<f64>)> {
+        let (i, l) = lines.next().ok_or_else(|| {
+            Error::parse(
+                path,
+                0,
+                format!("file ends early: expected {what} (counts in the header too large?)"),
+            )
+        })?;
+        let nums = l
+            .split_whitespace()
+            .map(|t| {
+                t.parse::<f64>().map_err(|_| {
+                    Error::parse(
+                        path,
+                        i + 1,
+                        format!("{what}: expected a number, found {t:?}"),
+                    )
+                })
+            })
+            .collect::<Result<Vec<f64>>>()?;
+        if let Some(x) = nums.iter().find(|x| !x.is_finite()) {
+            return Err(Error::parse(
+                path,
+                i + 1,
+                format!("{what}: non-finite value {x}"),
+            ));
+        }
+        Ok((i + 1, nums))
+    };
+    let (hl, h) = next("the header 'nVertices nTriangles nJoints maxInfluences'")?;
+    let as_count = |x: f64| {
+        (x >= 0.0 && x.fract() == 0.0 && x <= MAX_DAT_VERTICES as f64).then_some(x as usize)
+    };
+    let counts: Option<Vec<usize>> = h.iter().map(|&x| as_count(x)).collect();
+    let counts = match counts {
+        Some(c) if c.len() == 4 && c[0] > 0 && c[2] > 0 && c[3] > 0 => c,
+        _ => {
+            return Err(Error::parse(
+                path,
+                hl,
+                format!("bad header {h:?}: expected four counts 'nVertices nTriangles nJoints maxInfluences' (e.g. 6449 12894 25 5)"),
+            ))
+        }
+    };
+    let (nv, nt, nj, k) = (counts[0], counts[1], counts[2], counts[3]);
+    let mut vertices = Vec::with_capacity(nv.min(1 << 20));
+    let mut weights = Vec::with_capacity(nv.min(1 << 20));
+    for v in 0..nv {
+        let (l, x) = next(&format!("vertex {v} of {nv}"))?;
+        if x.len() != 3 + 2 * k {
+            return Err(Error::parse(
+                path,
+                l,
+                format!("vertex {v}: {} values, expected 3 + 2 x {k}", x.len()),
+            ));
+        }
+        vertices.push(Vec3::new(x[0], x[1], x[2]));
+        let mut w = Vec::new();
+        for s in 0..k {
+            let (id, wt) = (x[3 + 2 * s], x[4 + 2 * s]);
+            if wt == 0.0 {
+                continue;
+            }
+            if id.fract() != 0.0 || id < 1.0 || id > nj as f64 {
+                return Err(Error::parse(
+                    path,
+                    l,
+                    format!("vertex {v}: unknown joint id {id} (joints are 1..={nj})"),
+                ));
+            }
+            w.push((id as u32 - 1, wt));
+        }
+        weights.push(w);
+    }
+    let mut faces = Vec::with_capacity(nt.min(1 << 21));
+    for f in 0..nt {
+        let (l, x) = next(&format!("triangle {f} of {nt}"))?;
+        if x.len() != 3
+            || x.iter()
+                .any(|&i| i < 0.0 || i.fract() != 0.0 || i >= nv as f64)
+        {
+            return Err(Error::parse(
+                path,
+                l,
+                format!("triangle {f}: expected 3 vertex indices in 0..{nv}, found {x:?}"),
+            ));
+        }
+        faces.push([x[0] as u32, x[1] as u32, x[2] as u32]);
+    }
+    let mut joints = vec![(Vec3::zeros(), Vec3::zeros(), None); nj];
+    let mut seen = vec![false; nj];
+    for j in 0..nj {
+        let (l, x) = next(&format!("joint {j} of {nj}"))?;
+        if x.len() != 8 {
+            return Err(Error::parse(
+                path,
+                l,
+                format!(
+                    "joint line has {} values, expected 'id ax ay az px py pz parent'",
+                    x.len()
+                ),
+            ));
+        }
+        let id = x[0];
+        if id.fract() != 0.0 || id < 1.0 || id > nj as f64 {
+            return Err(Error::parse(
+                path,
+                l,
+                format!("unknown joint id {id} (joints are 1..={nj})"),
+            ));
+        }
+        let id = id as usize - 1;
+        if seen[id] {
+            return Err(Error::parse(
+                path,
+                l,
+                format!("joint id {} appears twice", id + 1),
+            ));
+        }
+        seen[id] = true;
+        let parent = x[7];
+        let parent = if parent == 0.0 {
+            None
+        } else if parent.fract() == 0.0
+            && parent >= 1.0
+            && parent <= nj as f64
+            && parent as usize - 1 != id
+        {
+            Some(parent as usize - 1)
+        } else {
+            return Err(Error::parse(
+                path,
+                l,
+                format!("joint {}: unknown parent id {parent}", id + 1),
+            ));
+        };
+        joints[id] = (
+            Vec3::new(x[1], x[2], x[3]),
+            Vec3::new(x[4], x[5], x[6]),
+            parent,
+        );
+    }
+    Ok(ModelDat {
+        vertices,
+        weights,
+        faces,
+        joints,
+    })
+}
+
+/// Import a release model directory `dir` as an S-SCAPE model.
+pub fn import_humanshape(dir: &Path) -> Result<SScape> {
+    let dat_path = dir.join("model.dat");
+    let dat = read_model_dat(&dat_path)?;
+    let n = dat.vertices.len();
+    let nj = dat.joints.len();
+    let mean_path = dir.join("meanShape.mat");
+    let mean: Vec<f64> = if mean_path.exists() {
+        let a = mat5::read_mat_var(&mean_path, "points")?;
+        if a.dims.len() != 2 || a.dims[0] != n || a.dims[1] != 3 {
+            return Err(Error::parse(
+                &mean_path,
+                0,
+                format!(
+                    "points is {:?}, expected {n} x 3 (model.dat has {n} vertices)",
+                    a.dims
+                ),
+            ));
+        }
+        (0..n)
+            .flat_map(|i| (0..3).map(move |c| (i, c)))
+            .map(|(i, c)| a.at(i, c))
+            .collect()
+    } else {
+        dat.vertices
+            .iter()
+            .flat_map(|v| v.iter().copied())
+            .collect()
+    };
+    if let Some(x) = mean.iter().find(|x| !x.is_finite()) {
+        return Err(Error::parse(
+            &mean_path,
+            0,
+            format!("points: non-finite value {x}"),
+        ));
+    }
+    let ev_path = dir.join("evectors.mat");
+    let el_path = dir.join("evalues.mat");
+    let (basis, eigenvalues) = match (ev_path.exists(), el_path.exists()) {
+        (false, false) => (Vec::new(), Vec::new()),
+        (true, false) | (false, true) => {
+            let missing = if ev_path.exists() { &el_path } else { &ev_path };
+            return Err(Error::parse(
+                missing,
+                0,
+                "missing: evectors.mat and evalues.mat go together",
+            ));
+        }
+        (true, true) => {
+            let ev = mat5::read_mat_var(&ev_path, "evectors")?;
+            let el = mat5::read_mat_var(&el_path, "evalues")?;
+            let d = el.data.len();
+            if ev.dims.len() != 2 || ev.dims[0] != d || ev.dims[1] != 3 * n {
+                return Err(Error::parse(
+                    &ev_path,
+                    0,
+                    format!(
+                        "evectors is {:?}, expected {d} x {} (components x 3·vertices)",
+                        ev.dims,
+                        3 * n
+                    ),
+                ));
+            }
+            if let Some(x) = ev.data.iter().chain(&el.data).find(|x| !x.is_finite()) {
+                return Err(Error::parse(&ev_path, 0, format!("non-finite value {x}")));
+            }
+            // Row k of evectors: all x, then all y, then all z. To vertex-major 3N x D.
+            let mut basis = vec![0.0; 3 * n * d];
+            for k in 0..d {
+                for c in 0..3 {
+                    for i in 0..n {
+                        basis[(3 * i + c) * d + k] = ev.at(k, c * n + i);
+                    }
+                }
+            }
+            (basis, el.data)
+        }
+    };
+    let names: Vec<String> = (0..nj)
+        .map(|j| {
+            if nj == 25 {
+                RELEASE_JOINT_NAMES[j].to_string()
+            } else {
+                format!("joint_{}", j + 1)
+            }
+        })
+        .collect();
+    let joints = dat
+        .joints
+        .iter()
+        .zip(&names)
+        .map(|(&(axis, pos, parent), name)| Joint {
+            name: name.clone(),
+            parent,
+            axis,
+            rest: pos,
+        })
+        .collect();
+    let skeleton = Skeleton::new(joints).map_err(|e| Error::parse(&dat_path, 0, e.to_string()))?;
+    let weights = SkinWeights::from_lists(&dat.weights, nj)
+        .map_err(|e| Error::parse(&dat_path, 0, e.to_string()))?;
+    let regions = (0..n)
+        .map(|i| {
+            if nj != 25 {
+                return Region::Body;
+            }
+            match RELEASE_JOINT_NAMES[weights.dominant(i)] {
+                "neck" => Region::Head,
+                "left_wrist" | "right_wrist" => Region::Hands,
+                "left_ankle" | "right_ankle" => Region::Feet,
+                _ => Region::Body,
+            }
+        })
+        .collect();
+    let landmarks = read_release_landmarks(dir, n)?;
+    SScape::new(SScapeParts {
+        mean,
+        basis,
+        eigenvalues,
+        faces: dat.faces,
+        skeleton,
+        weights,
+        landmarks,
+        regions,
+        info: ModelInfo {
+            source: format!(
+                "imported from the humanshape release directory {}",
+                dir.display()
+            ),
+            licence: "as the source model's licence".into(),
+            notes: String::new(),
+        },
+    })
+}
+
+/// `landmarksIdxs73.mat` (73 1-based vertex indices, NaN for missing) if present, with the
+/// CAESAR names in their standard order.
+fn read_release_landmarks(dir: &Path, n: usize) -> Result<Vec<(String, u32)>> {
+    let p = dir.join("landmarksIdxs73.mat");
+    if !p.exists() {
+        return Ok(Vec::new());
+    }
+    let a = mat5::read_mat_var(&p, "landmarksIdxs")?;
+    let names = crate::landmarks::CAESAR_NAMES;
+    if a.data.len() != names.len() {
+        return Err(Error::parse(
+            &p,
+            0,
+            format!(
+                "landmarksIdxs has {} entries, expected {}",
+                a.data.len(),
+                names.len()
+            ),
+        ));
+    }
+    let mut out = Vec::new();
+    for (name, &x) in names.iter().zip(&a.data) {
+        if x.is_nan() {
+            continue;
+        }
+        if x.fract() != 0.0 || x < 1.0 || x > n as f64 {
+            return Err(Error::parse(
+                &p,
+                0,
+                format!("landmark {name}: index {x} outside 1..={n}"),
+            ));
+        }
+        out.push((name.to_string(), x as u32 - 1));
+    }
+    Ok(out)
+}
+
+/// Write a model in the release's layout into `dir`: `model.dat`, `meanShape.mat` and, when
+/// it has components, `evectors.mat` and `evalues.mat` (compressed level 5, as `save -v7`).
+/// Joint ids are joint index + 1.
+pub fn export_humanshape(m: &SScape, dir: &Path) -> Result<()> {
+    use std::fmt::Write;
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let n = m.n_vertices();
+    let k = m.weights.max_influences().max(1);
+    let mut s = String::new();
+    writeln!(s, "{} {} {} {}", n, m.faces.len(), m.n_joints(), k).ok();
+    for i in 0..n {
+        write!(
+            s,
+            "{} {} {}",
+            m.mean[3 * i],
+            m.mean[3 * i + 1],
+            m.mean[3 * i + 2]
+        )
+        .ok();
+        let mut c = 0;
+        for (j, w) in m.weights.of(i) {
+            write!(s, " {} {}", j + 1, w).ok();
+            c += 1;
+        }
+        for _ in c..k {
+            s.push_str(" 1 0");
+        }
+        s.push('\n');
+    }
+    for t in &m.faces {
+        writeln!(s, "{} {} {}", t[0], t[1], t[2]).ok();
+    }
+    for (j, jt) in m.skeleton.joints.iter().enumerate() {
+        let p = jt.parent.map(|p| p + 1).unwrap_or(0);
+        writeln!(
+            s,
+            "{} {} {} {} {} {} {} {}",
+            j + 1,
+            jt.axis.x,
+            jt.axis.y,
+            jt.axis.z,
+            jt.rest.x,
+            jt.rest.y,
+            jt.rest.z,
+            p
+        )
+        .ok();
+    }
+    crate::io::atomic::write_bytes_atomic(&dir.join("model.dat"), s.as_bytes())?;
+    let mut pts = vec![0.0; 3 * n];
+    for i in 0..n {
+        for c in 0..3 {
+            pts[c * n + i] = m.mean[3 * i + c];
+        }
+    }
+    crate::io::atomic::write_bytes_atomic(
+        &dir.join("meanShape.mat"),
+        &mat5::encode_mat(&[("points", n, 3, &pts)], true),
+    )?;
+    let d = m.n_components();
+    if d > 0 {
+        // evectors: d x 3n, row k = [all x, all y, all z]; column-major storage.
+        let mut ev = vec![0.0; d * 3 * n];
+        for kk in 0..d {
+            for c in 0..3 {
+                for i in 0..n {
+                    let col = c * n + i;
+                    ev[col * d + kk] = m.basis[(3 * i + c) * d + kk];
+                }
+            }
+        }
+        crate::io::atomic::write_bytes_atomic(
+            &dir.join("evectors.mat"),
+            &mat5::encode_mat(&[("evectors", d, 3 * n, &ev)], true),
+        )?;
+        crate::io::atomic::write_bytes_atomic(
+            &dir.join("evalues.mat"),
+            &mat5::encode_mat(&[("evalues", 1, d, &m.eigenvalues)], true),
+        )?;
+    }
+    Ok(())
+}
