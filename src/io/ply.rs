@@ -429,7 +429,13 @@ impl<'a> AsciiReader<'a> {
                 )
             })?
         } else {
-            t.parse::<f64>().map_err(|_| {
+            // A `float` property holds an f32: parse it as one, so text round-trips exactly.
+            let parsed = if s == Scalar::F32 {
+                t.parse::<f32>().map(f64::from)
+            } else {
+                t.parse::<f64>()
+            };
+            parsed.map_err(|_| {
                 Error::parse(
                     self.path,
                     self.line_no,
