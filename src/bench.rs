@@ -70,10 +70,18 @@ pub fn run(quick: bool) -> BenchReport {
         },
     ));
     results.push(measure(
+        &format!("  of which shape step, mean + B phi ({label})"),
+        reps,
+        || {
+            std::hint::black_box(model.shaped(&shape));
+        },
+    ));
+    let mut jac = model.posed_with_jacobian(&shape, &pose).1;
+    results.push(measure(
         &format!("model forward pass + full Jacobian ({label})"),
         reps,
         || {
-            std::hint::black_box(model.posed_with_jacobian(&shape, &pose));
+            std::hint::black_box(model.posed_with_jacobian_into(&shape, &pose, &mut jac));
         },
     ));
     BenchReport {

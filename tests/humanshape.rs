@@ -27,15 +27,27 @@ fn release_layout_round_trips_through_import() {
     assert_eq!(back.n_pose(), 30);
     assert_eq!(back.skeleton.joints[15].name, "left_elbow");
     // The regions come back from the dominant bones (ties at blend rings may differ).
-    let same = back.regions.iter().zip(&m.regions).filter(|(a, b)| a == b).count();
+    let same = back
+        .regions
+        .iter()
+        .zip(&m.regions)
+        .filter(|(a, b)| a == b)
+        .count();
     assert!(same as f64 > 0.95 * m.n_vertices() as f64, "{same}");
     // The same body in the same pose.
     let shape: Vec<f64> = (0..12).map(|k| m.eigenvalues[k].sqrt() * 0.5).collect();
     let mut pose = Pose::zero(25);
-    pose.angles.iter_mut().enumerate().for_each(|(k, a)| *a = 0.05 * k as f64);
+    pose.angles
+        .iter_mut()
+        .enumerate()
+        .for_each(|(k, a)| *a = 0.05 * k as f64);
     let a = m.posed(&shape, &pose);
     let b = back.posed(&shape, &pose);
-    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).norm()).fold(0.0, f64::max);
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
     assert!(worst < 1e-9, "{worst}");
 }
 
@@ -53,12 +65,23 @@ fn without_eigenvectors_the_import_is_a_pose_only_model() {
     let knee = back.skeleton.find("right_knee").unwrap();
     pose.angles[Pose::angle_index(back.skeleton.root, knee)] = 1.0;
     let bent = back.posed(&[], &pose);
-    let moved = rest.iter().zip(&bent).filter(|(a, b)| (*a - *b).norm() > 1.0).count();
+    let moved = rest
+        .iter()
+        .zip(&bent)
+        .filter(|(a, b)| (*a - *b).norm() > 1.0)
+        .count();
     assert!(moved > 200, "{moved}");
     // Only one of the pair is an error.
-    std::fs::write(dir.path().join("evalues.mat"), encode_mat(&[("evalues", 1, 1, &[1.0])], false)).unwrap();
+    std::fs::write(
+        dir.path().join("evalues.mat"),
+        encode_mat(&[("evalues", 1, 1, &[1.0])], false),
+    )
+    .unwrap();
     let e = err(import_humanshape(dir.path()));
-    assert!(e.contains("evectors.mat") && e.contains("go together"), "{e}");
+    assert!(
+        e.contains("evectors.mat") && e.contains("go together"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -87,7 +110,9 @@ fn mat_files_compressed_and_not() {
 fn bad_mat_files_give_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     // A v7.3 file: MATLAB text header, then HDF5 at byte 512.
-    let mut v73 = b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jan 1 HDF5 schema 1.00 .".to_vec();
+    let mut v73 =
+        b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Mon Jan 1 HDF5 schema 1.00 ."
+            .to_vec();
     v73.resize(128, b' ');
     v73.resize(512, 0);
     v73.extend_from_slice(b"\x89HDF\r\n\x1a\n");
@@ -95,7 +120,10 @@ fn bad_mat_files_give_clear_errors() {
     let p = dir.path().join("evectors.mat");
     std::fs::write(&p, &v73).unwrap();
     let e = err(read_mat_var(&p, "evectors"));
-    assert!(e.contains("evectors.mat") && e.contains("v7.3") && e.contains("-v7"), "{e}");
+    assert!(
+        e.contains("evectors.mat") && e.contains("v7.3") && e.contains("-v7"),
+        "{e}"
+    );
     // Not a MAT file; truncated; missing variable.
     let e = err(parse_mat(Path::new("t.mat"), b"hello"));
     assert!(e.contains("t.mat"), "{e}");
@@ -134,13 +162,19 @@ fn model_dat_parses() {
 fn bad_model_dat_gives_clear_errors() {
     let p = Path::new("dir/model.dat");
     let e = err(parse_model_dat(p, "6449 12894 25\n"));
-    assert!(e.contains("dir/model.dat, line 1") && e.contains("header"), "{e}");
+    assert!(
+        e.contains("dir/model.dat, line 1") && e.contains("header"),
+        "{e}"
+    );
     let e = err(parse_model_dat(p, "abc 1 2 3\n"));
     assert!(e.contains("line 1"), "{e}");
     // A weight naming joint 7 of 2.
     let bad = SMALL_DAT.replace("0 1 0 2 1 1 0", "0 1 0 7 1 1 0");
     let e = err(parse_model_dat(p, &bad));
-    assert!(e.contains("line 4") && e.contains("unknown joint id 7"), "{e}");
+    assert!(
+        e.contains("line 4") && e.contains("unknown joint id 7"),
+        "{e}"
+    );
     // A parent that does not exist.
     let bad = SMALL_DAT.replace("2 1 0 0 0.5 0 0 1", "2 1 0 0 0.5 0 0 9");
     let e = err(parse_model_dat(p, &bad));
@@ -148,10 +182,16 @@ fn bad_model_dat_gives_clear_errors() {
     // Wrong counts: more triangles announced than present, or more joints.
     let bad = SMALL_DAT.replacen("4 2 2 2", "4 5 2 2", 1);
     let e = err(parse_model_dat(p, &bad));
-    assert!(e.contains("dir/model.dat, line 8") && e.contains("triangle 2"), "{e}");
+    assert!(
+        e.contains("dir/model.dat, line 8") && e.contains("triangle 2"),
+        "{e}"
+    );
     let bad = SMALL_DAT.replacen("4 2 2 2", "4 2 3 2", 1);
     let e = err(parse_model_dat(p, &bad));
-    assert!(e.contains("dir/model.dat") && e.contains("ends early"), "{e}");
+    assert!(
+        e.contains("dir/model.dat") && e.contains("ends early"),
+        "{e}"
+    );
     // NaN coordinate; a vertex line with too few values; a triangle out of range.
     let bad = SMALL_DAT.replace("1 0 0 1 0.5 2 0.5", "1 NaN 0 1 0.5 2 0.5");
     let e = err(parse_model_dat(p, &bad));

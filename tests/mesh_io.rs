@@ -18,8 +18,18 @@ fn cube() -> Mesh {
         p(1., 1., 1.),
         p(0., 1., 1.),
     ];
-    let quads = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [1, 2, 6, 5], [0, 4, 7, 3]];
-    let faces = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let quads = [
+        [0, 3, 2, 1],
+        [4, 5, 6, 7],
+        [0, 1, 5, 4],
+        [2, 3, 7, 6],
+        [1, 2, 6, 5],
+        [0, 4, 7, 3],
+    ];
+    let faces = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
     Mesh::new(positions, faces)
 }
 
@@ -51,7 +61,11 @@ fn ply_round_trips_exactly_in_every_encoding() {
     for ascii in [false, true] {
         for double in [false, true] {
             let path = dir.path().join(format!("m_{ascii}_{double}.ply"));
-            let opts = PlyWriteOptions { ascii, double, ..Default::default() };
+            let opts = PlyWriteOptions {
+                ascii,
+                double,
+                ..Default::default()
+            };
             write_ply(&path, &m, &opts).unwrap();
             let back = read_ply_file(&path).unwrap();
             let expect = if double { m.clone() } else { f32_mesh(&m) };
@@ -79,7 +93,15 @@ fn point_cloud_round_trips() {
     let mut m = awkward();
     m.faces.clear();
     let path = dir.path().join("pc.ply");
-    write_ply(&path, &m, &PlyWriteOptions { double: true, ..Default::default() }).unwrap();
+    write_ply(
+        &path,
+        &m,
+        &PlyWriteOptions {
+            double: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(read_ply(&path).unwrap(), m);
 }
 
@@ -105,7 +127,10 @@ fn ply_from_other_writers() {
     let mut b = b"ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n\
         property double z\nproperty int flags\nelement face 1\nproperty list uchar ushort vertex_indices\nend_header\n"
         .to_vec();
-    for (i, p) in [[0.0f64, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -3.25, 1.0]].iter().enumerate() {
+    for (i, p) in [[0.0f64, 0.0, 0.0], [2.5, 0.0, 0.0], [0.0, -3.25, 1.0]]
+        .iter()
+        .enumerate()
+    {
         for x in p {
             b.extend_from_slice(&x.to_be_bytes());
         }
@@ -152,12 +177,18 @@ fn bad_ply_input_gives_clear_errors() {
     assert!(e.contains("counts.ply") && e.contains("line"), "{e}");
     let few = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 1\n";
     let e = err(parse_ply(Path::new("few.ply"), few.as_bytes()));
-    assert!(e.contains("few.ply, line 9") && e.contains("fewer values"), "{e}");
+    assert!(
+        e.contains("few.ply, line 9") && e.contains("fewer values"),
+        "{e}"
+    );
 
     // NaN coordinate, with its line.
     let nan = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 nan 1\n";
     let e = err(parse_ply(Path::new("nan.ply"), nan.as_bytes()));
-    assert!(e.contains("nan.ply, line 9") && e.contains("non-finite"), "{e}");
+    assert!(
+        e.contains("nan.ply, line 9") && e.contains("non-finite"),
+        "{e}"
+    );
 
     // A face pointing past the vertices.
     let face = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
@@ -167,8 +198,14 @@ fn bad_ply_input_gives_clear_errors() {
 
     // Bad header, unknown type, a header claiming 10^12 vertices.
     let e = err(parse_ply(Path::new("h.ply"), b"plx\n"));
-    assert!(e.contains("h.ply, line 1") && e.contains("not a PLY"), "{e}");
-    let e = err(parse_ply(Path::new("t.ply"), b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quux x\nend_header\n"));
+    assert!(
+        e.contains("h.ply, line 1") && e.contains("not a PLY"),
+        "{e}"
+    );
+    let e = err(parse_ply(
+        Path::new("t.ply"),
+        b"ply\nformat ascii 1.0\nelement vertex 1\nproperty quux x\nend_header\n",
+    ));
     assert!(e.contains("t.ply, line 4") && e.contains("quux"), "{e}");
     let e = err(parse_ply(
         Path::new("big.ply"),
@@ -186,13 +223,25 @@ fn bad_ply_input_gives_clear_errors() {
 
 #[test]
 fn bad_obj_input_gives_clear_errors() {
-    let e = err(parse_obj(Path::new("a.obj"), b"v 0 0 0\nv 1 0 0\nf 1 2 3\n"));
-    assert!(e.contains("a.obj, line 3") && e.contains("out of range"), "{e}");
+    let e = err(parse_obj(
+        Path::new("a.obj"),
+        b"v 0 0 0\nv 1 0 0\nf 1 2 3\n",
+    ));
+    assert!(
+        e.contains("a.obj, line 3") && e.contains("out of range"),
+        "{e}"
+    );
     let e = err(parse_obj(Path::new("b.obj"), b"v 0 0\n"));
     assert!(e.contains("b.obj, line 1"), "{e}");
     let e = err(parse_obj(Path::new("c.obj"), b"v 0 0 0\nv 1 inf 0\n"));
-    assert!(e.contains("c.obj, line 2") && e.contains("non-finite"), "{e}");
-    let e = err(parse_obj(Path::new("d.obj"), b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n"));
+    assert!(
+        e.contains("c.obj, line 2") && e.contains("non-finite"),
+        "{e}"
+    );
+    let e = err(parse_obj(
+        Path::new("d.obj"),
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n",
+    ));
     assert!(e.contains("d.obj, line 4"), "{e}");
     let e = err(parse_obj(Path::new("e.obj"), b"\xff\xfe"));
     assert!(e.contains("e.obj") && e.contains("UTF-8"), "{e}");
@@ -216,7 +265,9 @@ fn normals_and_adjacency() {
     check_closed_manifold(&m.faces).unwrap();
     let mut open = m.faces.clone();
     open.pop();
-    assert!(check_closed_manifold(&open).unwrap_err().contains("boundary"));
+    assert!(check_closed_manifold(&open)
+        .unwrap_err()
+        .contains("boundary"));
     let mut flipped = m.faces.clone();
     flipped[0].swap(1, 2);
     assert!(check_closed_manifold(&flipped).is_err());
@@ -232,6 +283,9 @@ fn writes_are_atomic_and_leave_no_temp_files() {
     bad.faces.push([0, 1, 99]);
     assert!(write_ply(&path, &bad, &PlyWriteOptions::default()).is_err());
     assert_eq!(read_ply(&path).unwrap().faces.len(), 12);
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }

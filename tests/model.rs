@@ -25,7 +25,9 @@ fn test_pose(m: &SScape) -> Pose {
 }
 
 fn test_shape(m: &SScape, k: usize) -> Vec<f64> {
-    (0..k).map(|d| m.eigenvalues[d].sqrt() * (0.8 * ((d as f64) * 2.1).cos())).collect()
+    (0..k)
+        .map(|d| m.eigenvalues[d].sqrt() * (0.8 * ((d as f64) * 2.1).cos()))
+        .collect()
 }
 
 #[test]
@@ -58,7 +60,10 @@ fn rotating_one_elbow_moves_only_forearm_and_hand_vertices() {
         let w = m.weights.weight(i, elbow) + m.weights.weight(i, wrist);
         let d = (after[i] - before[i]).norm();
         if w == 0.0 {
-            assert!(d < 1e-9, "vertex {i} (not on the forearm or hand) moved {d} mm");
+            assert!(
+                d < 1e-9,
+                "vertex {i} (not on the forearm or hand) moved {d} mm"
+            );
         } else {
             moved += 1;
             let dominant = m.weights.dominant(i);
@@ -73,7 +78,10 @@ fn rotating_one_elbow_moves_only_forearm_and_hand_vertices() {
     let hand = m.landmark("Lt. Radial Styloid").unwrap() as usize;
     let r0 = (before[hand] - j).norm();
     let r1 = (after[hand] - j).norm();
-    assert!((r0 - r1).abs() < 1e-6, "distance to the elbow changed: {r0} vs {r1}");
+    assert!(
+        (r0 - r1).abs() < 1e-6,
+        "distance to the elbow changed: {r0} vs {r1}"
+    );
 }
 
 #[test]
@@ -95,7 +103,9 @@ fn joint_centres_follow_the_min_weight_rule() {
     // The three hip axes share one centre.
     let hx = m.skeleton.find("left_hip_x").unwrap();
     let hy = m.skeleton.find("left_hip_y").unwrap();
-    assert!((joints[hx] - joints[thigh]).norm() < 1e-12 && (joints[hy] - joints[thigh]).norm() < 1e-12);
+    assert!(
+        (joints[hx] - joints[thigh]).norm() < 1e-12 && (joints[hy] - joints[thigh]).norm() < 1e-12
+    );
 }
 
 fn check_jacobian(m: &SScape, shape: &[f64], pose: &Pose) {
@@ -149,7 +159,10 @@ fn check_jacobian(m: &SScape, shape: &[f64], pose: &Pose) {
         }
         assert!(rel < 1e-5, "column {col}: relative error {rel:e}");
     }
-    eprintln!("worst relative Jacobian error {:e} (column {})", worst.0, worst.1);
+    eprintln!(
+        "worst relative Jacobian error {:e} (column {})",
+        worst.0, worst.1
+    );
 }
 
 #[test]
@@ -176,7 +189,12 @@ fn model_file_round_trips() {
     write_model(&p1, m).unwrap();
     let a = read_model(&p1).unwrap();
     // Stored as f32: the first read is within f32 precision of the original ...
-    let max_mean = m.mean.iter().zip(&a.mean).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let max_mean = m
+        .mean
+        .iter()
+        .zip(&a.mean)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     assert!(max_mean < 1e-3, "{max_mean}");
     assert_eq!(a.faces, m.faces);
     assert_eq!(a.landmarks, m.landmarks);
@@ -229,7 +247,10 @@ fn bad_model_files_give_clear_errors() {
         v[0] = 99;
     }
     let e = err(read_model(&write("joint.npz", &z)));
-    assert!(e.contains("joint.npz") && e.contains("unknown joint 99"), "{e}");
+    assert!(
+        e.contains("joint.npz") && e.contains("unknown joint 99"),
+        "{e}"
+    );
     // NaN in the mean.
     let mut z = good.clone();
     if let bodyfit::io::npy::NpyData::F32(v) = &mut z.arrays.get_mut("mean").unwrap().data {
@@ -244,7 +265,8 @@ fn bad_model_files_give_clear_errors() {
     assert!(e.contains("shape.npz"), "{e}");
     // A cycle in the skeleton.
     let mut z = good.clone();
-    if let bodyfit::io::npy::NpyData::I64(v) = &mut z.arrays.get_mut("joint_parents").unwrap().data {
+    if let bodyfit::io::npy::NpyData::I64(v) = &mut z.arrays.get_mut("joint_parents").unwrap().data
+    {
         v[1] = 2;
         v[2] = 1;
     }

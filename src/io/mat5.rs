@@ -272,7 +272,7 @@ fn parse_matrix(path: &Path, d: &[u8], big: bool) -> Result<Option<MatArray>> {
         .into_iter()
         .map(|x| if x >= 0.0 { x as usize } else { usize::MAX })
         .collect();
-    if dims.iter().any(|&x| x == usize::MAX) || dims.len() < 2 {
+    if dims.contains(&usize::MAX) || dims.len() < 2 {
         return Err(bad("bad dimensions"));
     }
     let (_, name_b) = next("array name")?;
@@ -312,8 +312,9 @@ fn parse_matrix(path: &Path, d: &[u8], big: bool) -> Result<Option<MatArray>> {
 /// `save -v7` when `compress`). `data` is column-major, `rows x cols`.
 pub fn encode_mat(vars: &[(&str, usize, usize, &[f64])], compress: bool) -> Vec<u8> {
     let mut out = Vec::new();
-    let mut header =
-        format!("MATLAB 5.0 MAT-file, Platform: bodyfit, Created by bodyfit").into_bytes();
+    let mut header = "MATLAB 5.0 MAT-file, Platform: bodyfit, Created by bodyfit"
+        .to_string()
+        .into_bytes();
     header.resize(116, b' ');
     out.extend_from_slice(&header);
     out.extend_from_slice(&[0u8; 8]);
@@ -325,7 +326,7 @@ pub fn encode_mat(vars: &[(&str, usize, usize, &[f64])], compress: bool) -> Vec<
             m.extend_from_slice(&ty.to_le_bytes());
             m.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
             m.extend_from_slice(bytes);
-            while m.len() % 8 != 0 {
+            while !m.len().is_multiple_of(8) {
                 m.push(0);
             }
         };

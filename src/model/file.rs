@@ -53,7 +53,7 @@ pub fn to_npz(m: &SScape) -> Result<Npz> {
     let mut basis = vec![0f32; d * 3 * n];
     for r in 0..3 * n {
         for k in 0..d {
-            basis[k * 3 * n + r] = m.basis[r * d + k] as f32;
+            basis[k * 3 * n + r] = m.basis[k * 3 * n + r];
         }
     }
     z.insert("basis", NpyArray::f32(&[d, 3 * n], basis));
@@ -261,10 +261,10 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
     let (es, eigenvalues) = floats(path, z, "eigenvalues", &[None])?;
     let d = es[0];
     let (_, basis_t) = floats(path, z, "basis", &[Some(d), Some(3 * n)])?;
-    let mut basis = vec![0.0; 3 * n * d];
+    let mut basis = vec![0f32; 3 * n * d];
     for k in 0..d {
         for r in 0..3 * n {
-            basis[r * d + k] = basis_t[k * 3 * n + r];
+            basis[k * 3 * n + r] = basis_t[k * 3 * n + r] as f32;
         }
     }
     let (fs, fv) = ints(path, z, "faces", &[None, Some(3)])?;

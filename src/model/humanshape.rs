@@ -287,11 +287,11 @@ pub fn import_humanshape(dir: &Path) -> Result<SScape> {
                 return Err(Error::parse(&ev_path, 0, format!("non-finite value {x}")));
             }
             // Row k of evectors: all x, then all y, then all z. To vertex-major 3N x D.
-            let mut basis = vec![0.0; 3 * n * d];
+            let mut basis = vec![0f32; 3 * n * d];
             for k in 0..d {
                 for c in 0..3 {
                     for i in 0..n {
-                        basis[(3 * i + c) * d + k] = ev.at(k, c * n + i);
+                        basis[k * 3 * n + 3 * i + c] = ev.at(k, c * n + i) as f32;
                     }
                 }
             }
@@ -459,7 +459,7 @@ pub fn export_humanshape(m: &SScape, dir: &Path) -> Result<()> {
             for c in 0..3 {
                 for i in 0..n {
                     let col = c * n + i;
-                    ev[col * d + kk] = m.basis[(3 * i + c) * d + kk];
+                    ev[col * d + kk] = f64::from(m.basis[kk * 3 * n + 3 * i + c]);
                 }
             }
         }

@@ -57,14 +57,15 @@ pub struct ModelInfo {
 ///
 /// Arrays (N vertices, D components, J joints):
 /// - `mean`: 3N, the mean shape in the rest posture, xyz interleaved per vertex (mm);
-/// - `basis`: 3N x D row-major (vertex-major: entry `(3i + c) * D + d`), unit eigenvectors;
+/// - `basis`: D x 3N row-major (component-major: entry `d * 3N + 3i + c`), unit eigenvectors,
+///   stored as f32 (as in the model file; it halves the memory the forward pass streams);
 /// - `eigenvalues`: D variances (mm², 1/N normalisation), descending;
 /// - `faces`: F triangles; `skeleton`: J joints; `weights`: N sparse skinning weights;
 /// - `landmarks`: named template vertices; `regions`: N region labels.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SScape {
     pub mean: Vec<f64>,
-    pub basis: Vec<f64>,
+    pub basis: Vec<f32>,
     pub eigenvalues: Vec<f64>,
     pub faces: Vec<[u32; 3]>,
     pub skeleton: Skeleton,
@@ -83,7 +84,7 @@ pub struct SScape {
 /// The parts of a model, before validation (see [`SScape::new`]).
 pub struct SScapeParts {
     pub mean: Vec<f64>,
-    pub basis: Vec<f64>,
+    pub basis: Vec<f32>,
     pub eigenvalues: Vec<f64>,
     pub faces: Vec<[u32; 3]>,
     pub skeleton: Skeleton,
@@ -116,7 +117,7 @@ impl SScape {
     /// Validate the parts and derive the joint regressor.
     pub fn new(p: SScapeParts) -> Result<SScape> {
         let n3 = p.mean.len();
-        if n3 == 0 || n3 % 3 != 0 {
+        if n3 == 0 || !n3.is_multiple_of(3) {
             return Err(Error::invalid(format!(
                 "mean has {n3} coordinates, not a positive multiple of 3"
             )));
@@ -130,15 +131,14 @@ impl SScape {
                 n3
             )));
         }
-        if let Some(x) = p
-            .mean
-            .iter()
-            .chain(&p.basis)
-            .chain(&p.eigenvalues)
-            .find(|x| !x.is_finite())
-        {
+        if let Some(x) = p.mean.iter().chain(&p.eigenvalues).find(|x| !x.is_finite()) {
             return Err(Error::invalid(format!(
                 "model contains a non-finite value ({x})"
+            )));
+        }
+        if let Some(x) = p.basis.iter().find(|x| !x.is_finite()) {
+            return Err(Error::invalid(format!(
+                "model basis contains a non-finite value ({x})"
             )));
         }
         if p.eigenvalues.iter().any(|&l| l < 0.0) {
@@ -190,10 +190,10 @@ impl SScape {
         for (j, row) in regressor.rows.iter().enumerate() {
             for &(i, w) in row {
                 for c in 0..3 {
-                    let src = &p.basis[(i as usize * 3 + c) * d..(i as usize * 3 + c + 1) * d];
+                    let r = i as usize * 3 + c;
                     let dst = &mut joint_basis[(j * 3 + c) * d..(j * 3 + c + 1) * d];
-                    for (a, b) in dst.iter_mut().zip(src) {
-                        *a += w * b;
+                    for (q, a) in dst.iter_mut().enumerate() {
+                        *a += w * f64::from(p.basis[q * n3 + r]);
                     }
                 }
             }
@@ -261,16 +261,16 @@ impl SScape {
     }
 
     /// Step 1 of the forward pass: the shaped mesh in the rest posture,
-    /// `mean + basis[:, ..K] * shape` (3N interleaved, mm). `shape` has K <= D entries.
+    /// `mean + sum_q shape[q] basis[q]` (3N interleaved, mm). `shape` has K <= D entries.
     pub fn shaped(&self, shape: &[f64]) -> Vec<f64> {
         self.check_shape(shape);
-        let d = self.n_components();
-        let k = shape.len();
+        let n3 = self.mean.len();
         let mut v = self.mean.clone();
-        if k > 0 {
-            for (r, out) in v.iter_mut().enumerate() {
-                let row = &self.basis[r * d..r * d + k];
-                *out += row.iter().zip(shape).map(|(a, b)| a * b).sum::<f64>();
+        // One axpy per component over contiguous memory (vectorises; no reductions).
+        for (q, &phi) in shape.iter().enumerate() {
+            let comp = &self.basis[q * n3..(q + 1) * n3];
+            for (out, &b) in v.iter_mut().zip(comp) {
+                *out += phi * f64::from(b);
             }
         }
         v
@@ -285,7 +285,7 @@ impl SScape {
                 let mut p = self.joint_mean[j];
                 for c in 0..3 {
                     let row = &self.joint_basis[(j * 3 + c) * d..(j * 3 + c) * d + shape.len()];
-                    p[c] += row.iter().zip(shape).map(|(a, b)| a * b).sum::<f64>();
+                    p[c] += dot(row, shape);
                 }
                 p
             })
@@ -346,6 +346,24 @@ impl SScape {
     /// it uses the SO(3) left Jacobian; for shape it includes the joints' movement with the
     /// shape (the regressor's derivative chained through every transform).
     pub fn posed_with_jacobian(&self, shape: &[f64], pose: &Pose) -> (Vec<Vec3>, Jacobian) {
+        let mut jac = Jacobian {
+            rows: 0,
+            cols: 0,
+            data: Vec::new(),
+            n_shape: 0,
+        };
+        let posed = self.posed_with_jacobian_into(shape, pose, &mut jac);
+        (posed, jac)
+    }
+
+    /// As [`SScape::posed_with_jacobian`], reusing the memory of `jac` (an iterative fit
+    /// calls this every iteration; a 6.5k-vertex, 50-component Jacobian is 12 MB).
+    pub fn posed_with_jacobian_into(
+        &self,
+        shape: &[f64],
+        pose: &Pose,
+        jac: &mut Jacobian,
+    ) -> Vec<Vec3> {
         let n = self.n_vertices();
         let d = self.n_components();
         let k = shape.len();
@@ -391,9 +409,28 @@ impl SScape {
         let jl = left_jacobian_so3(&pose.rotation);
         let angle_col = |j: usize| k + 6 + j - usize::from(j > root);
         let mut out = Vec::with_capacity(n);
-        let mut data = vec![0.0; 3 * n * cols];
+        jac.rows = 3 * n;
+        jac.cols = cols;
+        jac.n_shape = k;
+        jac.data.clear();
+        jac.data.resize(3 * n * cols, 0.0);
+        let data = &mut jac.data;
         let mut blend_t = vec![0.0; 3 * k];
+        // The basis is component-major; copy it a tile of vertices at a time into vertex-major
+        // order (tile[(local vertex * 3 + c) * k + q]) so the per-vertex loop reads it in rows.
+        const TILE: usize = 64;
+        let n3 = 3 * n;
+        let mut tile = vec![0.0f64; TILE * 3 * k];
         for i in 0..n {
+            if i % TILE == 0 && k > 0 {
+                let len = 3 * TILE.min(n - i);
+                for q in 0..k {
+                    let src = &self.basis[q * n3 + 3 * i..q * n3 + 3 * i + len];
+                    for (e, &x) in src.iter().enumerate() {
+                        tile[e * k + q] = f64::from(x);
+                    }
+                }
+            }
             let vi = Vec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
             let mut y = Vec3::zeros();
             let mut rbar = Matrix3::zeros();
@@ -409,8 +446,10 @@ impl SScape {
             let rows = &mut data[3 * i * cols..3 * (i + 1) * cols];
             // Shape: s (Rbar B_i + sum_j w_ij T_j) + (1 - s) JB_root.
             if k > 0 {
-                let b = |c: usize| &self.basis[(3 * i + c) * d..(3 * i + c) * d + k];
-                let (b0, b1, b2) = (b(0), b(1), b(2));
+                let base = (i % TILE) * 3 * k;
+                let b0 = &tile[base..base + k];
+                let b1 = &tile[base + k..base + 2 * k];
+                let b2 = &tile[base + 2 * k..base + 3 * k];
                 for r in 0..3 {
                     let row = &mut rows[r * cols..r * cols + k];
                     let (m0, m1, m2) = (rbar[(r, 0)], rbar[(r, 1)], rbar[(r, 2)]);
@@ -447,15 +486,7 @@ impl SScape {
                 rows[r * cols + cols - 1] = ds[r];
             }
         }
-        (
-            out,
-            Jacobian {
-                rows: 3 * n,
-                cols,
-                data,
-                n_shape: k,
-            },
-        )
+        out
     }
 
     /// The shaped mean as a mesh in the rest posture (mm), with normals.
@@ -495,10 +526,7 @@ impl SScape {
     pub fn truncated(&self, k: usize) -> Result<SScape> {
         let d = self.n_components();
         let k = k.min(d);
-        let mut basis = Vec::with_capacity(self.mean.len() * k);
-        for r in 0..self.mean.len() {
-            basis.extend_from_slice(&self.basis[r * d..r * d + k]);
-        }
+        let basis = self.basis[..self.mean.len() * k].to_vec();
         SScape::new(SScapeParts {
             mean: self.mean.clone(),
             basis,
@@ -511,4 +539,25 @@ impl SScape {
             info: self.info.clone(),
         })
     }
+}
+
+/// Dot product with four independent accumulators (so that it vectorises).
+fn dot<T: Copy + Into<f64>>(a: &[T], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for l in 0..4 {
+            acc[l] += x[l].into() * y[l];
+        }
+    }
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| (*x).into() * y)
+        .sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }

@@ -326,10 +326,10 @@ pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
             basis_rows.push(row);
         }
     }
-    let mut basis = vec![0.0; 3 * n * d];
+    let mut basis = vec![0f32; 3 * n * d];
     for (k, row) in basis_rows.iter().enumerate() {
         for r in 0..3 * n {
-            basis[r * d + k] = row[r];
+            basis[k * 3 * n + r] = row[r] as f32;
         }
     }
     let eigenvalues: Vec<f64> = (0..d)
