@@ -387,11 +387,11 @@ impl<'a> AsciiReader<'a> {
         loop {
             match self.lines.next() {
                 Some((i, l)) => {
-                    self.line_no = self.base_line + i + 1;
                     let l = l.trim();
                     if l.is_empty() {
                         continue;
                     }
+                    self.line_no = self.base_line + i + 1;
                     self.tokens = l.split_whitespace().collect();
                     self.next = 0;
                     return Ok(());

@@ -1,0 +1,125 @@
+//! The `bodyfit` command line, end to end, as a user runs it.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bodyfit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+        .args(args)
+        .output()
+        .expect("run bodyfit")
+}
+
+fn ok(args: &[&str]) -> String {
+    let o = bodyfit(args);
+    assert!(
+        o.status.success(),
+        "bodyfit {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+fn fails(args: &[&str]) -> String {
+    let o = bodyfit(args);
+    assert!(!o.status.success(), "bodyfit {args:?} should fail");
+    let e = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        e.starts_with("bodyfit: error:") || e.contains("error:"),
+        "{e}"
+    );
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn synth_info_pose_import_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("synth.npz");
+    ok(&["model", "synth", "--components", "30", "-o", s(&model)]);
+    let info = ok(&["model", "info", s(&model)]);
+    assert!(info.contains("vertices            6582"), "{info}");
+    assert!(info.contains("shape components    30"), "{info}");
+    assert!(
+        info.contains("bones (skinned)     15") && info.contains("joints              25"),
+        "{info}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(&["model", "info", "--json", s(&model)])).unwrap();
+    assert_eq!(json["pose_dof"], 30);
+    let stature = json["stature_mm"].as_f64().unwrap();
+    assert!((1700.0..1850.0).contains(&stature), "{stature}");
+
+    // Posing: raising the arms sideways changes the mesh; a larger scale makes it taller.
+    let posed = dir.path().join("posed.ply");
+    ok(&[
+        "model",
+        "pose",
+        s(&model),
+        "--angle",
+        "left_elbow=60",
+        "--scale",
+        "1.1",
+        "-o",
+        s(&posed),
+    ]);
+    let mesh = bodyfit::io::read_mesh(&posed).unwrap();
+    assert_eq!(mesh.len(), 6582);
+    let h = bodyfit::model::SScape::stature(&mesh.positions);
+    assert!((h / stature - 1.1).abs() < 0.02, "{h} vs {stature}");
+    let e = fails(&[
+        "model",
+        "pose",
+        s(&model),
+        "--angle",
+        "left_elbo=60",
+        "-o",
+        s(&posed),
+    ]);
+    assert!(
+        e.contains("unknown joint \"left_elbo\"") && e.contains("left_elbow"),
+        "{e}"
+    );
+
+    // The release layout and back.
+    let rel = dir.path().join("release");
+    ok(&["export-humanshape", s(&model), "-o", s(&rel)]);
+    assert!(rel.join("model.dat").exists() && rel.join("evectors.mat").exists());
+    let back = dir.path().join("back.npz");
+    let out = ok(&["import-humanshape", s(&rel), "-o", s(&back)]);
+    assert!(out.contains("30 components, 25 joints"), "{out}");
+
+    // Meshes convert between formats.
+    let obj = dir.path().join("posed.obj");
+    ok(&["mesh", "convert", s(&posed), s(&obj)]);
+    let info = ok(&["mesh", "info", s(&obj)]);
+    assert!(
+        info.contains("vertices   6582") && info.contains("faces      13104"),
+        "{info}"
+    );
+}
+
+#[test]
+fn bad_input_is_a_clear_error_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let junk = dir.path().join("junk.npz");
+    std::fs::write(&junk, b"not a zip").unwrap();
+    let e = fails(&["model", "info", s(&junk)]);
+    assert!(e.contains("junk.npz"), "{e}");
+    let e = fails(&[
+        "import-humanshape",
+        s(dir.path()),
+        "-o",
+        s(&dir.path().join("x.npz")),
+    ]);
+    assert!(e.contains("model.dat"), "{e}");
+    let bad = dir.path().join("bad.ply");
+    std::fs::write(&bad, b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 3\n").unwrap();
+    let e = fails(&["mesh", "info", s(&bad)]);
+    assert!(e.contains("bad.ply, line 9"), "{e}");
+    assert!(!dir.path().join("x.npz").exists());
+}
