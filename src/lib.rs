@@ -11,6 +11,7 @@ pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod landmarks;
+pub mod makehuman;
 pub mod model;
 pub mod rng;
 

@@ -474,3 +474,89 @@ pub fn export_humanshape(m: &SScape, dir: &Path) -> Result<()> {
     }
     Ok(())
 }
+
+/// Parent of each joint of the release's 25-joint skeleton (by joint index = id - 1).
+pub const RELEASE_PARENTS: [Option<usize>; 25] = [
+    None,
+    Some(0),
+    Some(1),
+    Some(23),
+    Some(3),
+    Some(0),
+    Some(5),
+    Some(22),
+    Some(7),
+    Some(0),
+    Some(24),
+    Some(10),
+    Some(10),
+    Some(12),
+    Some(13),
+    Some(14),
+    Some(15),
+    Some(10),
+    Some(17),
+    Some(18),
+    Some(19),
+    Some(20),
+    Some(6),
+    Some(2),
+    Some(9),
+];
+
+/// The release's 25-joint skeleton with joint centres `joints` (mm, model frame): hips,
+/// torso and shoulders as x, y, z chains; knees, ankles and the neck about x; elbows and
+/// wrists about the flexion axis (upper arm direction × forward).
+pub fn release_skeleton(joints: &[Vec3]) -> Skeleton {
+    use crate::geometry::mesh::normalize_or_zero;
+    let x = Vec3::new(1.0, 0.0, 0.0);
+    let y = Vec3::new(0.0, 1.0, 0.0);
+    let z = Vec3::new(0.0, 0.0, 1.0);
+    let forward = Vec3::new(0.0, -1.0, 0.0);
+    let flex = |shoulder: usize, elbow: usize| {
+        let a = normalize_or_zero((joints[elbow] - joints[shoulder]).cross(&forward));
+        if a.norm() > 0.5 {
+            a
+        } else {
+            y
+        }
+    };
+    let fl = flex(14, 15);
+    let fr = flex(19, 20);
+    let axes = [
+        Vec3::zeros(),
+        x,
+        y,
+        x,
+        x,
+        x,
+        y,
+        x,
+        x,
+        x,
+        z,
+        x,
+        x,
+        y,
+        z,
+        fl,
+        fl,
+        x,
+        y,
+        z,
+        fr,
+        fr,
+        z,
+        z,
+        y,
+    ];
+    let js = (0..25)
+        .map(|j| Joint {
+            name: RELEASE_JOINT_NAMES[j].into(),
+            parent: RELEASE_PARENTS[j],
+            axis: axes[j],
+            rest: joints[j],
+        })
+        .collect();
+    Skeleton::new(js).expect("the release skeleton is a valid tree")
+}

@@ -5,8 +5,11 @@
 //! co-located single-axis joints, as in the reference release). The root carries the
 //! global rotation and translation.
 
+use super::pose::Pose;
 use crate::error::{Error, Result};
+use crate::geometry::rotation::{axis_angle, exp_so3};
 use crate::geometry::Vec3;
+use nalgebra::Matrix3;
 
 /// One joint of the skeleton.
 ///
@@ -369,4 +372,54 @@ impl JointRegressor {
             })
             .collect()
     }
+}
+
+/// The world transform `(R_j, t_j)` of every joint for `pose`, with joint centres `joints`
+/// (J, mm): a rest-posture point `x` bound to joint j moves to `R_j x + t_j` (before the
+/// global scale and translation). The root rotates by the global axis-angle about its centre;
+/// every other joint by its angle about its axis, about its centre, after its parent.
+pub fn world_transforms(
+    skel: &Skeleton,
+    joints: &[Vec3],
+    pose: &Pose,
+) -> Vec<(Matrix3<f64>, Vec3)> {
+    let mut g = vec![(Matrix3::identity(), Vec3::zeros()); skel.len()];
+    for &j in &skel.order {
+        let jt = &skel.joints[j];
+        g[j] = match jt.parent {
+            None => {
+                let r = exp_so3(&pose.rotation);
+                (r, joints[j] - r * joints[j])
+            }
+            Some(p) => {
+                let (rp, tp) = g[p];
+                let r = rp * axis_angle(&jt.axis, pose.angles[Pose::angle_index(skel.root, j)]);
+                (r, tp + rp * joints[j] - r * joints[j])
+            }
+        };
+    }
+    g
+}
+
+/// Linear blend skinning of rest-posture vertices `rest` (3N interleaved, mm) with joint
+/// centres `joints` (J): `p_i = s (sum_j w_ij (R_j v_i + t_j) - J_root) + J_root + t`.
+/// Returns N posed vertices (mm).
+pub fn skin(
+    skel: &Skeleton,
+    weights: &SkinWeights,
+    rest: &[f64],
+    joints: &[Vec3],
+    pose: &Pose,
+) -> Vec<Vec3> {
+    let g = world_transforms(skel, joints, pose);
+    let j0 = joints[skel.root];
+    (0..rest.len() / 3)
+        .map(|i| {
+            let vi = Vec3::new(rest[3 * i], rest[3 * i + 1], rest[3 * i + 2]);
+            let y = weights.of(i).fold(Vec3::zeros(), |acc, (j, w)| {
+                acc + (g[j].0 * vi + g[j].1) * w
+            });
+            (y - j0) * pose.scale + j0 + pose.translation
+        })
+        .collect()
 }

@@ -8,7 +8,7 @@
 use super::pose::Pose;
 use super::skeleton::{JointRegressor, Skeleton, SkinWeights};
 use crate::error::{Error, Result};
-use crate::geometry::rotation::{axis_angle, exp_so3, left_jacobian_so3, skew};
+use crate::geometry::rotation::{left_jacobian_so3, skew};
 use crate::geometry::{Mesh, Vec3};
 use nalgebra::Matrix3;
 
@@ -295,23 +295,7 @@ impl SScape {
     /// Steps 3-4: the world transform `(R_j, t_j)` of every joint, mapping a rest-posture
     /// point bound to joint j to its posed position (before scale and translation).
     pub fn transforms(&self, joints: &[Vec3], pose: &Pose) -> Vec<(Matrix3<f64>, Vec3)> {
-        let skel = &self.skeleton;
-        let mut g = vec![(Matrix3::identity(), Vec3::zeros()); skel.len()];
-        for &j in &skel.order {
-            let jt = &skel.joints[j];
-            g[j] = match jt.parent {
-                None => {
-                    let r = exp_so3(&pose.rotation);
-                    (r, joints[j] - r * joints[j])
-                }
-                Some(p) => {
-                    let (rp, tp) = g[p];
-                    let r = rp * axis_angle(&jt.axis, pose.angles[j - usize::from(j > skel.root)]);
-                    (r, tp + rp * joints[j] - r * joints[j])
-                }
-            };
-        }
-        g
+        super::skeleton::world_transforms(&self.skeleton, joints, pose)
     }
 
     /// The forward pass: posed vertices (N, mm) for `shape` (K <= D) and `pose`.
@@ -327,17 +311,7 @@ impl SScape {
     pub fn posed(&self, shape: &[f64], pose: &Pose) -> Vec<Vec3> {
         let v = self.shaped(shape);
         let joints = self.joints(shape);
-        let g = self.transforms(&joints, pose);
-        let j0 = joints[self.skeleton.root];
-        (0..self.n_vertices())
-            .map(|i| {
-                let vi = Vec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
-                let y = self.weights.of(i).fold(Vec3::zeros(), |acc, (j, w)| {
-                    acc + (g[j].0 * vi + g[j].1) * w
-                });
-                (y - j0) * pose.scale + j0 + pose.translation
-            })
-            .collect()
+        super::skeleton::skin(&self.skeleton, &self.weights, &v, &joints, pose)
     }
 
     /// Posed vertices and their Jacobian with respect to `[shape | pose | scale]`
