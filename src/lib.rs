@@ -11,8 +11,10 @@ pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod landmarks;
+pub mod learn;
 pub mod makehuman;
 pub mod model;
+pub mod population;
 pub mod rng;
 
 pub use error::{Error, Result};

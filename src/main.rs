@@ -3,6 +3,8 @@
 use bodyfit::io::{read_mesh, write_mesh};
 use bodyfit::model::{self, humanshape, Pose, SScape};
 use clap::{Parser, Subcommand};
+
+mod cmd_population;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -46,6 +48,74 @@ enum Cmd {
         #[command(subcommand)]
         cmd: MeshCmd,
     },
+    /// Generate one MakeHuman body from phenotype parameters (needs the anny wheel).
+    Body {
+        /// 0 male .. 1 female.
+        #[arg(long, default_value_t = 0.0)]
+        gender: f64,
+        /// Age in years (mapped with MakeHuman's nominal anchors).
+        #[arg(long, default_value_t = 30.0)]
+        age_years: f64,
+        /// Muscle, 0 min .. 0.5 average .. 1 max.
+        #[arg(long, default_value_t = 0.5)]
+        muscle: f64,
+        /// Weight, 0 min .. 0.5 average .. 1 max.
+        #[arg(long, default_value_t = 0.5)]
+        weight: f64,
+        /// Proportions, 0 ideal .. 1 uncommon.
+        #[arg(long, default_value_t = 0.5)]
+        proportions: f64,
+        /// Target stature in mm (the height parameter is solved for it).
+        #[arg(long, default_value_t = 1756.0)]
+        stature_mm: f64,
+        /// Write the template-topology version (about 6,500 vertices) instead of the full body.
+        #[arg(long)]
+        template: bool,
+        /// The anny 0.6.2 wheel (default: $BODYFIT_ANNY_WHEEL or target/anny/).
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        /// Output mesh (.ply or .obj, mm, z up).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
+    /// Build the registration template from the MakeHuman body and write it as a pose-only
+    /// model (0 components), with a report of how well it covers the full body.
+    Template {
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        /// Output model file (.npz).
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Also write the report (JSON) here.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// Learn an S-SCAPE model: from a generated population, or from registered meshes in
+    /// one template topology (PLY/OBJ, mm, standard posture) with `--template-model`.
+    Learn {
+        /// Registered meshes (all in the template's topology).
+        meshes: Vec<PathBuf>,
+        /// A model whose topology, rig, landmarks and regions the meshes share.
+        #[arg(long)]
+        template_model: Option<PathBuf>,
+        /// Learn from a generated population instead: broad or narrow.
+        #[arg(long)]
+        population: Option<bodyfit::population::sampler::Population>,
+        /// Number of bodies sampled.
+        #[arg(long, default_value_t = 1000)]
+        n: usize,
+        /// Seed of the population.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Shape components kept.
+        #[arg(long, default_value_t = 50)]
+        components: usize,
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        /// Output model file (.npz).
+        #[arg(short, long)]
+        out: PathBuf,
+    },
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench {
         /// Fewer repetitions.
@@ -83,6 +153,25 @@ enum ModelCmd {
         /// Output mesh (.ply or .obj).
         #[arg(short, long)]
         out: PathBuf,
+    },
+    /// Reconstruction error of held-out generated bodies, by number of components.
+    Holdout {
+        /// Model file (.npz) in the MakeHuman template topology.
+        model: PathBuf,
+        /// Population the held-out bodies come from.
+        #[arg(long, default_value = "broad")]
+        population: bodyfit::population::sampler::Population,
+        /// Number of held-out bodies.
+        #[arg(long, default_value_t = 100)]
+        n: usize,
+        /// Their seed (use one the model was not learned from).
+        #[arg(long, default_value_t = 777)]
+        seed: u64,
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        /// Also write the curve as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
     },
     /// Write the procedural test model (tubes on the release's skeleton; not a body).
     Synth {
@@ -139,6 +228,10 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             } => {
                 let m = model::read_model(&model)?;
                 model_pose(&m, &shape_sd, &angles, scale, &out)
+            }
+            ModelCmd::Holdout { model, population, n, seed, wheel, json } => {
+                let m = model::read_model(&model)?;
+                cmd_population::holdout(&m, population, n, seed, &wheel_path(wheel), json.as_deref())
             }
             ModelCmd::Synth {
                 components,
@@ -226,6 +319,22 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 Ok(())
             }
         },
+        Cmd::Body { gender, age_years, muscle, weight, proportions, stature_mm, template, wheel, out } => {
+            let ph = bodyfit::makehuman::body::Phenotype {
+                gender,
+                age: bodyfit::makehuman::body::age_parameter(age_years),
+                muscle,
+                weight,
+                height: 0.5,
+                proportions,
+                race: [1.0 / 3.0; 3],
+            };
+            cmd_population::body(ph, stature_mm, template, &wheel_path(wheel), &out)
+        }
+        Cmd::Template { wheel, out, report } => cmd_population::template(&wheel_path(wheel), &out, report.as_deref()),
+        Cmd::Learn { meshes, template_model, population, n, seed, components, wheel, out } => {
+            cmd_population::learn(&meshes, template_model.as_deref(), population, n, seed, components, &wheel_path(wheel), &out)
+        }
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(
@@ -250,6 +359,10 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             Ok(())
         }
     }
+}
+
+fn wheel_path(w: Option<PathBuf>) -> PathBuf {
+    w.unwrap_or_else(bodyfit::makehuman::wheel::default_wheel_path)
 }
 
 fn model_info(m: &SScape, json: bool) -> bodyfit::Result<()> {

@@ -3,6 +3,7 @@
 //! Positions are millimetres unless a function says otherwise.
 
 pub mod mesh;
+pub mod nearest;
 pub mod rotation;
 
 pub use mesh::{Mesh, Vec3};

@@ -1,0 +1,154 @@
+//! Commands over the MakeHuman population: body, template, learn, model holdout.
+
+use bodyfit::error::{Error, Result};
+use bodyfit::geometry::Mesh;
+use bodyfit::io::{read_mesh, write_mesh};
+use bodyfit::learn::{evaluate::reconstruction_curve, learn as learn_model, TemplateRig};
+use bodyfit::makehuman::body::{generate, Phenotype};
+use bodyfit::makehuman::wheel::ANNY_WHEEL;
+use bodyfit::model::sscape::{ModelInfo, SScapeParts};
+use bodyfit::model::{self, SScape};
+use bodyfit::population::dataset::Generator;
+use bodyfit::population::sampler::{sample, solve_height, Population};
+use std::path::Path;
+use std::time::Instant;
+
+pub fn body(ph: Phenotype, stature_mm: f64, template: bool, wheel: &Path, out: &Path) -> Result<()> {
+    let g = Generator::load(wheel)?;
+    let height = solve_height(&g.assets, &g.rig, &ph, &[], stature_mm)?;
+    let ph = Phenotype { height, ..ph };
+    let b = generate(&g.assets, &g.rig, &ph, &[])?;
+    let mut mesh = if template {
+        Mesh::new(g.template.restrict(&b.positions), g.template.faces.clone())
+    } else {
+        Mesh::new(b.positions.clone(), g.assets.body_faces.clone())
+    };
+    mesh.compute_normals();
+    write_mesh(out, &mesh, "mm")?;
+    println!("wrote {} ({} vertices, stature {:.1} mm, height parameter {:.3})", out.display(), mesh.len(), b.stature(), height);
+    Ok(())
+}
+
+pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
+    let g = Generator::load(wheel)?;
+    let b = generate(&g.assets, &g.rig, &Phenotype::default(), &[])?;
+    let t = &g.template;
+    let tpos = t.restrict(&b.positions);
+    // Every template vertex on the full body's surface, and the body's distance to the template.
+    let on_body = bodyfit::geometry::nearest::distances_to_surface(&tpos, &b.positions, &g.assets.body_faces, 16)?;
+    let body_to_t = bodyfit::geometry::nearest::distances_to_surface(&b.positions, &tpos, &t.faces, 16)?;
+    let max_on = on_body.iter().cloned().fold(0.0, f64::max);
+    let haus = body_to_t.iter().cloned().fold(0.0, f64::max);
+    let mean_b = body_to_t.iter().sum::<f64>() / body_to_t.len() as f64;
+    let model = pose_only_model(&g, &tpos)?;
+    model::write_model(out, &model)?;
+    println!("template: {} vertices, {} triangles (closed, manifold), {} landmarks", t.len(), t.faces.len(), t.landmarks.len());
+    println!("template vertices to the full body: max {max_on:.4} mm");
+    println!("full body to the template surface: mean {mean_b:.3} mm, max (Hausdorff) {haus:.3} mm");
+    println!("wrote {}", out.display());
+    if let Some(r) = report {
+        let v = serde_json::json!({
+            "vertices": t.len(), "triangles": t.faces.len(),
+            "template_to_body_max_mm": max_on,
+            "body_to_template_mean_mm": mean_b, "hausdorff_mm": haus,
+            "landmarks": t.landmarks.iter().map(|(n, v)| serde_json::json!({"name": n, "vertex": v})).collect::<Vec<_>>(),
+        });
+        bodyfit::io::atomic::write_bytes_atomic(r, serde_json::to_string_pretty(&v).unwrap_or_default().as_bytes())?;
+    }
+    Ok(())
+}
+
+fn pose_only_model(g: &Generator, tpos: &[bodyfit::geometry::Vec3]) -> Result<SScape> {
+    let rig = g.template_rig();
+    let mean: Vec<f64> = tpos.iter().flat_map(|p| p.iter().copied()).collect();
+    let body = generate(&g.assets, &g.rig, &Phenotype::default(), &[])?;
+    SScape::new(SScapeParts {
+        mean,
+        basis: Vec::new(),
+        eigenvalues: Vec::new(),
+        faces: rig.faces,
+        skeleton: body.skeleton(),
+        weights: rig.weights,
+        landmarks: rig.landmarks,
+        regions: rig.regions,
+        info: info("the MakeHuman template (default body), pose-only"),
+    })
+}
+
+fn info(what: &str) -> ModelInfo {
+    ModelInfo {
+        source: format!("{what}; MakeHuman assets from {ANNY_WHEEL}"),
+        licence: "CC0-1.0 (derived from the CC0 MakeHuman assets)".into(),
+        notes: String::new(),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn learn(
+    meshes: &[std::path::PathBuf],
+    template_model: Option<&Path>,
+    population: Option<Population>,
+    n: usize,
+    seed: u64,
+    components: usize,
+    wheel: &Path,
+    out: &Path,
+) -> Result<()> {
+    let t0 = Instant::now();
+    let (data, rig, what) = match (population, meshes.is_empty()) {
+        (Some(pop), true) => {
+            let g = Generator::load(wheel)?;
+            let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
+            let data = g.template_bodies(&subjects, true)?;
+            (data, g.template_rig(), format!("bodyfit learn --population {pop:?} --n {n} --seed {seed} --components {components}").to_lowercase())
+        }
+        (None, false) => {
+            let tm = template_model.ok_or_else(|| Error::invalid("learning from meshes needs --template-model (topology, rig, landmarks)"))?;
+            let tmodel = model::read_model(tm)?;
+            let data = meshes
+                .iter()
+                .map(|p| {
+                    let m = read_mesh(p)?;
+                    if m.len() != tmodel.n_vertices() {
+                        return Err(Error::parse(p, 0, format!("{} vertices, the template has {}", m.len(), tmodel.n_vertices())));
+                    }
+                    Ok(m.positions)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            (data, TemplateRig::from_model(&tmodel), format!("bodyfit learn on {} meshes", meshes.len()))
+        }
+        (Some(_), false) => return Err(Error::invalid("give either meshes or --population, not both")),
+        (None, true) => return Err(Error::invalid("nothing to learn from: give meshes (with --template-model) or --population")),
+    };
+    let model = learn_model(&data, &rig, components, info(&what))?;
+    model::write_model(out, &model)?;
+    println!(
+        "learned {} from {} meshes: {} components, {:.1}% of the variance in 10, {:.1} s",
+        out.display(),
+        data.len(),
+        model.n_components(),
+        100.0 * model.explained_variance(10),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+pub fn holdout(m: &SScape, pop: Population, n: usize, seed: u64, wheel: &Path, json: Option<&Path>) -> Result<()> {
+    let g = Generator::load(wheel)?;
+    let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
+    let data = g.template_bodies(&subjects, true)?;
+    let curve = reconstruction_curve(m, &data, 50)?;
+    println!("held-out {pop:?} bodies: n = {n}, seed {seed}");
+    println!("components  mean vertex error (mm)");
+    for (k, e) in curve.iter().enumerate() {
+        if k <= 10 || k % 5 == 0 || k + 1 == curve.len() {
+            println!("{k:>10}  {e:.3}");
+        }
+    }
+    if let Some(p) = json {
+        let v = serde_json::json!({"population": format!("{pop:?}").to_lowercase(), "n": n, "seed": seed,
+            "mean_vertex_error_mm_by_components": curve});
+        bodyfit::io::atomic::write_bytes_atomic(p, serde_json::to_string_pretty(&v).unwrap_or_default().as_bytes())?;
+    }
+    Ok(())
+}

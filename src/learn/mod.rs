@@ -1,0 +1,64 @@
+//! Learning S-SCAPE shape spaces from registered meshes (paper §2.2, §4): generalized
+//! Procrustes alignment, then PCA via the Gram matrix.
+
+pub mod evaluate;
+pub mod pca;
+pub mod procrustes;
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::model::humanshape::{release_skeleton, RELEASE_CHAIN_ROOT};
+use crate::model::skeleton::SkinWeights;
+use crate::model::sscape::{ModelInfo, SScapeParts};
+use crate::model::{Region, SScape};
+
+/// What a learned model inherits from its template (topology, rig, landmarks, regions).
+#[derive(Clone, Debug)]
+pub struct TemplateRig {
+    pub faces: Vec<[u32; 3]>,
+    pub weights: SkinWeights,
+    pub landmarks: Vec<(String, u32)>,
+    pub regions: Vec<Region>,
+}
+
+impl TemplateRig {
+    /// Take the topology, weights, landmarks and regions of a model.
+    pub fn from_model(m: &SScape) -> TemplateRig {
+        TemplateRig { faces: m.faces.clone(), weights: m.weights.clone(), landmarks: m.landmarks.clone(), regions: m.regions.clone() }
+    }
+}
+
+/// Learn a model with `n_components` from meshes in template topology (each T vertices,
+/// mm, standard posture): Procrustes-align them (rotation + translation), PCA, and rig the
+/// mean with the template's weights; joints are recomputed from the mean (min-weight rule)
+/// and the 25-joint release skeleton is laid on them.
+pub fn learn(meshes: &[Vec<Vec3>], rig: &TemplateRig, n_components: usize, info: ModelInfo) -> Result<SScape> {
+    if meshes.len() < 2 {
+        return Err(Error::invalid(format!("learning needs at least 2 meshes, got {}", meshes.len())));
+    }
+    let t = rig.weights.len();
+    if let Some((i, m)) = meshes.iter().enumerate().find(|(_, m)| m.len() != t) {
+        return Err(Error::invalid(format!("mesh {i} has {} vertices, the template {t}", m.len())));
+    }
+    let aligned = procrustes::generalized_procrustes(meshes, 10, 1e-6)?;
+    let pca = pca::pca(&aligned, n_components)?;
+    // Joints from the mean with the min-weight rule: build once with provisional joints,
+    // regress, then lay the skeleton on the regressed centres.
+    // Provisional centres only need the release's co-located chains to coincide.
+    let provisional: Vec<Vec3> = RELEASE_CHAIN_ROOT.iter().map(|&r| Vec3::new(r as f64, 0.0, 0.0)).collect();
+    let parts = |skeleton| SScapeParts {
+        mean: pca.mean.clone(),
+        basis: pca.basis.clone(),
+        eigenvalues: pca.eigenvalues.clone(),
+        faces: rig.faces.clone(),
+        skeleton,
+        weights: rig.weights.clone(),
+        landmarks: rig.landmarks.clone(),
+        regions: rig.regions.clone(),
+        info: info.clone(),
+    };
+    let first = SScape::new(parts(release_skeleton(&provisional)))?;
+    let joints = first.joints(&[]);
+    SScape::new(parts(release_skeleton(&joints)))
+}
+

@@ -1,0 +1,62 @@
+//! Template-topology bodies of sampled subjects: the exactly registered meshes that models
+//! are learned from and evaluated on.
+
+use super::sampler::Subject;
+use super::template::Template;
+use crate::error::Result;
+use crate::geometry::Vec3;
+use crate::learn::TemplateRig;
+use crate::makehuman::assets::Assets;
+use crate::makehuman::body::ReducedRig;
+use crate::makehuman::wheel::Wheel;
+use crate::model::skeleton::skin;
+use std::path::Path;
+
+/// Template vertex count used for every model and fixture.
+pub const TEMPLATE_VERTICES: usize = 6500;
+
+/// The loaded assets, the reduced rig and the template.
+pub struct Generator {
+    pub assets: Assets,
+    pub rig: ReducedRig,
+    pub template: Template,
+}
+
+impl Generator {
+    /// Open the wheel at `wheel`, load the assets and build the template.
+    pub fn load(wheel: &Path) -> Result<Generator> {
+        let mut w = Wheel::open(wheel)?;
+        let assets = Assets::load(&mut w)?;
+        let rig = ReducedRig::new(&assets)?;
+        let template = Template::build(&assets, &rig, TEMPLATE_VERTICES)?;
+        Ok(Generator { assets, rig, template })
+    }
+
+    /// A subject's body in template topology (T vertices, mm), in its sampled posture when
+    /// `posed`, else in the rest A-pose.
+    pub fn template_body(&self, s: &Subject, posed: bool) -> Result<Vec<Vec3>> {
+        let body = s.body(&self.assets, &self.rig)?;
+        let t = self.template.restrict(&body.positions);
+        if !posed {
+            return Ok(t);
+        }
+        let rest: Vec<f64> = t.iter().flat_map(|p| p.iter().copied()).collect();
+        Ok(skin(&body.skeleton(), &self.template.weights, &rest, &body.joints, &s.pose()))
+    }
+
+    /// Template bodies of many subjects, in parallel.
+    pub fn template_bodies(&self, subjects: &[Subject], posed: bool) -> Result<Vec<Vec<Vec3>>> {
+        use rayon::prelude::*;
+        subjects.par_iter().map(|s| self.template_body(s, posed)).collect()
+    }
+
+    /// The template's topology, weights, landmarks and regions, for learning.
+    pub fn template_rig(&self) -> TemplateRig {
+        TemplateRig {
+            faces: self.template.faces.clone(),
+            weights: self.template.weights.clone(),
+            landmarks: self.template.landmarks.clone(),
+            regions: self.template.regions.clone(),
+        }
+    }
+}

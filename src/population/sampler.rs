@@ -1,0 +1,152 @@
+//! Seeded population samplers.
+//!
+//! Stature by sex follows adult anthropometry (ANSUR II, 2012: men 1756 ± 69 mm, women
+//! 1628 ± 64 mm); the height parameter of each body is solved so that its stature hits the
+//! sampled value. Ages are uniform in years and mapped with [`age_parameter`]. Weight,
+//! muscle and proportions are normal around MakeHuman's averages (s.d. below), race weights
+//! are random mixtures, every local modifier of the body groups gets a normal amplitude, and
+//! joint angles vary a little about the A-pose, as real scan subjects stand.
+
+use crate::error::Result;
+use crate::makehuman::assets::Assets;
+use crate::makehuman::body::{age_parameter, generate, Body, Phenotype, ReducedRig};
+use crate::model::Pose;
+use crate::rng::Rng;
+
+/// The two named populations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Population {
+    /// A CAESAR-like adult population, 18-65 years, both sexes, broad builds.
+    Broad,
+    /// About 111 young adults (20-30 years) of average build: the stand-in for the small
+    /// MPI set the paper's baseline space was learned from.
+    Narrow,
+}
+
+impl std::str::FromStr for Population {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "broad" => Ok(Population::Broad),
+            "narrow" => Ok(Population::Narrow),
+            _ => Err(format!("unknown population {s:?} (broad or narrow)")),
+        }
+    }
+}
+
+/// The spread of one population.
+#[derive(Clone, Debug)]
+pub struct Spread {
+    pub years: (f64, f64),
+    pub build_sd: f64,
+    pub proportions_sd: f64,
+    pub race_spread: f64,
+    pub local_sd: f64,
+    pub angle_sd: f64,
+}
+
+impl Population {
+    /// Its parameters.
+    pub fn spread(self) -> Spread {
+        match self {
+            Population::Broad => Spread { years: (18.0, 65.0), build_sd: 0.18, proportions_sd: 0.25, race_spread: 1.0, local_sd: 0.3, angle_sd: 1.0 },
+            Population::Narrow => Spread { years: (20.0, 30.0), build_sd: 0.05, proportions_sd: 0.05, race_spread: 0.2, local_sd: 0.1, angle_sd: 0.5 },
+        }
+    }
+}
+
+/// One sampled subject: everything needed to regenerate its body.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Subject {
+    pub id: String,
+    pub sex: String,
+    pub age_years: f64,
+    pub target_stature_mm: f64,
+    pub phenotype: Phenotype,
+    /// `(index into the assets' local modifiers, value)`.
+    pub locals: Vec<(usize, f64)>,
+    /// Joint angles (radians) about the A-pose, by joint index (25 joints; root 0).
+    pub angles: Vec<f64>,
+}
+
+impl Subject {
+    /// The rest-posture body of this subject.
+    pub fn body(&self, a: &Assets, rig: &ReducedRig) -> Result<Body> {
+        generate(a, rig, &self.phenotype, &self.locals)
+    }
+
+    /// The subject's pose (rotation and translation zero).
+    pub fn pose(&self) -> Pose {
+        let mut p = Pose::zero(25);
+        p.angles.copy_from_slice(&self.angles[1..]);
+        p
+    }
+}
+
+fn clamp01(x: f64) -> f64 {
+    x.clamp(0.0, 1.0)
+}
+
+/// Angle s.d. (radians) per joint index for the broad population's postures.
+const ANGLE_SD: [f64; 25] = [
+    0.0, 0.04, 0.03, 0.04, 0.03, 0.04, 0.03, 0.04, 0.03, 0.03, 0.03, 0.05, 0.08, 0.05, 0.08, 0.10, 0.0, 0.08, 0.05, 0.08,
+    0.10, 0.0, 0.04, 0.04, 0.03,
+];
+
+/// Sample `n` subjects of `pop` with `seed`. Deterministic for a given seed and wheel.
+pub fn sample(pop: Population, n: usize, seed: u64, a: &Assets, rig: &ReducedRig) -> Result<Vec<Subject>> {
+    let sp = pop.spread();
+    let mut rng = Rng::new(seed ^ if pop == Population::Broad { 0xb0 } else { 0x1a });
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let male = k % 2 == 0;
+        let years = rng.range(sp.years.0, sp.years.1);
+        let stature = if male { 1756.0 + 69.0 * rng.normal() } else { 1628.0 + 64.0 * rng.normal() };
+        let race = match pop {
+            Population::Broad => [rng.normal(), rng.normal(), rng.normal()].map(|x| (sp.race_spread * x).exp()),
+            Population::Narrow => [0.1, 0.1, 0.8].map(|x: f64| x * (sp.race_spread * rng.normal()).exp()),
+        };
+        let ph = Phenotype {
+            gender: if male { 0.0 } else { 1.0 },
+            age: age_parameter(years),
+            muscle: clamp01(0.5 + sp.build_sd * rng.normal()),
+            weight: clamp01(0.5 + sp.build_sd * rng.normal()),
+            height: 0.5,
+            proportions: clamp01(0.5 + sp.proportions_sd * rng.normal()),
+            race,
+        };
+        let locals: Vec<(usize, f64)> =
+            (0..a.locals.len()).map(|i| (i, (sp.local_sd * rng.normal()).clamp(-1.0, 1.0))).collect();
+        let mut angles = vec![0.0; 25];
+        for (j, x) in angles.iter_mut().enumerate() {
+            *x = sp.angle_sd * ANGLE_SD[j] * rng.normal();
+        }
+        out.push(Subject {
+            id: format!("{}{:04}", if pop == Population::Broad { "b" } else { "n" }, k),
+            sex: if male { "male" } else { "female" }.into(),
+            age_years: years,
+            target_stature_mm: stature,
+            phenotype: ph,
+            locals,
+            angles,
+        });
+    }
+    use rayon::prelude::*;
+    out.par_iter_mut().try_for_each(|s| -> Result<()> {
+        s.phenotype.height = solve_height(a, rig, &s.phenotype, &s.locals, s.target_stature_mm)?;
+        Ok(())
+    })?;
+    Ok(out)
+}
+
+/// The height parameter giving `stature` mm (stature is linear in it; clamped to [0, 1]).
+pub fn solve_height(a: &Assets, rig: &ReducedRig, ph: &Phenotype, locals: &[(usize, f64)], stature: f64) -> Result<f64> {
+    let at = |h: f64| -> Result<f64> {
+        let p = Phenotype { height: h, ..ph.clone() };
+        Ok(generate(a, rig, &p, locals)?.stature())
+    };
+    let s0 = at(0.0)?;
+    let s1 = at(1.0)?;
+    Ok(clamp01((stature - s0) / (s1 - s0)))
+}
