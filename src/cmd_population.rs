@@ -9,11 +9,17 @@ use bodyfit::makehuman::wheel::ANNY_WHEEL;
 use bodyfit::model::sscape::{ModelInfo, SScapeParts};
 use bodyfit::model::{self, SScape};
 use bodyfit::population::dataset::Generator;
-use bodyfit::population::sampler::{sample, solve_height, Population};
+use bodyfit::population::sampler::{sample, solve_height, stature_stats, Population};
 use std::path::Path;
 use std::time::Instant;
 
-pub fn body(ph: Phenotype, stature_mm: f64, template: bool, wheel: &Path, out: &Path) -> Result<()> {
+pub fn body(
+    ph: Phenotype,
+    stature_mm: f64,
+    template: bool,
+    wheel: &Path,
+    out: &Path,
+) -> Result<()> {
     let g = Generator::load(wheel)?;
     let height = solve_height(&g.assets, &g.rig, &ph, &[], stature_mm)?;
     let ph = Phenotype { height, ..ph };
@@ -25,7 +31,13 @@ pub fn body(ph: Phenotype, stature_mm: f64, template: bool, wheel: &Path, out: &
     };
     mesh.compute_normals();
     write_mesh(out, &mesh, "mm")?;
-    println!("wrote {} ({} vertices, stature {:.1} mm, height parameter {:.3})", out.display(), mesh.len(), b.stature(), height);
+    println!(
+        "wrote {} ({} vertices, stature {:.1} mm, height parameter {:.3})",
+        out.display(),
+        mesh.len(),
+        b.stature(),
+        height
+    );
     Ok(())
 }
 
@@ -35,16 +47,29 @@ pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
     let t = &g.template;
     let tpos = t.restrict(&b.positions);
     // Every template vertex on the full body's surface, and the body's distance to the template.
-    let on_body = bodyfit::geometry::nearest::distances_to_surface(&tpos, &b.positions, &g.assets.body_faces, 16)?;
-    let body_to_t = bodyfit::geometry::nearest::distances_to_surface(&b.positions, &tpos, &t.faces, 16)?;
+    let on_body = bodyfit::geometry::nearest::distances_to_surface(
+        &tpos,
+        &b.positions,
+        &g.assets.body_faces,
+        16,
+    )?;
+    let body_to_t =
+        bodyfit::geometry::nearest::distances_to_surface(&b.positions, &tpos, &t.faces, 16)?;
     let max_on = on_body.iter().cloned().fold(0.0, f64::max);
     let haus = body_to_t.iter().cloned().fold(0.0, f64::max);
     let mean_b = body_to_t.iter().sum::<f64>() / body_to_t.len() as f64;
     let model = pose_only_model(&g, &tpos)?;
     model::write_model(out, &model)?;
-    println!("template: {} vertices, {} triangles (closed, manifold), {} landmarks", t.len(), t.faces.len(), t.landmarks.len());
+    println!(
+        "template: {} vertices, {} triangles (closed, manifold), {} landmarks",
+        t.len(),
+        t.faces.len(),
+        t.landmarks.len()
+    );
     println!("template vertices to the full body: max {max_on:.4} mm");
-    println!("full body to the template surface: mean {mean_b:.3} mm, max (Hausdorff) {haus:.3} mm");
+    println!(
+        "full body to the template surface: mean {mean_b:.3} mm, max (Hausdorff) {haus:.3} mm"
+    );
     println!("wrote {}", out.display());
     if let Some(r) = report {
         let v = serde_json::json!({
@@ -53,7 +78,12 @@ pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
             "body_to_template_mean_mm": mean_b, "hausdorff_mm": haus,
             "landmarks": t.landmarks.iter().map(|(n, v)| serde_json::json!({"name": n, "vertex": v})).collect::<Vec<_>>(),
         });
-        bodyfit::io::atomic::write_bytes_atomic(r, serde_json::to_string_pretty(&v).unwrap_or_default().as_bytes())?;
+        bodyfit::io::atomic::write_bytes_atomic(
+            r,
+            serde_json::to_string_pretty(&v)
+                .unwrap_or_default()
+                .as_bytes(),
+        )?;
     }
     Ok(())
 }
@@ -103,22 +133,46 @@ pub fn learn(
             (data, g.template_rig(), format!("bodyfit learn --population {pop:?} --n {n} --seed {seed} --components {components}").to_lowercase())
         }
         (None, false) => {
-            let tm = template_model.ok_or_else(|| Error::invalid("learning from meshes needs --template-model (topology, rig, landmarks)"))?;
+            let tm = template_model.ok_or_else(|| {
+                Error::invalid(
+                    "learning from meshes needs --template-model (topology, rig, landmarks)",
+                )
+            })?;
             let tmodel = model::read_model(tm)?;
             let data = meshes
                 .iter()
                 .map(|p| {
                     let m = read_mesh(p)?;
                     if m.len() != tmodel.n_vertices() {
-                        return Err(Error::parse(p, 0, format!("{} vertices, the template has {}", m.len(), tmodel.n_vertices())));
+                        return Err(Error::parse(
+                            p,
+                            0,
+                            format!(
+                                "{} vertices, the template has {}",
+                                m.len(),
+                                tmodel.n_vertices()
+                            ),
+                        ));
                     }
                     Ok(m.positions)
                 })
                 .collect::<Result<Vec<_>>>()?;
-            (data, TemplateRig::from_model(&tmodel), format!("bodyfit learn on {} meshes", meshes.len()))
+            (
+                data,
+                TemplateRig::from_model(&tmodel),
+                format!("bodyfit learn on {} meshes", meshes.len()),
+            )
         }
-        (Some(_), false) => return Err(Error::invalid("give either meshes or --population, not both")),
-        (None, true) => return Err(Error::invalid("nothing to learn from: give meshes (with --template-model) or --population")),
+        (Some(_), false) => {
+            return Err(Error::invalid(
+                "give either meshes or --population, not both",
+            ))
+        }
+        (None, true) => {
+            return Err(Error::invalid(
+                "nothing to learn from: give meshes (with --template-model) or --population",
+            ))
+        }
     };
     let model = learn_model(&data, &rig, components, info(&what))?;
     model::write_model(out, &model)?;
@@ -133,7 +187,14 @@ pub fn learn(
     Ok(())
 }
 
-pub fn holdout(m: &SScape, pop: Population, n: usize, seed: u64, wheel: &Path, json: Option<&Path>) -> Result<()> {
+pub fn holdout(
+    m: &SScape,
+    pop: Population,
+    n: usize,
+    seed: u64,
+    wheel: &Path,
+    json: Option<&Path>,
+) -> Result<()> {
     let g = Generator::load(wheel)?;
     let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
     let data = g.template_bodies(&subjects, true)?;
@@ -148,7 +209,72 @@ pub fn holdout(m: &SScape, pop: Population, n: usize, seed: u64, wheel: &Path, j
     if let Some(p) = json {
         let v = serde_json::json!({"population": format!("{pop:?}").to_lowercase(), "n": n, "seed": seed,
             "mean_vertex_error_mm_by_components": curve});
-        bodyfit::io::atomic::write_bytes_atomic(p, serde_json::to_string_pretty(&v).unwrap_or_default().as_bytes())?;
+        bodyfit::io::atomic::write_bytes_atomic(
+            p,
+            serde_json::to_string_pretty(&v)
+                .unwrap_or_default()
+                .as_bytes(),
+        )?;
+    }
+    Ok(())
+}
+
+pub fn population(
+    kind: Population,
+    n: usize,
+    seed: u64,
+    wheel: &Path,
+    out: Option<&Path>,
+) -> Result<()> {
+    let g = Generator::load(wheel)?;
+    let subjects = sample(kind, n, seed, &g.assets, &g.rig)?;
+    let rest = g.template_bodies(&subjects, false)?;
+    let statures: Vec<f64> = rest.iter().map(|m| SScape::stature(m)).collect();
+    println!("{kind:?} population, n = {n}, seed {seed}; target stature: men 1756 ± 69 mm, women 1628 ± 64 mm (ANSUR II)");
+    for (sex, count, mean, sd) in stature_stats(&subjects, &statures) {
+        println!("{sex:<7} n = {count:<5} stature {mean:.0} ± {sd:.0} mm");
+    }
+    println!(
+        "stature histogram (mm): men 'M', women 'F', one mark per {} subjects",
+        (n / 200).max(1)
+    );
+    let step = (n / 200).max(1);
+    for lo in (1400..2100).step_by(25) {
+        let count = |sex: &str| {
+            subjects
+                .iter()
+                .zip(&statures)
+                .filter(|(s, &h)| s.sex == sex && h >= lo as f64 && h < lo as f64 + 25.0)
+                .count()
+        };
+        let (m, f) = (count("male"), count("female"));
+        if m + f > 0 {
+            println!(
+                "{lo}-{} {:>4} {:>4} {}{}",
+                lo + 25,
+                m,
+                f,
+                "M".repeat(m.div_ceil(step)),
+                "F".repeat(f.div_ceil(step))
+            );
+        }
+    }
+    if let Some(dir) = out {
+        let meshes = g.template_bodies(&subjects, true)?;
+        std::fs::create_dir_all(dir.join("meshes")).map_err(|e| Error::io(dir, e))?;
+        for (s, m) in subjects.iter().zip(&meshes) {
+            let mut mesh = Mesh::new(m.clone(), g.template.faces.clone());
+            mesh.compute_normals();
+            write_mesh(
+                &dir.join("meshes").join(format!("{}.ply", s.id)),
+                &mesh,
+                "mm",
+            )?;
+        }
+        let json =
+            serde_json::to_vec_pretty(&subjects).map_err(|e| Error::invalid(e.to_string()))?;
+        bodyfit::io::atomic::write_bytes_atomic(&dir.join("subjects.json"), &json)?;
+        println!("wrote {} subjects to {}", subjects.len(), dir.display());
     }
     Ok(())
 }

@@ -90,6 +90,22 @@ enum Cmd {
         #[arg(long)]
         report: Option<PathBuf>,
     },
+    /// Sample a population and report its statures (histogram by sex); optionally write the
+    /// subjects (phenotypes, modifiers, postures) and their template-topology meshes.
+    Population {
+        /// broad or narrow.
+        #[arg(long, default_value = "broad")]
+        kind: bodyfit::population::sampler::Population,
+        #[arg(long, default_value_t = 1000)]
+        n: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        /// Write subjects.json and meshes/ID.ply (template topology, posed, mm) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Learn an S-SCAPE model: from a generated population, or from registered meshes in
     /// one template topology (PLY/OBJ, mm, standard posture) with `--template-model`.
     Learn {
@@ -229,9 +245,23 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 let m = model::read_model(&model)?;
                 model_pose(&m, &shape_sd, &angles, scale, &out)
             }
-            ModelCmd::Holdout { model, population, n, seed, wheel, json } => {
+            ModelCmd::Holdout {
+                model,
+                population,
+                n,
+                seed,
+                wheel,
+                json,
+            } => {
                 let m = model::read_model(&model)?;
-                cmd_population::holdout(&m, population, n, seed, &wheel_path(wheel), json.as_deref())
+                cmd_population::holdout(
+                    &m,
+                    population,
+                    n,
+                    seed,
+                    &wheel_path(wheel),
+                    json.as_deref(),
+                )
             }
             ModelCmd::Synth {
                 components,
@@ -319,7 +349,17 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 Ok(())
             }
         },
-        Cmd::Body { gender, age_years, muscle, weight, proportions, stature_mm, template, wheel, out } => {
+        Cmd::Body {
+            gender,
+            age_years,
+            muscle,
+            weight,
+            proportions,
+            stature_mm,
+            template,
+            wheel,
+            out,
+        } => {
             let ph = bodyfit::makehuman::body::Phenotype {
                 gender,
                 age: bodyfit::makehuman::body::age_parameter(age_years),
@@ -331,10 +371,35 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             };
             cmd_population::body(ph, stature_mm, template, &wheel_path(wheel), &out)
         }
-        Cmd::Template { wheel, out, report } => cmd_population::template(&wheel_path(wheel), &out, report.as_deref()),
-        Cmd::Learn { meshes, template_model, population, n, seed, components, wheel, out } => {
-            cmd_population::learn(&meshes, template_model.as_deref(), population, n, seed, components, &wheel_path(wheel), &out)
+        Cmd::Population {
+            kind,
+            n,
+            seed,
+            wheel,
+            out,
+        } => cmd_population::population(kind, n, seed, &wheel_path(wheel), out.as_deref()),
+        Cmd::Template { wheel, out, report } => {
+            cmd_population::template(&wheel_path(wheel), &out, report.as_deref())
         }
+        Cmd::Learn {
+            meshes,
+            template_model,
+            population,
+            n,
+            seed,
+            components,
+            wheel,
+            out,
+        } => cmd_population::learn(
+            &meshes,
+            template_model.as_deref(),
+            population,
+            n,
+            seed,
+            components,
+            &wheel_path(wheel),
+            &out,
+        ),
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(

@@ -123,3 +123,75 @@ fn bad_input_is_a_clear_error_not_a_panic() {
     assert!(e.contains("bad.ply, line 9"), "{e}");
     assert!(!dir.path().join("x.npz").exists());
 }
+
+#[test]
+fn population_meshes_learn_into_the_same_space() {
+    let dir = tempfile::tempdir().unwrap();
+    let template = dir.path().join("template.npz");
+    let out = ok(&["template", "-o", s(&template)]);
+    assert!(
+        out.contains("6500 vertices") && out.contains("closed, manifold"),
+        "{out}"
+    );
+    let pop = dir.path().join("pop");
+    let out = ok(&[
+        "population",
+        "--kind",
+        "narrow",
+        "--n",
+        "12",
+        "--seed",
+        "4",
+        "--out",
+        s(&pop),
+    ]);
+    assert!(out.contains("stature"), "{out}");
+    let subjects: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(pop.join("subjects.json")).unwrap()).unwrap();
+    assert_eq!(subjects.as_array().unwrap().len(), 12);
+    let meshes: Vec<String> = (0..12)
+        .map(|k| s(&pop.join("meshes").join(format!("n{k:04}.ply"))).to_string())
+        .collect();
+    let from_files = dir.path().join("files.npz");
+    let mut args = vec![
+        "learn",
+        "--template-model",
+        s(&template),
+        "--components",
+        "8",
+        "-o",
+        s(&from_files),
+    ];
+    args.extend(meshes.iter().map(|m| m.as_str()));
+    ok(&args);
+    let direct = dir.path().join("direct.npz");
+    ok(&[
+        "learn",
+        "--population",
+        "narrow",
+        "--n",
+        "12",
+        "--seed",
+        "4",
+        "--components",
+        "8",
+        "-o",
+        s(&direct),
+    ]);
+    let a = bodyfit::model::read_model(&from_files).unwrap();
+    let b = bodyfit::model::read_model(&direct).unwrap();
+    assert_eq!(a.n_components(), 8);
+    for (x, y) in a.eigenvalues.iter().zip(&b.eigenvalues) {
+        assert!((x - y).abs() <= 1e-3 * y, "{x} vs {y} (PLY stores f32)");
+    }
+    let e = fails(&[
+        "learn",
+        "--components",
+        "8",
+        "-o",
+        s(&from_files),
+        &meshes[0],
+        &meshes[1],
+    ]);
+    assert!(e.contains("--template-model"), "{e}");
+}

@@ -19,8 +19,12 @@ impl PointIndex {
             return Err(Error::invalid("nearest-neighbour index over no points"));
         }
         let pts: Vec<[f64; 3]> = points.iter().map(|p| [p.x, p.y, p.z]).collect();
-        let tree = ImmutableKdTree::new_from_slice(&pts).map_err(|e| Error::invalid(format!("k-d tree: {e:?}")))?;
-        Ok(PointIndex { tree, len: points.len() })
+        let tree = ImmutableKdTree::new_from_slice(&pts)
+            .map_err(|e| Error::invalid(format!("k-d tree: {e:?}")))?;
+        Ok(PointIndex {
+            tree,
+            len: points.len(),
+        })
     }
 
     /// Number of points.
@@ -35,7 +39,11 @@ impl PointIndex {
 
     /// `(index, distance)` of the point nearest to `q`.
     pub fn nearest(&self, q: &Vec3) -> (usize, f64) {
-        let r = self.tree.query(&[q.x, q.y, q.z]).nearest_one::<SquaredEuclidean<f64>>().execute();
+        let r = self
+            .tree
+            .query(&[q.x, q.y, q.z])
+            .nearest_one::<SquaredEuclidean<f64>>()
+            .execute();
         (r.item as usize, r.distance.sqrt())
     }
 
@@ -94,7 +102,12 @@ pub fn closest_point_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3
 /// Distance from each query point to a triangle mesh's surface (same unit as the inputs),
 /// searching the triangles around the `k` nearest mesh vertices of each query (exact for
 /// any reasonably tessellated surface; `k` = 16 is plenty).
-pub fn distances_to_surface(queries: &[Vec3], positions: &[Vec3], faces: &[[u32; 3]], k: usize) -> Result<Vec<f64>> {
+pub fn distances_to_surface(
+    queries: &[Vec3],
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+    k: usize,
+) -> Result<Vec<f64>> {
     let index = PointIndex::new(positions)?;
     let mut incident: Vec<Vec<u32>> = vec![Vec::new(); positions.len()];
     for (f, t) in faces.iter().enumerate() {

@@ -24,7 +24,12 @@ pub struct TemplateRig {
 impl TemplateRig {
     /// Take the topology, weights, landmarks and regions of a model.
     pub fn from_model(m: &SScape) -> TemplateRig {
-        TemplateRig { faces: m.faces.clone(), weights: m.weights.clone(), landmarks: m.landmarks.clone(), regions: m.regions.clone() }
+        TemplateRig {
+            faces: m.faces.clone(),
+            weights: m.weights.clone(),
+            landmarks: m.landmarks.clone(),
+            regions: m.regions.clone(),
+        }
     }
 }
 
@@ -32,20 +37,34 @@ impl TemplateRig {
 /// mm, standard posture): Procrustes-align them (rotation + translation), PCA, and rig the
 /// mean with the template's weights; joints are recomputed from the mean (min-weight rule)
 /// and the 25-joint release skeleton is laid on them.
-pub fn learn(meshes: &[Vec<Vec3>], rig: &TemplateRig, n_components: usize, info: ModelInfo) -> Result<SScape> {
+pub fn learn(
+    meshes: &[Vec<Vec3>],
+    rig: &TemplateRig,
+    n_components: usize,
+    info: ModelInfo,
+) -> Result<SScape> {
     if meshes.len() < 2 {
-        return Err(Error::invalid(format!("learning needs at least 2 meshes, got {}", meshes.len())));
+        return Err(Error::invalid(format!(
+            "learning needs at least 2 meshes, got {}",
+            meshes.len()
+        )));
     }
     let t = rig.weights.len();
     if let Some((i, m)) = meshes.iter().enumerate().find(|(_, m)| m.len() != t) {
-        return Err(Error::invalid(format!("mesh {i} has {} vertices, the template {t}", m.len())));
+        return Err(Error::invalid(format!(
+            "mesh {i} has {} vertices, the template {t}",
+            m.len()
+        )));
     }
     let aligned = procrustes::generalized_procrustes(meshes, 10, 1e-6)?;
     let pca = pca::pca(&aligned, n_components)?;
     // Joints from the mean with the min-weight rule: build once with provisional joints,
     // regress, then lay the skeleton on the regressed centres.
     // Provisional centres only need the release's co-located chains to coincide.
-    let provisional: Vec<Vec3> = RELEASE_CHAIN_ROOT.iter().map(|&r| Vec3::new(r as f64, 0.0, 0.0)).collect();
+    let provisional: Vec<Vec3> = RELEASE_CHAIN_ROOT
+        .iter()
+        .map(|&r| Vec3::new(r as f64, 0.0, 0.0))
+        .collect();
     let parts = |skeleton| SScapeParts {
         mean: pca.mean.clone(),
         basis: pca.basis.clone(),
@@ -61,4 +80,3 @@ pub fn learn(meshes: &[Vec<Vec3>], rig: &TemplateRig, n_components: usize, info:
     let joints = first.joints(&[]);
     SScape::new(parts(release_skeleton(&joints)))
 }
-

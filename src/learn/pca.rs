@@ -32,8 +32,7 @@ pub fn pca(meshes: &[Vec<Vec3>], d: usize) -> Result<Pca> {
     let mut x = data_matrix(meshes);
     let c = x.ncols();
     let mean: Vec<f64> = (0..c).map(|k| x.column(k).mean()).collect();
-    for k in 0..c {
-        let m = mean[k];
+    for (k, &m) in mean.iter().enumerate() {
         x.column_mut(k).add_scalar_mut(-m);
     }
     let gram = &x * x.transpose();
@@ -53,5 +52,9 @@ pub fn pca(meshes: &[Vec<Vec3>], d: usize) -> Result<Pca> {
         basis.extend(u.iter().map(|&v| v as f32));
         eigenvalues.push(g / n as f64);
     }
-    Ok(Pca { mean, basis, eigenvalues })
+    Ok(Pca {
+        mean,
+        basis,
+        eigenvalues,
+    })
 }

@@ -23,9 +23,18 @@ impl Similarity {
 /// The similarity (or, without `with_scale`, rigid transform) minimising
 /// `sum_i w_i |s R src_i + t - dst_i|²` (Umeyama 1991; Horn's absolute orientation).
 /// `src`, `dst`: corresponding points (>= 3, not collinear); `weights`: None for all 1.
-pub fn absolute_orientation(src: &[Vec3], dst: &[Vec3], weights: Option<&[f64]>, with_scale: bool) -> Result<Similarity> {
+pub fn absolute_orientation(
+    src: &[Vec3],
+    dst: &[Vec3],
+    weights: Option<&[f64]>,
+    with_scale: bool,
+) -> Result<Similarity> {
     if src.len() != dst.len() || src.len() < 3 {
-        return Err(Error::invalid(format!("alignment needs >= 3 point pairs, got {} and {}", src.len(), dst.len())));
+        return Err(Error::invalid(format!(
+            "alignment needs >= 3 point pairs, got {} and {}",
+            src.len(),
+            dst.len()
+        )));
     }
     let w = |i: usize| weights.map(|w| w[i]).unwrap_or(1.0);
     let wsum: f64 = (0..src.len()).map(w).sum();
@@ -59,15 +68,25 @@ pub fn absolute_orientation(src: &[Vec3], dst: &[Vec3], weights: Option<&[f64]>,
         1.0
     };
     if !rotation.iter().all(|x| x.is_finite()) || !scale.is_finite() {
-        return Err(Error::invalid("alignment is degenerate (collinear or repeated points)"));
+        return Err(Error::invalid(
+            "alignment is degenerate (collinear or repeated points)",
+        ));
     }
-    Ok(Similarity { rotation, translation: cd - rotation * cs * scale, scale })
+    Ok(Similarity {
+        rotation,
+        translation: cd - rotation * cs * scale,
+        scale,
+    })
 }
 
 /// Generalized Procrustes alignment (rotation + translation, no scale): align every mesh to
 /// the running mean until the mean moves less than `tol` (mm, RMS per vertex) or after
 /// `max_iter` rounds. The first mesh fixes the frame. Returns the aligned meshes.
-pub fn generalized_procrustes(meshes: &[Vec<Vec3>], max_iter: usize, tol: f64) -> Result<Vec<Vec<Vec3>>> {
+pub fn generalized_procrustes(
+    meshes: &[Vec<Vec3>],
+    max_iter: usize,
+    tol: f64,
+) -> Result<Vec<Vec<Vec3>>> {
     let n = meshes[0].len();
     let mut mean = meshes[0].clone();
     for _ in 0..max_iter.max(1) {
@@ -91,7 +110,13 @@ pub fn generalized_procrustes(meshes: &[Vec<Vec3>], max_iter: usize, tol: f64) -
         // Keep the mean in the first mesh's frame (no drift).
         let fix = absolute_orientation(&next, &meshes[0], None, false)?;
         let next: Vec<Vec3> = next.iter().map(|p| fix.apply(p)).collect();
-        let rms = (next.iter().zip(&mean).map(|(a, b)| (a - b).norm_squared()).sum::<f64>() / n as f64).sqrt();
+        let rms = (next
+            .iter()
+            .zip(&mean)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum::<f64>()
+            / n as f64)
+            .sqrt();
         mean = next;
         if rms < tol {
             break;

@@ -506,7 +506,9 @@ pub const RELEASE_PARENTS: [Option<usize>; 25] = [
 
 /// For each joint of the release skeleton, the first joint of its co-located multi-axis
 /// chain (hips x-y-z, torso x-y-z, shoulders x-y-z); itself for single-axis joints.
-pub const RELEASE_CHAIN_ROOT: [usize; 25] = [0, 1, 1, 3, 4, 5, 5, 7, 8, 9, 9, 11, 12, 12, 12, 15, 16, 17, 17, 17, 20, 21, 5, 1, 9];
+pub const RELEASE_CHAIN_ROOT: [usize; 25] = [
+    0, 1, 1, 3, 4, 5, 5, 7, 8, 9, 9, 11, 12, 12, 12, 15, 16, 17, 17, 17, 20, 21, 5, 1, 9,
+];
 
 /// The release's 25-joint skeleton with joint centres `joints` (mm, model frame): hips,
 /// torso and shoulders as x, y, z chains; knees, ankles and the neck about x; elbows and

@@ -29,7 +29,11 @@ impl Generator {
         let assets = Assets::load(&mut w)?;
         let rig = ReducedRig::new(&assets)?;
         let template = Template::build(&assets, &rig, TEMPLATE_VERTICES)?;
-        Ok(Generator { assets, rig, template })
+        Ok(Generator {
+            assets,
+            rig,
+            template,
+        })
     }
 
     /// A subject's body in template topology (T vertices, mm), in its sampled posture when
@@ -41,13 +45,22 @@ impl Generator {
             return Ok(t);
         }
         let rest: Vec<f64> = t.iter().flat_map(|p| p.iter().copied()).collect();
-        Ok(skin(&body.skeleton(), &self.template.weights, &rest, &body.joints, &s.pose()))
+        Ok(skin(
+            &body.skeleton(),
+            &self.template.weights,
+            &rest,
+            &body.joints,
+            &s.pose(),
+        ))
     }
 
     /// Template bodies of many subjects, in parallel.
     pub fn template_bodies(&self, subjects: &[Subject], posed: bool) -> Result<Vec<Vec<Vec3>>> {
         use rayon::prelude::*;
-        subjects.par_iter().map(|s| self.template_body(s, posed)).collect()
+        subjects
+            .par_iter()
+            .map(|s| self.template_body(s, posed))
+            .collect()
     }
 
     /// The template's topology, weights, landmarks and regions, for learning.

@@ -50,8 +50,22 @@ impl Population {
     /// Its parameters.
     pub fn spread(self) -> Spread {
         match self {
-            Population::Broad => Spread { years: (18.0, 65.0), build_sd: 0.18, proportions_sd: 0.25, race_spread: 1.0, local_sd: 0.3, angle_sd: 1.0 },
-            Population::Narrow => Spread { years: (20.0, 30.0), build_sd: 0.05, proportions_sd: 0.05, race_spread: 0.2, local_sd: 0.1, angle_sd: 0.5 },
+            Population::Broad => Spread {
+                years: (18.0, 65.0),
+                build_sd: 0.18,
+                proportions_sd: 0.25,
+                race_spread: 1.0,
+                local_sd: 0.3,
+                angle_sd: 1.0,
+            },
+            Population::Narrow => Spread {
+                years: (20.0, 30.0),
+                build_sd: 0.05,
+                proportions_sd: 0.05,
+                race_spread: 0.2,
+                local_sd: 0.1,
+                angle_sd: 0.5,
+            },
         }
     }
 }
@@ -90,22 +104,47 @@ fn clamp01(x: f64) -> f64 {
 
 /// Angle s.d. (radians) per joint index for the broad population's postures.
 const ANGLE_SD: [f64; 25] = [
-    0.0, 0.04, 0.03, 0.04, 0.03, 0.04, 0.03, 0.04, 0.03, 0.03, 0.03, 0.05, 0.08, 0.05, 0.08, 0.10, 0.0, 0.08, 0.05, 0.08,
-    0.10, 0.0, 0.04, 0.04, 0.03,
+    0.0, 0.04, 0.03, 0.04, 0.03, 0.04, 0.03, 0.04, 0.03, 0.03, 0.03, 0.05, 0.08, 0.05, 0.08, 0.10,
+    0.0, 0.08, 0.05, 0.08, 0.10, 0.0, 0.04, 0.04, 0.03,
 ];
 
 /// Sample `n` subjects of `pop` with `seed`. Deterministic for a given seed and wheel.
-pub fn sample(pop: Population, n: usize, seed: u64, a: &Assets, rig: &ReducedRig) -> Result<Vec<Subject>> {
-    let sp = pop.spread();
+pub fn sample(
+    pop: Population,
+    n: usize,
+    seed: u64,
+    a: &Assets,
+    rig: &ReducedRig,
+) -> Result<Vec<Subject>> {
+    sample_with(pop, &pop.spread(), n, seed, a, rig)
+}
+
+/// As [`sample`], with another spread (e.g. no local modifiers and no posture variation).
+pub fn sample_with(
+    pop: Population,
+    sp: &Spread,
+    n: usize,
+    seed: u64,
+    a: &Assets,
+    rig: &ReducedRig,
+) -> Result<Vec<Subject>> {
     let mut rng = Rng::new(seed ^ if pop == Population::Broad { 0xb0 } else { 0x1a });
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let male = k % 2 == 0;
         let years = rng.range(sp.years.0, sp.years.1);
-        let stature = if male { 1756.0 + 69.0 * rng.normal() } else { 1628.0 + 64.0 * rng.normal() };
+        let stature = if male {
+            1756.0 + 69.0 * rng.normal()
+        } else {
+            1628.0 + 64.0 * rng.normal()
+        };
         let race = match pop {
-            Population::Broad => [rng.normal(), rng.normal(), rng.normal()].map(|x| (sp.race_spread * x).exp()),
-            Population::Narrow => [0.1, 0.1, 0.8].map(|x: f64| x * (sp.race_spread * rng.normal()).exp()),
+            Population::Broad => {
+                [rng.normal(), rng.normal(), rng.normal()].map(|x| (sp.race_spread * x).exp())
+            }
+            Population::Narrow => {
+                [0.1, 0.1, 0.8].map(|x: f64| x * (sp.race_spread * rng.normal()).exp())
+            }
         };
         let ph = Phenotype {
             gender: if male { 0.0 } else { 1.0 },
@@ -116,14 +155,19 @@ pub fn sample(pop: Population, n: usize, seed: u64, a: &Assets, rig: &ReducedRig
             proportions: clamp01(0.5 + sp.proportions_sd * rng.normal()),
             race,
         };
-        let locals: Vec<(usize, f64)> =
-            (0..a.locals.len()).map(|i| (i, (sp.local_sd * rng.normal()).clamp(-1.0, 1.0))).collect();
+        let locals: Vec<(usize, f64)> = (0..a.locals.len())
+            .map(|i| (i, (sp.local_sd * rng.normal()).clamp(-1.0, 1.0)))
+            .collect();
         let mut angles = vec![0.0; 25];
         for (j, x) in angles.iter_mut().enumerate() {
             *x = sp.angle_sd * ANGLE_SD[j] * rng.normal();
         }
         out.push(Subject {
-            id: format!("{}{:04}", if pop == Population::Broad { "b" } else { "n" }, k),
+            id: format!(
+                "{}{:04}",
+                if pop == Population::Broad { "b" } else { "n" },
+                k
+            ),
             sex: if male { "male" } else { "female" }.into(),
             age_years: years,
             target_stature_mm: stature,
@@ -141,12 +185,40 @@ pub fn sample(pop: Population, n: usize, seed: u64, a: &Assets, rig: &ReducedRig
 }
 
 /// The height parameter giving `stature` mm (stature is linear in it; clamped to [0, 1]).
-pub fn solve_height(a: &Assets, rig: &ReducedRig, ph: &Phenotype, locals: &[(usize, f64)], stature: f64) -> Result<f64> {
+pub fn solve_height(
+    a: &Assets,
+    rig: &ReducedRig,
+    ph: &Phenotype,
+    locals: &[(usize, f64)],
+    stature: f64,
+) -> Result<f64> {
     let at = |h: f64| -> Result<f64> {
-        let p = Phenotype { height: h, ..ph.clone() };
+        let p = Phenotype {
+            height: h,
+            ..ph.clone()
+        };
         Ok(generate(a, rig, &p, locals)?.stature())
     };
     let s0 = at(0.0)?;
     let s1 = at(1.0)?;
     Ok(clamp01((stature - s0) / (s1 - s0)))
+}
+
+/// Stature statistics of a sample by sex: `(sex, count, mean mm, s.d. mm)`.
+pub fn stature_stats(subjects: &[Subject], statures: &[f64]) -> Vec<(String, usize, f64, f64)> {
+    ["male", "female"]
+        .iter()
+        .map(|sex| {
+            let v: Vec<f64> = subjects
+                .iter()
+                .zip(statures)
+                .filter(|(s, _)| s.sex == *sex)
+                .map(|(_, &h)| h)
+                .collect();
+            let n = v.len().max(1) as f64;
+            let mean = v.iter().sum::<f64>() / n;
+            let sd = (v.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / n).sqrt();
+            (sex.to_string(), v.len(), mean, sd)
+        })
+        .collect()
 }

@@ -30,7 +30,11 @@ impl Template {
     /// Simplify the default body to about `target_vertices` vertices and fix the landmarks.
     pub fn build(a: &Assets, rig: &ReducedRig, target_vertices: usize) -> Result<Template> {
         let body = generate(a, rig, &Phenotype::default(), &[])?;
-        let pos: Vec<f32> = body.positions.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+        let pos: Vec<f32> = body
+            .positions
+            .iter()
+            .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
+            .collect();
         let bytes: &[u8] = unsafe_cast(&pos);
         let adapter = meshopt::VertexDataAdapter::new(bytes, 12, 0)
             .map_err(|e| Error::invalid(format!("meshopt: {e:?}")))?;
@@ -39,7 +43,14 @@ impl Template {
         let mut target = 3 * (2 * target_vertices).saturating_sub(4);
         let mut simplified = Vec::new();
         for _ in 0..6 {
-            simplified = meshopt::simplify(&indices, &adapter, target, 0.05, meshopt::SimplifyOptions::None, None);
+            simplified = meshopt::simplify(
+                &indices,
+                &adapter,
+                target,
+                0.05,
+                meshopt::SimplifyOptions::None,
+                None,
+            );
             let nv = count_unique(&simplified);
             if nv.abs_diff(target_vertices) * 200 < target_vertices {
                 break;
@@ -55,12 +66,25 @@ impl Template {
         }
         let faces: Vec<[u32; 3]> = simplified
             .chunks_exact(3)
-            .map(|t| [remap[t[0] as usize], remap[t[1] as usize], remap[t[2] as usize]])
+            .map(|t| {
+                [
+                    remap[t[0] as usize],
+                    remap[t[1] as usize],
+                    remap[t[2] as usize],
+                ]
+            })
             .collect();
-        check_closed_manifold(&faces).map_err(|e| Error::invalid(format!("simplified template is not a closed manifold: {e}")))?;
+        check_closed_manifold(&faces).map_err(|e| {
+            Error::invalid(format!("simplified template is not a closed manifold: {e}"))
+        })?;
         let lists: Vec<Vec<(u32, f64)>> = vertex_ids
             .iter()
-            .map(|&v| rig.weights.of(v as usize).map(|(j, w)| (j as u32, w)).collect())
+            .map(|&v| {
+                rig.weights
+                    .of(v as usize)
+                    .map(|(j, w)| (j as u32, w))
+                    .collect()
+            })
             .collect();
         let weights = SkinWeights::from_lists(&lists, 25)?;
         let regions = (0..vertex_ids.len())
@@ -71,7 +95,13 @@ impl Template {
                 _ => Region::Body,
             })
             .collect();
-        let mut t = Template { vertex_ids, faces, weights, regions, landmarks: Vec::new() };
+        let mut t = Template {
+            vertex_ids,
+            faces,
+            weights,
+            regions,
+            landmarks: Vec::new(),
+        };
         let tpos = t.restrict(&body.positions);
         t.landmarks = landmark_rules(&tpos, &body, &t.regions);
         Ok(t)
@@ -112,27 +142,56 @@ fn unsafe_cast(v: &[f32]) -> &[u8] {
 pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(String, u32)> {
     let skel = body.skeleton();
     let j = |n: &str| body.joints[skel.find(n).expect("release joint")];
-    let head: Vec<usize> = (0..p.len()).filter(|&i| regions[i] == Region::Head).collect();
-    let top = head.iter().map(|&i| p[i].z).fold(f64::NEG_INFINITY, f64::max);
+    let head: Vec<usize> = (0..p.len())
+        .filter(|&i| regions[i] == Region::Head)
+        .collect();
+    let top = head
+        .iter()
+        .map(|&i| p[i].z)
+        .fold(f64::NEG_INFINITY, f64::max);
     let mut out: Vec<(String, u32)> = Vec::new();
-    let mut put = |name: &str, filter: &dyn Fn(&Vec3, usize) -> bool, score: &dyn Fn(&Vec3) -> f64| {
-        let best = (0..p.len())
-            .filter(|&i| filter(&p[i], i))
-            .max_by(|&a, &b| score(&p[a]).total_cmp(&score(&p[b])));
-        if let Some(b) = best {
-            out.push((name.to_string(), b as u32));
-        }
-    };
+    let mut put =
+        |name: &str, filter: &dyn Fn(&Vec3, usize) -> bool, score: &dyn Fn(&Vec3) -> f64| {
+            let best = (0..p.len())
+                .filter(|&i| filter(&p[i], i))
+                .max_by(|&a, &b| score(&p[a]).total_cmp(&score(&p[b])));
+            if let Some(b) = best {
+                out.push((name.to_string(), b as u32));
+            }
+        };
     let near = |c: Vec3, r: f64| move |q: &Vec3, _: usize| (q - c).norm() < r;
+    // A slab through a joint centre, across the body's depth (for medial/lateral points).
+    let slab =
+        |c: Vec3, r: f64| move |q: &Vec3, _: usize| (q - c).norm() < r && (q.y - c.y).abs() < 12.0;
     let is_head = |i: usize| regions[i] == Region::Head;
     // Head.
-    put("Sellion", &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 115.0)).abs() < 12.0, &|q| -q.y);
+    put(
+        "Sellion",
+        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 115.0)).abs() < 12.0,
+        &|q| -q.y,
+    );
     for (side, s) in [("Rt.", -1.0), ("Lt.", 1.0)] {
-        put(&format!("{side} Infraorbitale"), &|q, i| is_head(i) && (q.x - s * 32.0).abs() < 8.0 && (q.z - (top - 140.0)).abs() < 8.0, &|q| -q.y);
-        put(&format!("{side} Tragion"), &|q, i| is_head(i) && (q.z - (top - 125.0)).abs() < 10.0, &|q| s * q.x);
+        put(
+            &format!("{side} Infraorbitale"),
+            &|q, i| is_head(i) && (q.x - s * 32.0).abs() < 8.0 && (q.z - (top - 140.0)).abs() < 8.0,
+            &|q| -q.y,
+        );
+        put(
+            &format!("{side} Tragion"),
+            &|q, i| is_head(i) && (q.z - (top - 125.0)).abs() < 10.0,
+            &|q| s * q.x,
+        );
     }
-    put("Supramenton", &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 200.0)).abs() < 10.0, &|q| -q.y);
-    put("Nuchale", &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 190.0)).abs() < 10.0, &|q| q.y);
+    put(
+        "Supramenton",
+        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 200.0)).abs() < 10.0,
+        &|q| -q.y,
+    );
+    put(
+        "Nuchale",
+        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 190.0)).abs() < 10.0,
+        &|q| q.y,
+    );
     // Neck and trunk.
     let sh_l = j("left_shoulder_x");
     let sh_r = j("right_shoulder_x");
@@ -140,50 +199,172 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
     let waist = j("torso_x");
     let hip_l = j("left_hip_x");
     let hip_r = j("right_hip_x");
-    put("Cervicale", &|q, _| q.x.abs() < 8.0 && (q.z - j("neck").z).abs() < 15.0, &|q| q.y);
-    put("Suprasternale", &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0, &|q| -q.y);
-    put("Substernale", &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z - 230.0)).abs() < 10.0, &|q| -q.y);
-    put("10th Rib Midspine", &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z - 300.0)).abs() < 10.0, &|q| q.y);
-    put("Waist, Preferred, Post.", &|q, _| q.x.abs() < 8.0 && (q.z - waist.z).abs() < 10.0, &|q| q.y);
-    put("Crotch", &|q, _| q.x.abs() < 10.0 && q.z < hip_l.z, &|q| -q.z);
-    for (side, s, sh, hip, arm) in [("Rt.", -1.0, sh_r, hip_r, "right"), ("Lt.", 1.0, sh_l, hip_l, "left")] {
+    put(
+        "Cervicale",
+        &|q, _| q.x.abs() < 8.0 && (q.z - j("neck").z).abs() < 15.0,
+        &|q| q.y,
+    );
+    put(
+        "Suprasternale",
+        &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0,
+        &|q| -q.y,
+    );
+    put(
+        "Substernale",
+        &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z - 230.0)).abs() < 10.0,
+        &|q| -q.y,
+    );
+    put(
+        "10th Rib Midspine",
+        &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z - 300.0)).abs() < 10.0,
+        &|q| q.y,
+    );
+    put(
+        "Waist, Preferred, Post.",
+        &|q, _| q.x.abs() < 8.0 && (q.z - waist.z).abs() < 10.0,
+        &|q| q.y,
+    );
+    put("Crotch", &|q, _| q.x.abs() < 10.0 && q.z < hip_l.z, &|q| {
+        -q.z
+    });
+    for (side, s, sh, hip, arm) in [
+        ("Rt.", -1.0, sh_r, hip_r, "right"),
+        ("Lt.", 1.0, sh_l, hip_l, "left"),
+    ] {
         let elbow = j(&format!("{arm}_elbow"));
         let wrist = j(&format!("{arm}_wrist"));
         let knee = j(&format!("{arm}_knee"));
         let ankle = j(&format!("{arm}_ankle"));
         let arm_b = |i: usize| regions[i] != Region::Head;
-        put(&format!("{side} Clavicale"), &|q, i| arm_b(i) && (q - Vec3::new(s * 70.0, sh.y, sh_z + 15.0)).norm() < 40.0, &|q| -q.y);
-        put(&format!("{side} Acromion"), &near(sh, 90.0), &|q| q.z + 0.6 * s * q.x);
-        put(&format!("{side} Thelion/Bustpoint"), &near(Vec3::new(s * 95.0, sh.y, sh_z - 190.0), 90.0), &|q| -q.y);
-        put(&format!("{side} 10th Rib"), &|q, _| (q.z - (sh_z - 300.0)).abs() < 10.0 && s * q.x > 0.0 && s * q.x < s * sh.x, &|q| s * q.x);
-        put(&format!("{side} ASIS"), &near(Vec3::new(hip.x * 1.1, hip.y, hip.z + 70.0), 110.0), &|q| -q.y);
-        put(&format!("{side} PSIS"), &near(Vec3::new(hip.x * 0.6, hip.y, hip.z + 80.0), 130.0), &|q| q.y);
-        put(&format!("{side} Iliocristale"), &|q, _| (q.z - (hip.z + 110.0)).abs() < 10.0 && s * q.x > 0.0 && s * q.x < s * sh.x, &|q| s * q.x);
-        put(&format!("{side} Trochanterion"), &|q, _| (q.z - hip.z).abs() < 15.0 && s * q.x > 0.0 && s * q.x < s * sh.x * 1.2, &|q| s * q.x);
-        put(&format!("{side} Axilla, Ant"), &near(sh - Vec3::new(s * 25.0, 50.0, 90.0), 60.0), &|q| -q.y - q.z);
-        put(&format!("{side} Axilla, Post."), &near(sh - Vec3::new(s * 25.0, -50.0, 90.0), 60.0), &|q| q.y - q.z);
+        put(
+            &format!("{side} Clavicale"),
+            &|q, i| arm_b(i) && (q - Vec3::new(s * 70.0, sh.y, sh_z + 15.0)).norm() < 40.0,
+            &|q| -q.y,
+        );
+        put(&format!("{side} Acromion"), &near(sh, 90.0), &|q| {
+            q.z + 0.6 * s * q.x
+        });
+        put(
+            &format!("{side} Thelion/Bustpoint"),
+            &near(Vec3::new(s * 95.0, sh.y, sh_z - 190.0), 90.0),
+            &|q| -q.y,
+        );
+        put(
+            &format!("{side} 10th Rib"),
+            &|q, _| (q.z - (sh_z - 300.0)).abs() < 10.0 && s * q.x > 0.0 && s * q.x < s * sh.x,
+            &|q| s * q.x,
+        );
+        put(
+            &format!("{side} ASIS"),
+            &near(Vec3::new(hip.x * 1.1, hip.y, hip.z + 70.0), 110.0),
+            &|q| -q.y,
+        );
+        put(
+            &format!("{side} PSIS"),
+            &near(Vec3::new(hip.x * 0.6, hip.y, hip.z + 80.0), 130.0),
+            &|q| q.y,
+        );
+        put(
+            &format!("{side} Iliocristale"),
+            &|q, _| (q.z - (hip.z + 110.0)).abs() < 10.0 && s * q.x > 0.0 && s * q.x < s * sh.x,
+            &|q| s * q.x,
+        );
+        put(
+            &format!("{side} Trochanterion"),
+            &|q, _| (q.z - hip.z).abs() < 15.0 && s * q.x > 0.0 && s * q.x < s * sh.x * 1.2,
+            &|q| s * q.x,
+        );
+        put(
+            &format!("{side} Axilla, Ant"),
+            &near(sh - Vec3::new(s * 25.0, 50.0, 90.0), 60.0),
+            &|q| -q.y - q.z,
+        );
+        put(
+            &format!("{side} Axilla, Post."),
+            &near(sh - Vec3::new(s * 25.0, -50.0, 90.0), 60.0),
+            &|q| q.y - q.z,
+        );
         put(&format!("{side} Olecranon"), &near(elbow, 60.0), &|q| q.y);
-        put(&format!("{side} Humeral Lateral Epicn"), &near(elbow, 50.0), &|q| s * q.x);
-        put(&format!("{side} Humeral Medial Epicn"), &near(elbow, 50.0), &|q| -s * q.x);
-        put(&format!("{side} Radiale"), &near(elbow, 60.0), &|q| s * q.x - q.z);
-        put(&format!("{side} Radial Styloid"), &near(wrist, 45.0), &|q| -q.y);
-        put(&format!("{side} Ulnar Styloid"), &near(wrist, 45.0), &|q| q.y);
+        put(
+            &format!("{side} Humeral Lateral Epicn"),
+            &slab(elbow, 50.0),
+            &|q| s * q.x,
+        );
+        put(
+            &format!("{side} Humeral Medial Epicn"),
+            &slab(elbow, 50.0),
+            &|q| -s * q.x,
+        );
+        put(&format!("{side} Radiale"), &near(elbow, 60.0), &|q| {
+            s * q.x - q.z
+        });
+        put(
+            &format!("{side} Radial Styloid"),
+            &near(wrist, 45.0),
+            &|q| -q.y,
+        );
+        put(&format!("{side} Ulnar Styloid"), &near(wrist, 45.0), &|q| {
+            q.y
+        });
         let hand = |i: usize| regions[i] == Region::Hands && p[i].x * s > 0.0;
-        put(&format!("{side} Dactylion"), &|_, i| hand(i), &|q| (q - wrist).norm());
+        put(&format!("{side} Dactylion"), &|_, i| hand(i), &|q| {
+            (q - wrist).norm()
+        });
         put(&format!("{side} Knee Crease"), &near(knee, 80.0), &|q| q.y);
-        put(&format!("{side} Femoral Lateral Epicn"), &near(knee, 70.0), &|q| s * q.x);
-        put(&format!("{side} Femoral Medial Epicn"), &near(knee, 70.0), &|q| -s * q.x);
-        put(&format!("{side} Lateral Malleolus"), &near(ankle, 50.0), &|q| s * q.x);
-        put(&format!("{side} Medial Malleolus"), &near(ankle, 50.0), &|q| -s * q.x);
-        put(&format!("{side} Sphyrion"), &near(ankle - Vec3::new(s * 10.0, 0.0, 35.0), 40.0), &|q| -s * q.x - q.y);
+        put(
+            &format!("{side} Femoral Lateral Epicn"),
+            &slab(knee, 70.0),
+            &|q| s * q.x,
+        );
+        put(
+            &format!("{side} Femoral Medial Epicn"),
+            &slab(knee, 70.0),
+            &|q| -s * q.x,
+        );
+        put(
+            &format!("{side} Lateral Malleolus"),
+            &slab(ankle, 50.0),
+            &|q| s * q.x,
+        );
+        put(
+            &format!("{side} Medial Malleolus"),
+            &slab(ankle, 50.0),
+            &|q| -s * q.x,
+        );
+        put(
+            &format!("{side} Sphyrion"),
+            &near(ankle - Vec3::new(s * 10.0, 0.0, 35.0), 40.0),
+            &|q| -s * q.x - q.y,
+        );
         let foot = |i: usize| regions[i] == Region::Feet && p[i].x * s > 0.0;
-        put(&format!("{side} Calcaneous, Post."), &|_, i| foot(i), &|q| q.y);
-        put(&format!("{side} Digit II"), &|q, i| foot(i) && (q.x - ankle.x).abs() < 35.0, &|q| -q.y);
-        put(&format!("{side} Metatarsal-Phal. I"), &|q, i| foot(i) && q.y < ankle.y - 110.0 && q.y > ankle.y - 150.0, &|q| -s * q.x);
-        put(&format!("{side} Metatarsal-Phal. V"), &|q, i| foot(i) && q.y < ankle.y - 80.0 && q.y > ankle.y - 120.0, &|q| s * q.x);
+        put(
+            &format!("{side} Calcaneous, Post."),
+            &|_, i| foot(i),
+            &|q| q.y,
+        );
+        put(
+            &format!("{side} Digit II"),
+            &|q, i| foot(i) && (q.x - ankle.x).abs() < 35.0,
+            &|q| -q.y,
+        );
+        put(
+            &format!("{side} Metatarsal-Phal. I"),
+            &|q, i| foot(i) && q.y < ankle.y - 110.0 && q.y > ankle.y - 150.0,
+            &|q| -s * q.x,
+        );
+        put(
+            &format!("{side} Metatarsal-Phal. V"),
+            &|q, i| foot(i) && q.y < ankle.y - 80.0 && q.y > ankle.y - 120.0,
+            &|q| s * q.x,
+        );
     }
     // Order as in CAESAR files.
-    let order = |n: &str| crate::landmarks::CAESAR_NAMES.iter().position(|c| *c == n).unwrap_or(usize::MAX);
+    let order = |n: &str| {
+        crate::landmarks::CAESAR_NAMES
+            .iter()
+            .position(|c| *c == n)
+            .unwrap_or(usize::MAX)
+    };
     out.sort_by_key(|(n, _)| order(n));
     out
 }

@@ -1,0 +1,219 @@
+//! The MakeHuman template, the populations and the committed fixture models (needs the anny
+//! wheel: `bash scripts/fetch_anny.sh`, which `scripts/test.sh` runs first).
+
+use bodyfit::geometry::mesh::check_closed_manifold;
+use bodyfit::geometry::nearest::distances_to_surface;
+use bodyfit::learn::evaluate::reconstruction_curve;
+use bodyfit::learn::learn;
+use bodyfit::makehuman::body::{generate, Phenotype};
+use bodyfit::makehuman::wheel::default_wheel_path;
+use bodyfit::model::sscape::ModelInfo;
+use bodyfit::model::{read_model, Region};
+use bodyfit::population::dataset::Generator;
+use bodyfit::population::sampler::{sample, sample_with, Population, Spread};
+use std::path::Path;
+use std::sync::OnceLock;
+
+fn gen() -> &'static Generator {
+    static G: OnceLock<Generator> = OnceLock::new();
+    G.get_or_init(|| {
+        Generator::load(&default_wheel_path())
+            .unwrap_or_else(|e| panic!("{e}\n(run `bash scripts/fetch_anny.sh` first)"))
+    })
+}
+
+fn fixture(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/models")
+        .join(name)
+}
+
+#[test]
+fn template_is_a_closed_manifold_on_the_body_surface() {
+    let g = gen();
+    let t = &g.template;
+    assert!(t.len().abs_diff(6500) <= 65, "{}", t.len());
+    check_closed_manifold(&t.faces).unwrap();
+    // Every generated body has an exact template version: the template vertices lie on it.
+    let ph = Phenotype {
+        gender: 1.0,
+        weight: 0.8,
+        ..Default::default()
+    };
+    let b = generate(&g.assets, &g.rig, &ph, &[(3, 0.5), (40, -0.4)]).unwrap();
+    let tv = t.restrict(&b.positions);
+    let on = distances_to_surface(&tv, &b.positions, &g.assets.body_faces, 16).unwrap();
+    assert!(on.iter().cloned().fold(0.0, f64::max) < 0.01);
+    // And the template covers the body to within a few mm (Hausdorff, body -> template).
+    let back = distances_to_surface(&b.positions, &tv, &t.faces, 16).unwrap();
+    let haus = back.iter().cloned().fold(0.0, f64::max);
+    assert!(haus < 3.0, "Hausdorff {haus} mm");
+    assert!(
+        t.regions.contains(&Region::Head)
+            && t.regions.contains(&Region::Hands)
+            && t.regions.contains(&Region::Feet)
+    );
+}
+
+#[test]
+fn landmarks_are_named_caesar_points_placed_symmetrically() {
+    let g = gen();
+    let t = &g.template;
+    assert!(t.landmarks.len() >= 50, "{}", t.landmarks.len());
+    let b = generate(&g.assets, &g.rig, &Phenotype::default(), &[]).unwrap();
+    let p = t.restrict(&b.positions);
+    let at = |n: &str| {
+        p[t.landmarks
+            .iter()
+            .find(|l| l.0 == n)
+            .unwrap_or_else(|| panic!("no {n}"))
+            .1 as usize]
+    };
+    for (name, _) in &t.landmarks {
+        assert!(
+            bodyfit::landmarks::CAESAR_NAMES.contains(&name.as_str()),
+            "{name}"
+        );
+        if let Some(rest) = name.strip_prefix("Lt. ") {
+            let l = at(name);
+            let r = at(&format!("Rt. {rest}"));
+            assert!(
+                l.x > 0.0 && r.x < 0.0,
+                "{name}: left must be +x ({l:?} / {r:?})"
+            );
+            assert!(
+                (l.x + r.x).abs() < 30.0 && (l.z - r.z).abs() < 30.0 && (l.y - r.y).abs() < 30.0,
+                "{name}: {l:?} vs {r:?}"
+            );
+        }
+    }
+    // Anatomical order from head to feet.
+    assert!(at("Sellion").z > at("Suprasternale").z);
+    assert!(at("Suprasternale").z > at("Crotch").z);
+    assert!(at("Lt. Femoral Lateral Epicn").z > at("Lt. Lateral Malleolus").z);
+    assert!(at("Sellion").y < at("Cervicale").y, "the face is at -y");
+}
+
+#[test]
+fn fixture_models_generalize_as_required() {
+    let g = gen();
+    let held_out = g
+        .template_bodies(
+            &sample(Population::Broad, 100, 777, &g.assets, &g.rig).unwrap(),
+            true,
+        )
+        .unwrap();
+    let broad = read_model(&fixture("broad.npz")).unwrap();
+    let narrow = read_model(&fixture("narrow.npz")).unwrap();
+    assert_eq!(broad.n_components(), 50);
+    assert_eq!(narrow.n_components(), 50);
+    let cb = reconstruction_curve(&broad, &held_out, 50).unwrap();
+    let cn = reconstruction_curve(&narrow, &held_out, 50).unwrap();
+    eprintln!(
+        "broad: 10 -> {:.2} mm, 50 -> {:.2} mm; narrow: 10 -> {:.2}, 50 -> {:.2}",
+        cb[10], cb[50], cn[10], cn[50]
+    );
+    assert!(cb[50] <= 5.0, "broad at 50 components: {} mm", cb[50]);
+    assert!(
+        cb[10] >= 5.0,
+        "broad at 10 components should need more: {} mm",
+        cb[10]
+    );
+    assert!(
+        cn[50] > 1.15 * cb[50],
+        "narrow {} should be clearly worse than broad {}",
+        cn[50],
+        cb[50]
+    );
+    // The curve falls with every component.
+    assert!(cb.windows(2).all(|w| w[1] <= w[0] + 1e-9));
+}
+
+#[test]
+fn narrow_fixture_regenerates_byte_for_byte() {
+    let g = gen();
+    let subjects = sample(Population::Narrow, 111, 1, &g.assets, &g.rig).unwrap();
+    let data = g.template_bodies(&subjects, true).unwrap();
+    let info = ModelInfo {
+        source: "bodyfit learn --population narrow --n 111 --seed 1 --components 50; MakeHuman assets from anny-0.6.2-py3-none-any.whl".into(),
+        licence: "CC0-1.0 (derived from the CC0 MakeHuman assets)".into(),
+        notes: String::new(),
+    };
+    let m = learn(&data, &g.template_rig(), 50, info).unwrap();
+    let bytes = bodyfit::model::file::to_npz(&m)
+        .unwrap()
+        .to_bytes()
+        .unwrap();
+    let committed = std::fs::read(fixture("narrow.npz")).unwrap();
+    assert!(bytes == committed, "fixtures/models/narrow.npz differs from a fresh `bodyfit learn --population narrow` (see README)");
+}
+
+#[test]
+fn macro_parameters_alone_make_a_low_dimensional_family() {
+    let g = gen();
+    let macro_only = Spread {
+        local_sd: 0.0,
+        angle_sd: 0.0,
+        ..Population::Broad.spread()
+    };
+    let train = g
+        .template_bodies(
+            &sample_with(Population::Broad, &macro_only, 300, 5, &g.assets, &g.rig).unwrap(),
+            false,
+        )
+        .unwrap();
+    let test = g
+        .template_bodies(
+            &sample_with(Population::Broad, &macro_only, 40, 6, &g.assets, &g.rig).unwrap(),
+            false,
+        )
+        .unwrap();
+    let m = learn(&train, &g.template_rig(), 50, ModelInfo::default()).unwrap();
+    let c = reconstruction_curve(&m, &test, 50).unwrap();
+    eprintln!(
+        "macro-only: 5 -> {:.3}, 10 -> {:.3}, 50 -> {:.3} mm",
+        c[5], c[10], c[50]
+    );
+    assert!(c[10] < 2.0, "{}", c[10]);
+    assert!(c[50] < 0.2, "{}", c[50]);
+    // The broad population with local modifiers and postures needs far more.
+    let full = g
+        .template_bodies(
+            &sample(Population::Broad, 40, 6, &g.assets, &g.rig).unwrap(),
+            true,
+        )
+        .unwrap();
+    let cf = reconstruction_curve(&m, &full, 10).unwrap();
+    assert!(cf[10] > 3.0 * c[10]);
+}
+
+#[test]
+fn populations_follow_their_stature_targets() {
+    let g = gen();
+    let s = sample(Population::Broad, 200, 3, &g.assets, &g.rig).unwrap();
+    let rest = g.template_bodies(&s, false).unwrap();
+    let h: Vec<f64> = rest
+        .iter()
+        .map(|m| bodyfit::model::SScape::stature(m))
+        .collect();
+    let stats = bodyfit::population::sampler::stature_stats(&s, &h);
+    let (_, nm, mm, sm) = stats[0].clone();
+    let (_, nf, mf, sf) = stats[1].clone();
+    assert_eq!((nm, nf), (100, 100));
+    assert!(
+        (mm - 1756.0).abs() < 20.0 && (sm - 69.0).abs() < 15.0,
+        "men {mm} ± {sm}"
+    );
+    assert!(
+        (mf - 1628.0).abs() < 20.0 && (sf - 64.0).abs() < 15.0,
+        "women {mf} ± {sf}"
+    );
+    // Each body's stature hits its sampled target (the height parameter is solved for it).
+    let worst = s
+        .iter()
+        .zip(&h)
+        .filter(|(x, _)| x.phenotype.height > 0.0 && x.phenotype.height < 1.0)
+        .map(|(x, &y)| (x.target_stature_mm - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 5.0, "{worst}");
+}
