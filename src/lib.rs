@@ -16,5 +16,6 @@ pub mod makehuman;
 pub mod model;
 pub mod population;
 pub mod rng;
+pub mod sensor;
 
 pub use error::{Error, Result};

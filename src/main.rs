@@ -132,6 +132,36 @@ enum Cmd {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Regenerate the recorded fixtures: Kinect front/back frames and laser scans of
+    /// kinect/{F1,F2,F3,M1,M2,M3}, and the raw scans of scans/ (needs the anny wheel).
+    Record {
+        /// Output directory (the committed set lives in fixtures/).
+        #[arg(long, default_value = "fixtures")]
+        out: PathBuf,
+        /// Seed of the subjects and of every sensor.
+        #[arg(long, default_value_t = 4242)]
+        seed: u64,
+        /// Kinect generation: v1 or v2.
+        #[arg(long, default_value = "v1")]
+        kinect: bodyfit::sensor::kinect::KinectVersion,
+        /// Sensor distance (mm).
+        #[arg(long, default_value_t = 2500.0)]
+        distance_mm: f64,
+        /// Number of raw scans under scans/.
+        #[arg(long, default_value_t = 20)]
+        scans: usize,
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+    },
+    /// Write a colour preview PNG of a depth frame (16-bit PNG or EXR).
+    Preview {
+        frame: PathBuf,
+        /// Depth scale of a PNG frame (units per metre).
+        #[arg(long, default_value_t = 1000.0)]
+        depth_scale: f64,
+        #[arg(short, long)]
+        out: PathBuf,
+    },
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench {
         /// Fewer repetitions.
@@ -400,6 +430,46 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             &wheel_path(wheel),
             &out,
         ),
+        Cmd::Record {
+            out,
+            seed,
+            kinect,
+            distance_mm,
+            scans,
+            wheel,
+        } => {
+            let g = bodyfit::population::dataset::Generator::load(&wheel_path(wheel))?;
+            let set = bodyfit::sensor::capture::CaptureSettings {
+                kinect,
+                distance_mm,
+                ..Default::default()
+            };
+            let t0 = std::time::Instant::now();
+            bodyfit::sensor::capture::record_all(&g, &out, &set, seed, scans)?;
+            println!(
+                "recorded kinect/ (6 subjects) and scans/ ({scans}) under {} in {:.1} s",
+                out.display(),
+                t0.elapsed().as_secs_f64()
+            );
+            Ok(())
+        }
+        Cmd::Preview {
+            frame,
+            depth_scale,
+            out,
+        } => {
+            let f = bodyfit::sensor::depth::DepthFrame::read(&frame, depth_scale)?;
+            let rgb = bodyfit::sensor::preview::depth_rgb(&f, None, None);
+            bodyfit::sensor::preview::write_rgb_png(&out, f.width, f.height, rgb)?;
+            println!(
+                "wrote {} ({}x{}, {} valid pixels)",
+                out.display(),
+                f.width,
+                f.height,
+                f.valid_count()
+            );
+            Ok(())
+        }
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(

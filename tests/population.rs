@@ -225,8 +225,11 @@ fn learned_joint_centres_sit_near_the_rig_joints() {
     let b = generate(&g.assets, &g.rig, &Phenotype::default(), &[]).unwrap();
     // Align the default body to the model mean (Procrustes frame), then compare joints.
     let tv = g.template.restrict(&b.positions);
-    let mean: Vec<bodyfit::geometry::Vec3> =
-        m.mean.chunks(3).map(|c| bodyfit::geometry::Vec3::new(c[0], c[1], c[2])).collect();
+    let mean: Vec<bodyfit::geometry::Vec3> = m
+        .mean
+        .chunks(3)
+        .map(|c| bodyfit::geometry::Vec3::new(c[0], c[1], c[2]))
+        .collect();
     let t = bodyfit::learn::procrustes::absolute_orientation(&tv, &mean, None, false).unwrap();
     let learned = m.joints(&[]);
     let mut worst = (0.0, String::new());
@@ -240,7 +243,12 @@ fn learned_joint_centres_sit_near_the_rig_joints() {
     // The paper's min-weight rule puts a joint at the centroid of the surface band where two
     // bones' weights overlap: within a few cm of MakeHuman's joint cubes (hips are furthest,
     // about 6 cm: the thigh/pelvis band lies below and outside the hip joint).
-    assert!(worst.0 < 70.0, "joint {} is {} mm from the rig's", worst.1, worst.0);
+    assert!(
+        worst.0 < 70.0,
+        "joint {} is {} mm from the rig's",
+        worst.1,
+        worst.0
+    );
     let knee = learned[m.skeleton.find("left_knee").unwrap()];
     let hip = learned[m.skeleton.find("left_hip_x").unwrap()];
     let ankle = learned[m.skeleton.find("left_ankle").unwrap()];

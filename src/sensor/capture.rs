@@ -1,0 +1,288 @@
+//! The Helten et al. (2013) capture, virtually: per subject a front and a back Kinect frame
+//! (the person turns around between them and stands a little differently) and a laser scan in
+//! the standard posture, with the true meshes, so results can be checked against truth.
+
+use super::camera::CameraPose;
+use super::kinect::{render, KinectProfile, KinectVersion};
+use super::lnd::{encode_json, encode_lnd, Landmarks};
+use super::scanner::LaserScanner;
+use super::scene::Scene;
+use crate::error::{Error, Result};
+use crate::geometry::{Mesh, Vec3};
+use crate::io::atomic::write_bytes_atomic;
+use crate::io::ply::{write_ply, PlyWriteOptions};
+use crate::model::skeleton::skin;
+use crate::model::Pose;
+use crate::population::dataset::Generator;
+use crate::population::sampler::{sample, Population, Subject};
+use crate::rng::Rng;
+use std::path::Path;
+
+/// Capture settings.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct CaptureSettings {
+    pub kinect: KinectVersion,
+    /// Distance from the sensor to the person (mm, horizontal).
+    pub distance_mm: f64,
+    /// Sensor height above the floor (mm).
+    pub sensor_height_mm: f64,
+    /// The point the sensor looks at, height above the floor (mm).
+    pub look_at_height_mm: f64,
+    /// The wall behind the person (mm behind the person's position).
+    pub wall_behind_mm: f64,
+    /// S.d. of the per-frame change of arm and leg angles (radians).
+    pub pose_change_rad: f64,
+}
+
+impl Default for CaptureSettings {
+    fn default() -> Self {
+        CaptureSettings {
+            kinect: KinectVersion::V1,
+            distance_mm: 2500.0,
+            sensor_height_mm: 1000.0,
+            look_at_height_mm: 700.0,
+            wall_behind_mm: 1200.0,
+            pose_change_rad: 0.06,
+        }
+    }
+}
+
+impl CaptureSettings {
+    /// The sensor's pose (camera-to-world); the person stands at the origin.
+    pub fn camera(&self) -> CameraPose {
+        CameraPose::look_at(
+            Vec3::new(0.0, -self.distance_mm, self.sensor_height_mm),
+            Vec3::new(0.0, 0.0, self.look_at_height_mm),
+            Vec3::new(0.0, 0.0, 1.0),
+        )
+    }
+}
+
+/// Joints whose angles change between frames (shoulders, elbows, hips, knees).
+const MOVING: [usize; 16] = [1, 2, 3, 5, 6, 7, 12, 13, 14, 15, 17, 18, 19, 20, 22, 23];
+
+/// A posed body: full resolution (for rendering) and template topology (truth), world mm.
+pub struct Posed {
+    pub full: Vec<Vec3>,
+    pub template: Vec<Vec3>,
+}
+
+/// Pose a subject's body with joint `angles` (25, radians), turned by `yaw` about the
+/// vertical axis through its root and moved by `offset` (mm).
+pub fn pose_subject(
+    g: &Generator,
+    s: &Subject,
+    angles: &[f64],
+    yaw: f64,
+    offset: Vec3,
+) -> Result<Posed> {
+    let body = s.body(&g.assets, &g.rig)?;
+    let skel = body.skeleton();
+    let mut pose = Pose::zero(25);
+    pose.angles.copy_from_slice(&angles[1..]);
+    pose.rotation = Vec3::new(0.0, 0.0, yaw);
+    // The root rotates about its own centre; keep it above the origin.
+    let root = body.joints[skel.root];
+    pose.translation = offset - Vec3::new(root.x, root.y, 0.0);
+    let flat = |p: &[Vec3]| -> Vec<f64> { p.iter().flat_map(|q| q.iter().copied()).collect() };
+    let full = skin(
+        &skel,
+        &g.rig.weights,
+        &flat(&body.positions),
+        &body.joints,
+        &pose,
+    );
+    let t = g.template.restrict(&body.positions);
+    let template = skin(&skel, &g.template.weights, &flat(&t), &body.joints, &pose);
+    Ok(Posed { full, template })
+}
+
+fn write_mesh_mm(
+    path: &Path,
+    positions: Vec<Vec3>,
+    faces: &[[u32; 3]],
+    comment: &str,
+) -> Result<()> {
+    let mesh = Mesh::new(positions, faces.to_vec());
+    write_ply(
+        path,
+        &mesh,
+        &PlyWriteOptions {
+            comments: vec![comment.into()],
+            ..Default::default()
+        },
+    )
+}
+
+/// Landmarks of a posed template body, with `noise_mm` and a fraction `missing` left out.
+pub fn landmarks_of(
+    g: &Generator,
+    template: &[Vec3],
+    rng: &mut Rng,
+    noise_mm: f64,
+    missing: f64,
+) -> Landmarks {
+    g.template
+        .landmarks
+        .iter()
+        .map(|(n, v)| {
+            let p = template[*v as usize]
+                + Vec3::new(rng.normal(), rng.normal(), rng.normal()) * noise_mm;
+            (
+                n.clone(),
+                if rng.uniform() < missing {
+                    None
+                } else {
+                    Some(p)
+                },
+            )
+        })
+        .collect()
+}
+
+/// Scan a subject in its standard posture with the virtual laser scanner and write
+/// `scan.ply` (points + normals, mm), `scan.lnd`, `landmarks.json` and `truth.ply` (the true
+/// surface in template topology: the exact registration) into `dir`.
+pub fn record_scan(g: &Generator, s: &Subject, dir: &Path, seed: u64, points: usize) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let posed = pose_subject(g, s, &s.angles, 0.0, Vec3::zeros())?;
+    let scene = Scene::new(&posed.full, &g.assets.body_faces, Vec::new());
+    let scan = LaserScanner::default().scan(&scene, seed, points);
+    write_ply(
+        &dir.join("scan.ply"),
+        &scan,
+        &PlyWriteOptions {
+            comments: vec![format!("bodyfit virtual laser scan of {}", s.id)],
+            ..Default::default()
+        },
+    )?;
+    let mut rng = Rng::new(seed ^ 0x1a9d);
+    let lms = landmarks_of(g, &posed.template, &mut rng, 2.0, 0.1);
+    write_bytes_atomic(&dir.join("scan.lnd"), encode_lnd(&s.id, &lms).as_bytes())?;
+    write_bytes_atomic(&dir.join("landmarks.json"), encode_json(&lms).as_bytes())?;
+    write_mesh_mm(
+        &dir.join("truth.ply"),
+        posed.template,
+        &g.template.faces,
+        "true surface in template topology (exact registration), world frame",
+    )?;
+    Ok(())
+}
+
+/// Record one Helten-style subject into `dir`.
+pub fn record_subject(
+    g: &Generator,
+    s: &Subject,
+    id: &str,
+    set: &CaptureSettings,
+    dir: &Path,
+    seed: u64,
+) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut rng = Rng::new(seed);
+    let prof = KinectProfile::of(set.kinect);
+    let cam = set.camera();
+    let frame_angles = |rng: &mut Rng| {
+        let mut a = s.angles.clone();
+        for &j in &MOVING {
+            a[j] += set.pose_change_rad * rng.normal();
+        }
+        a
+    };
+    let planes = Scene::room(set.wall_behind_mm);
+    let mut frames = serde_json::Map::new();
+    for (name, base_yaw) in [("front", 0.0), ("back", std::f64::consts::PI)] {
+        let angles = frame_angles(&mut rng);
+        let yaw = base_yaw + 0.05 * rng.normal();
+        let offset = Vec3::new(60.0 * rng.normal(), 60.0 * rng.normal(), 0.0);
+        let posed = pose_subject(g, s, &angles, yaw, offset)?;
+        let scene = Scene::new(&posed.full, &g.assets.body_faces, planes.clone());
+        let r = render(&scene, &prof, &cam, true, rng.next_u64());
+        r.depth
+            .write_png(&dir.join(format!("{name}.png")), 1000.0)?;
+        r.depth.write_exr(&dir.join(format!("{name}.exr")))?;
+        let in_cam: Vec<Vec3> = posed.template.iter().map(|p| cam.to_camera(p)).collect();
+        write_mesh_mm(
+            &dir.join(format!("truth_{name}.ply")),
+            in_cam,
+            &g.template.faces,
+            &format!(
+                "true body as seen by the {name} frame, camera frame (x right, y down, z forward)"
+            ),
+        )?;
+        frames.insert(
+            name.into(),
+            serde_json::json!({"yaw_rad": yaw, "offset_mm": [offset.x, offset.y, offset.z], "angles_rad": angles,
+                "person_pixels": r.label.iter().filter(|&&l| l == 1).count()}),
+        );
+    }
+    let k = prof.intrinsics;
+    k.write(&dir.join("intrinsics.json"))?;
+    let rest = g.template.restrict(&s.body(&g.assets, &g.rig)?.positions);
+    write_mesh_mm(
+        &dir.join("truth_rest.ply"),
+        rest,
+        &g.template.faces,
+        "true body in the rest A-pose, world frame (z up, feet on z = 0)",
+    )?;
+    record_scan(g, s, &dir.join("laser"), seed ^ 0x77, 3 * g.template.len())?;
+    let meta = serde_json::json!({
+        "id": id, "source_subject": s.id, "sex": s.sex, "age_years": s.age_years,
+        "stature_mm": s.target_stature_mm, "phenotype": s.phenotype, "local_modifiers": s.locals.len(),
+        "standard_posture_angles_rad": s.angles,
+        "units": {"frames_png": "mm (depth scale 1000 per metre, 0 = none)", "frames_exr": "m (0 = none)", "meshes": "mm"},
+        "sensor": {"profile": prof, "settings": set, "camera_to_world_mm": cam.matrix(), "intrinsics": k.to_json()},
+        "frames": frames,
+        "seed": seed,
+    });
+    write_bytes_atomic(
+        &dir.join("subject.json"),
+        serde_json::to_string_pretty(&meta)
+            .unwrap_or_default()
+            .as_bytes(),
+    )
+}
+
+/// Record every fixture: `kinect/{F1,F2,F3,M1,M2,M3}` (broad-population subjects of a seed
+/// no model was learned from) and `scans/S01..` (`n_scans` raw scans for registration).
+pub fn record_all(
+    g: &Generator,
+    out: &Path,
+    set: &CaptureSettings,
+    seed: u64,
+    n_scans: usize,
+) -> Result<()> {
+    let subjects = sample(Population::Broad, 6, seed, &g.assets, &g.rig)?;
+    let (mut nf, mut nm) = (0, 0);
+    for (k, s) in subjects.iter().enumerate() {
+        let id = if s.sex == "female" {
+            nf += 1;
+            format!("F{nf}")
+        } else {
+            nm += 1;
+            format!("M{nm}")
+        };
+        record_subject(
+            g,
+            s,
+            &id,
+            set,
+            &out.join("kinect").join(&id),
+            seed.wrapping_add(k as u64 * 101),
+        )?;
+    }
+    let scans = sample(Population::Broad, n_scans, seed ^ 0x5ca5, &g.assets, &g.rig)?;
+    let mut manifest = String::new();
+    for (k, s) in scans.iter().enumerate() {
+        let id = format!("S{:02}", k + 1);
+        record_scan(
+            g,
+            s,
+            &out.join("scans").join(&id),
+            seed.wrapping_add(1000 + k as u64),
+            3 * g.template.len(),
+        )?;
+        manifest += &format!("{id}/scan.ply {id}/scan.lnd {id}/truth.ply\n");
+    }
+    write_bytes_atomic(&out.join("scans").join("manifest.txt"), manifest.as_bytes())
+}

@@ -1,0 +1,284 @@
+//! Depth frames: 16-bit PNG (a depth scale, default 1000 units per metre, 0 = none), float
+//! EXR (metres, one channel, 0 or NaN = none), and back-projection to point clouds.
+
+use super::camera::Intrinsics;
+use crate::error::{Error, Result};
+use crate::geometry::{Mesh, Vec3};
+use std::path::Path;
+
+/// Largest frame side accepted.
+pub const MAX_SIDE: u32 = 16384;
+
+/// A depth frame: `depth[v * width + u]` in metres, 0 where there is no reading.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DepthFrame {
+    pub width: usize,
+    pub height: usize,
+    pub depth: Vec<f32>,
+}
+
+impl DepthFrame {
+    /// An empty (all-invalid) frame.
+    pub fn new(width: usize, height: usize) -> DepthFrame {
+        DepthFrame {
+            width,
+            height,
+            depth: vec![0.0; width * height],
+        }
+    }
+
+    /// Depth (m) at pixel (u, v).
+    pub fn at(&self, u: usize, v: usize) -> f32 {
+        self.depth[v * self.width + u]
+    }
+
+    /// Number of pixels with a reading.
+    pub fn valid_count(&self) -> usize {
+        self.depth.iter().filter(|&&d| d > 0.0).count()
+    }
+
+    /// Write as 16-bit grayscale PNG with `scale` units per metre (1000: millimetres),
+    /// atomically. Depths beyond 65.535 m / scale are dropped (0).
+    pub fn write_png(&self, path: &Path, scale: f64) -> Result<()> {
+        let data: Vec<u16> = self
+            .depth
+            .iter()
+            .map(|&d| {
+                let x = (d as f64 * scale).round();
+                if d > 0.0 && x < 65536.0 {
+                    x as u16
+                } else {
+                    0
+                }
+            })
+            .collect();
+        let img = image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(
+            self.width as u32,
+            self.height as u32,
+            data,
+        )
+        .ok_or_else(|| Error::invalid("frame size does not match its data"))?;
+        let mut buf = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut buf, image::ImageFormat::Png)
+            .map_err(|e| Error::invalid(format!("PNG encoding: {e}")))?;
+        crate::io::atomic::write_bytes_atomic(path, buf.get_ref())
+    }
+
+    /// Read a 16-bit grayscale PNG with `scale` units per metre.
+    pub fn read_png(path: &Path, scale: f64) -> Result<DepthFrame> {
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(Error::invalid(format!(
+                "depth scale must be positive, got {scale}"
+            )));
+        }
+        let mut reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
+        reader.set_format(image::ImageFormat::Png);
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_SIDE);
+        limits.max_image_height = Some(MAX_SIDE);
+        limits.max_alloc = Some(1 << 30);
+        reader.limits(limits);
+        let img = reader
+            .decode()
+            .map_err(|e| Error::parse(path, 0, format!("cannot decode PNG: {e}")))?;
+        let color = img.color();
+        if color != image::ColorType::L16 {
+            return Err(Error::parse(
+                path,
+                0,
+                format!(
+                    "depth PNG must be 16-bit single-channel (grayscale), this one is {color:?}"
+                ),
+            ));
+        }
+        let g = img.into_luma16();
+        let (w, h) = (g.width() as usize, g.height() as usize);
+        let depth = g
+            .into_raw()
+            .into_iter()
+            .map(|x| (x as f64 / scale) as f32)
+            .collect();
+        Ok(DepthFrame {
+            width: w,
+            height: h,
+            depth,
+        })
+    }
+
+    /// Write as single-channel float EXR (channel `Z`, metres; 0 = none), atomically.
+    pub fn write_exr(&self, path: &Path) -> Result<()> {
+        use exr::prelude::*;
+        let ch = AnyChannel::new("Z", FlatSamples::F32(self.depth.clone()));
+        let layer = Layer::new(
+            (self.width, self.height),
+            LayerAttributes::named("depth"),
+            Encoding::SMALL_LOSSLESS,
+            AnyChannels::sort(SmallVec::from_vec(vec![ch])),
+        );
+        let mut buf = std::io::Cursor::new(Vec::new());
+        Image::from_layer(layer)
+            .write()
+            .to_buffered(&mut buf)
+            .map_err(|e| crate::error::Error::invalid(format!("EXR encoding: {e}")))?;
+        crate::io::atomic::write_bytes_atomic(path, buf.get_ref())
+    }
+
+    /// Read a float EXR depth frame (metres): the channel named Z, depth, D, Y or R, else the
+    /// only channel. NaN and negative values become 0 (no reading).
+    pub fn read_exr(path: &Path) -> Result<DepthFrame> {
+        use exr::prelude::*;
+        let meta = exr::meta::MetaData::read_from_file(path, false)
+            .map_err(|e| crate::error::Error::parse(path, 0, format!("cannot read EXR: {e}")))?;
+        let header = meta
+            .headers
+            .first()
+            .ok_or_else(|| crate::error::Error::parse(path, 0, "EXR has no layer"))?;
+        let size = header.layer_size;
+        if size.0 > MAX_SIDE as usize || size.1 > MAX_SIDE as usize {
+            return Err(crate::error::Error::parse(
+                path,
+                0,
+                format!("EXR is {}x{}, larger than {MAX_SIDE}", size.0, size.1),
+            ));
+        }
+        let img = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_file(path)
+            .map_err(|e| crate::error::Error::parse(path, 0, format!("cannot read EXR: {e}")))?;
+        let layer = &img.layer_data;
+        let chans = &layer.channel_data.list;
+        let pick = ["Z", "depth", "D", "Y", "R"]
+            .iter()
+            .find_map(|n| chans.iter().find(|c| c.name.to_string() == *n))
+            .or(if chans.len() == 1 {
+                chans.first()
+            } else {
+                None
+            })
+            .ok_or_else(|| {
+                let names: Vec<String> = chans.iter().map(|c| c.name.to_string()).collect();
+                crate::error::Error::parse(
+                    path,
+                    0,
+                    format!("no depth channel (Z, depth, D, Y or R) among {names:?}"),
+                )
+            })?;
+        let depth: Vec<f32> = match &pick.sample_data {
+            FlatSamples::F32(v) => v.clone(),
+            FlatSamples::F16(v) => v.iter().map(|x| x.to_f32()).collect(),
+            FlatSamples::U32(_) => {
+                return Err(crate::error::Error::parse(
+                    path,
+                    0,
+                    format!("channel {} holds integers, not float depth", pick.name),
+                ))
+            }
+        };
+        let (w, h) = (layer.size.0, layer.size.1);
+        let depth = depth
+            .into_iter()
+            .map(|d| if d.is_finite() && d > 0.0 { d } else { 0.0 })
+            .collect();
+        Ok(DepthFrame {
+            width: w,
+            height: h,
+            depth,
+        })
+    }
+
+    /// Read a frame by extension: `.png` (with `scale`) or `.exr`.
+    pub fn read(path: &Path, scale: f64) -> Result<DepthFrame> {
+        match path
+            .extension()
+            .map(|e| e.to_string_lossy().to_lowercase())
+            .as_deref()
+        {
+            Some("png") => DepthFrame::read_png(path, scale),
+            Some("exr") => DepthFrame::read_exr(path),
+            e => Err(Error::parse(
+                path,
+                0,
+                format!("unknown depth frame extension {e:?} (expected .png or .exr)"),
+            )),
+        }
+    }
+
+    /// Check the frame against its intrinsics and that it has readings.
+    pub fn check(&self, path: &Path, k: &Intrinsics) -> Result<()> {
+        if self.width != k.width || self.height != k.height {
+            return Err(Error::parse(
+                path,
+                0,
+                format!(
+                    "frame is {}x{} but the intrinsics are for {}x{}",
+                    self.width, self.height, k.width, k.height
+                ),
+            ));
+        }
+        if self.valid_count() == 0 {
+            return Err(Error::parse(path, 0, "frame has no valid depth pixel"));
+        }
+        Ok(())
+    }
+
+    /// Back-project to a point cloud in the camera frame (mm), with per-point normals from
+    /// neighbouring pixels (pointing towards the camera); `mask` (same size) keeps pixels.
+    /// Also returns each point's pixel index.
+    pub fn to_points(&self, k: &Intrinsics, mask: Option<&[bool]>) -> (Mesh, Vec<usize>) {
+        let p = |u: usize, v: usize| -> Option<Vec3> {
+            let d = self.at(u, v) as f64;
+            (d > 0.0).then(|| k.ray(u as f64, v as f64) * (d * 1000.0))
+        };
+        let mut pts = Vec::new();
+        let mut normals = Vec::new();
+        let mut pix = Vec::new();
+        for v in 0..self.height {
+            for u in 0..self.width {
+                let i = v * self.width + u;
+                if mask.is_some_and(|m| !m[i]) {
+                    continue;
+                }
+                let Some(c) = p(u, v) else { continue };
+                let near = |du: isize, dv: isize| -> Option<Vec3> {
+                    let (uu, vv) = (u as isize + du, v as isize + dv);
+                    if uu < 0 || vv < 0 || uu >= self.width as isize || vv >= self.height as isize {
+                        return None;
+                    }
+                    p(uu as usize, vv as usize).filter(|q| (q - c).norm() < 30.0)
+                };
+                let dx = match (near(1, 0), near(-1, 0)) {
+                    (Some(a), Some(b)) => a - b,
+                    (Some(a), None) => a - c,
+                    (None, Some(b)) => c - b,
+                    _ => Vec3::zeros(),
+                };
+                let dy = match (near(0, 1), near(0, -1)) {
+                    (Some(a), Some(b)) => a - b,
+                    (Some(a), None) => a - c,
+                    (None, Some(b)) => c - b,
+                    _ => Vec3::zeros(),
+                };
+                let mut n = crate::geometry::mesh::normalize_or_zero(dy.cross(&dx));
+                if n.dot(&c) > 0.0 {
+                    n = -n;
+                }
+                pts.push(c);
+                normals.push(n);
+                pix.push(i);
+            }
+        }
+        (
+            Mesh {
+                positions: pts,
+                normals: Some(normals),
+                colors: None,
+                faces: Vec::new(),
+            },
+            pix,
+        )
+    }
+}

@@ -1,0 +1,141 @@
+//! CAESAR landmark files (`.lnd`) and landmark JSON (`{"units": "mm", "landmarks": {NAME:
+//! [x, y, z]}}`). In `.lnd` files missing landmarks have coordinates -999.
+
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use std::path::Path;
+
+/// Named landmark positions (mm); None for a landmark listed but missing.
+pub type Landmarks = Vec<(String, Option<Vec3>)>;
+
+/// Encode landmarks as a CAESAR `.lnd` text.
+pub fn encode_lnd(subject: &str, lms: &Landmarks) -> String {
+    let mut s = format!("SUBJECT_ID = {subject}\nSCAN_TYPE = bodyfit virtual laser scan\nUNITS = mm\nAUX_LAND = {}\nAUX =\n", lms.len());
+    for (i, (name, p)) in lms.iter().enumerate() {
+        match p {
+            Some(p) => {
+                s += &format!(
+                    "{:>3} {:>3} {:>6} {:>8.2} {:>9.3} {:>9.3} {:>9.3} {}\n",
+                    i + 1,
+                    0,
+                    0,
+                    1.0,
+                    p.x,
+                    p.y,
+                    p.z,
+                    name
+                )
+            }
+            None => {
+                s += &format!(
+                    "{:>3} {:>3} {:>6} {:>8.2} {:>9} {:>9} {:>9} {}\n",
+                    i + 1,
+                    1,
+                    0,
+                    0.0,
+                    -999,
+                    -999,
+                    -999,
+                    name
+                )
+            }
+        }
+    }
+    s += "END =\n";
+    s
+}
+
+/// Parse a CAESAR `.lnd` text (`path` for errors).
+pub fn parse_lnd(path: &Path, text: &str) -> Result<Landmarks> {
+    let mut out = Vec::new();
+    let mut in_aux = false;
+    let mut ended = false;
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with("AUX =") || t == "AUX=" {
+            in_aux = true;
+            continue;
+        }
+        if t.starts_with("END =") || t == "END=" {
+            ended = true;
+            break;
+        }
+        if !in_aux || t.is_empty() {
+            continue;
+        }
+        let mut it = t.split_whitespace();
+        let mut nums = [0f64; 7];
+        for n in &mut nums {
+            let tok = it.next().ok_or_else(|| {
+                Error::parse(path, i + 1, "landmark line needs 7 numbers and a name")
+            })?;
+            *n = tok.parse().map_err(|_| {
+                Error::parse(path, i + 1, format!("expected a number, found {tok:?}"))
+            })?;
+        }
+        let name = it.collect::<Vec<_>>().join(" ");
+        if name.is_empty() {
+            return Err(Error::parse(path, i + 1, "landmark line has no name"));
+        }
+        let p = Vec3::new(nums[4], nums[5], nums[6]);
+        let missing = nums[4..7].iter().any(|&x| x == -999.0) || !p.iter().all(|x| x.is_finite());
+        out.push((name, if missing { None } else { Some(p) }));
+    }
+    if !in_aux {
+        return Err(Error::parse(
+            path,
+            0,
+            "no 'AUX =' line: not a CAESAR landmark file",
+        ));
+    }
+    if !ended {
+        return Err(Error::parse(path, 0, "no 'END =' line (truncated file?)"));
+    }
+    Ok(out)
+}
+
+/// Encode landmark JSON.
+pub fn encode_json(lms: &Landmarks) -> String {
+    let mut m = serde_json::Map::new();
+    for (n, p) in lms {
+        if let Some(p) = p {
+            m.insert(n.clone(), serde_json::json!([p.x, p.y, p.z]));
+        }
+    }
+    serde_json::to_string_pretty(&serde_json::json!({"units": "mm", "landmarks": m}))
+        .unwrap_or_default()
+}
+
+/// Read landmarks from `.lnd` or `.json` (by extension).
+pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
+    let bytes = crate::io::atomic::read_limited(path, 16 << 20)?;
+    let text = String::from_utf8_lossy(&bytes);
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
+        let obj = v["landmarks"]
+            .as_object()
+            .ok_or_else(|| Error::parse(path, 0, "no 'landmarks' object"))?;
+        let mut out = Vec::new();
+        for (n, p) in obj {
+            let a = p.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
+                Error::parse(path, 0, format!("landmark {n}: expected [x, y, z]"))
+            })?;
+            let x: Vec<f64> = a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
+            if x.iter().any(|x| !x.is_finite()) {
+                return Err(Error::parse(
+                    path,
+                    0,
+                    format!("landmark {n}: non-finite coordinate"),
+                ));
+            }
+            out.push((n.clone(), Some(Vec3::new(x[0], x[1], x[2]))));
+        }
+        Ok(out)
+    } else {
+        parse_lnd(path, &text)
+    }
+}
