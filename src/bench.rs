@@ -84,6 +84,12 @@ pub fn run(quick: bool) -> BenchReport {
             std::hint::black_box(model.posed_with_jacobian_into(&shape, &pose, &mut jac));
         },
     ));
+    // Sensors on a real body, when the MakeHuman wheel is at hand.
+    match crate::population::dataset::Generator::load(&crate::makehuman::wheel::default_wheel_path())
+    {
+        Ok(g) => sensor_cases(&g, reps.min(20), &mut results),
+        Err(e) => eprintln!("bench: sensor cases skipped ({e})"),
+    }
     BenchReport {
         cores: std::thread::available_parallelism()
             .map(|n| n.get())
@@ -96,4 +102,68 @@ pub fn run(quick: bool) -> BenchReport {
         threads_used: 1,
         results,
     }
+}
+
+fn sensor_cases(
+    g: &crate::population::dataset::Generator,
+    reps: usize,
+    results: &mut Vec<BenchResult>,
+) {
+    use crate::sensor::capture::{pose_subject, CaptureSettings};
+    use crate::sensor::kinect::{render, KinectProfile};
+    use crate::sensor::scanner::LaserScanner;
+    use crate::sensor::scene::Scene;
+    let Ok(subjects) = crate::population::sampler::sample(
+        crate::population::sampler::Population::Broad,
+        1,
+        9,
+        &g.assets,
+        &g.rig,
+    ) else {
+        return;
+    };
+    let Ok(posed) = pose_subject(
+        g,
+        &subjects[0],
+        &subjects[0].angles,
+        0.0,
+        crate::geometry::Vec3::zeros(),
+    ) else {
+        return;
+    };
+    let tris = g.assets.body_faces.len();
+    let scene = Scene::new(&posed.full, &g.assets.body_faces, Scene::room(1200.0));
+    let cam = CaptureSettings::default().camera();
+    for prof in [KinectProfile::v1(), KinectProfile::v2()] {
+        let k = prof.intrinsics;
+        let name = format!(
+            "Kinect {:?} frame with noise, {}x{}, {} triangles (1 thread)",
+            prof.version, k.width, k.height, tris
+        );
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("thread pool");
+        results.push(measure(&name, reps, || {
+            pool.install(|| std::hint::black_box(render(&scene, &prof, &cam, true, 1)));
+        }));
+    }
+    let person = Scene::new(&posed.full, &g.assets.body_faces, Vec::new());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("thread pool");
+    results.push(measure(
+        "laser scan, 4 heads, 3 mm grid, subsampled to 19,500 points (1 thread)",
+        reps.min(5),
+        || {
+            pool.install(|| std::hint::black_box(LaserScanner::default().scan(&person, 1, 19500)));
+        },
+    ));
+    results.push(measure("BVH build over the full body", reps, || {
+        std::hint::black_box(crate::geometry::bvh::Bvh::new(
+            &posed.full,
+            &g.assets.body_faces,
+        ));
+    }));
 }

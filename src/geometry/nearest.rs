@@ -100,8 +100,10 @@ pub fn closest_point_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3
 }
 
 /// Distance from each query point to a triangle mesh's surface (same unit as the inputs),
-/// searching the triangles around the `k` nearest mesh vertices of each query (exact for
-/// any reasonably tessellated surface; `k` = 16 is plenty).
+/// searching the triangles around the `k` nearest mesh vertices of each query. Exact when
+/// the closest triangle touches one of those vertices, which holds on finely and evenly
+/// tessellated surfaces such as the body and the template (`k` = 16); an upper bound
+/// otherwise.
 pub fn distances_to_surface(
     queries: &[Vec3],
     positions: &[Vec3],
