@@ -121,6 +121,7 @@ pub fn learn(
     n: usize,
     seed: u64,
     components: usize,
+    posed: bool,
     wheel: &Path,
     out: &Path,
 ) -> Result<()> {
@@ -129,8 +130,9 @@ pub fn learn(
         (Some(pop), true) => {
             let g = Generator::load(wheel)?;
             let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
-            let data = g.template_bodies(&subjects, true)?;
-            (data, g.template_rig(), format!("bodyfit learn --population {pop:?} --n {n} --seed {seed} --components {components}").to_lowercase())
+            let data = g.template_bodies(&subjects, posed)?;
+            let flag = if posed { " --posed" } else { "" };
+            (data, g.template_rig(), format!("bodyfit learn --population {pop:?} --n {n} --seed {seed} --components {components}{flag}").to_lowercase())
         }
         (None, false) => {
             let tm = template_model.ok_or_else(|| {
@@ -192,14 +194,15 @@ pub fn holdout(
     pop: Population,
     n: usize,
     seed: u64,
+    posed: bool,
     wheel: &Path,
     json: Option<&Path>,
 ) -> Result<()> {
     let g = Generator::load(wheel)?;
     let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
-    let data = g.template_bodies(&subjects, true)?;
+    let data = g.template_bodies(&subjects, posed)?;
     let curve = reconstruction_curve(m, &data, 50)?;
-    println!("held-out {pop:?} bodies: n = {n}, seed {seed}");
+    println!("held-out {pop:?} bodies: n = {n}, seed {seed}, {} posture", if posed { "sampled" } else { "rest" });
     println!("components  mean vertex error (mm)");
     for (k, e) in curve.iter().enumerate() {
         if k <= 10 || k % 5 == 0 || k + 1 == curve.len() {
@@ -207,7 +210,7 @@ pub fn holdout(
         }
     }
     if let Some(p) = json {
-        let v = serde_json::json!({"population": format!("{pop:?}").to_lowercase(), "n": n, "seed": seed,
+        let v = serde_json::json!({"population": format!("{pop:?}").to_lowercase(), "n": n, "seed": seed, "posed": posed,
             "mean_vertex_error_mm_by_components": curve});
         bodyfit::io::atomic::write_bytes_atomic(
             p,

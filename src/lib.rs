@@ -8,6 +8,7 @@
 
 pub mod bench;
 pub mod error;
+pub mod fit;
 pub mod geometry;
 pub mod io;
 pub mod landmarks;
@@ -15,6 +16,7 @@ pub mod learn;
 pub mod makehuman;
 pub mod model;
 pub mod population;
+pub mod render;
 pub mod rng;
 pub mod sensor;
 

@@ -5,6 +5,7 @@ use bodyfit::model::{self, humanshape, Pose, SScape};
 use clap::{Parser, Subcommand};
 
 mod cmd_population;
+mod cmd_reconstruct;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -126,11 +127,76 @@ enum Cmd {
         /// Shape components kept.
         #[arg(long, default_value_t = 50)]
         components: usize,
+        /// Learn from the bodies in their sampled postures instead of the common rest
+        /// posture (an unnormalized space: posture variation leaks into the shape space).
+        #[arg(long)]
+        posed: bool,
         #[arg(long)]
         wheel: Option<PathBuf>,
         /// Output model file (.npz).
         #[arg(short, long)]
         out: PathBuf,
+    },
+    /// The main job: a body from a front and a back depth frame (Helten et al. protocol).
+    Reconstruct {
+        /// Front frame: 16-bit PNG (depth scale units per metre), float EXR (m), or a
+        /// segmented point cloud (PLY/OBJ, see --units).
+        #[arg(long)]
+        front: PathBuf,
+        /// Back frame (as --front).
+        #[arg(long)]
+        back: PathBuf,
+        /// Open3D intrinsics JSON (default: intrinsics.json beside the frame, else Kinect v1/v2
+        /// by frame size).
+        #[arg(long)]
+        intrinsics: Option<PathBuf>,
+        /// Units per metre of PNG depth.
+        #[arg(long, default_value_t = 1000.0)]
+        depth_scale: f64,
+        /// Units of point-cloud inputs.
+        #[arg(long, value_enum, default_value = "auto")]
+        units: cmd_reconstruct::Units,
+        /// Model file.
+        #[arg(long, default_value = "fixtures/models/broad.npz")]
+        model: PathBuf,
+        /// Shape components fitted.
+        #[arg(long, default_value_t = 20)]
+        components: usize,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Compare a reconstruction with the same model fitted to a laser scan of the person.
+    Evaluate {
+        /// A directory written by `reconstruct`.
+        #[arg(long)]
+        fit: PathBuf,
+        /// The laser scan (PLY/OBJ points with normals, mm).
+        #[arg(long)]
+        scan: PathBuf,
+        /// Its landmarks (CAESAR .lnd or JSON).
+        #[arg(long)]
+        scan_landmarks: Option<PathBuf>,
+        /// The true body in the model's topology (e.g. a fixture's truth_rest.ply): also
+        /// report the error against it.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Model (default: the one named in the fit's params.json).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run reconstruct + evaluate on every subject of fixtures/kinect and print a table.
+    Demo {
+        #[arg(long, default_value = "target/demo")]
+        out: PathBuf,
+        /// The fixtures directory.
+        #[arg(long, default_value = "fixtures")]
+        fixtures: PathBuf,
+        /// Also the paper's grid: broad and narrow models, 20/30/40/50 components.
+        #[arg(long)]
+        sweep: bool,
     },
     /// Regenerate the recorded fixtures: Kinect front/back frames and laser scans of
     /// kinect/{F1,F2,F3,M1,M2,M3}, and the raw scans of scans/ (needs the anny wheel).
@@ -215,6 +281,9 @@ enum ModelCmd {
         seed: u64,
         #[arg(long)]
         wheel: Option<PathBuf>,
+        /// Held-out bodies in their sampled postures (default: the rest posture).
+        #[arg(long)]
+        posed: bool,
         /// Also write the curve as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -280,6 +349,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 population,
                 n,
                 seed,
+                posed,
                 wheel,
                 json,
             } => {
@@ -289,6 +359,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                     population,
                     n,
                     seed,
+                    posed,
                     &wheel_path(wheel),
                     json.as_deref(),
                 )
@@ -418,6 +489,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             n,
             seed,
             components,
+            posed,
             wheel,
             out,
         } => cmd_population::learn(
@@ -427,9 +499,43 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             n,
             seed,
             components,
+            posed,
             &wheel_path(wheel),
             &out,
         ),
+        Cmd::Reconstruct { front, back, intrinsics, depth_scale, units, model, components, out } => {
+            let r = cmd_reconstruct::run_reconstruct(&cmd_reconstruct::Inputs { front, back, intrinsics, depth_scale, units, model, components, out: out.clone() })?;
+            println!(
+                "reconstructed: front {} points, back {} points kept; {:.2} s; wrote {}",
+                r["points"]["front"]["kept"], r["points"]["back"]["kept"], r["timings_s"]["protocol_total"].as_f64().unwrap_or(0.0), out.display()
+            );
+            Ok(())
+        }
+        Cmd::Evaluate { fit, scan, scan_landmarks, truth, model, out } => {
+            let r = cmd_reconstruct::run_evaluate(&cmd_reconstruct::EvalInputs { fit, scan, scan_landmarks, truth, model, out: out.clone() })?;
+            println!("mean {:.2} mm, median {:.2} mm, p90 {:.2} mm against the laser-scan fit", r["mean_mm"].as_f64().unwrap_or(0.0), r["median_mm"].as_f64().unwrap_or(0.0), r["p90_mm"].as_f64().unwrap_or(0.0));
+            println!("fraction below (mm): {}", r["fraction_below_mm"]);
+            if let Some(t) = r["truth"]["mean_mm"].as_f64() {
+                println!("against the true body: mean {t:.2} mm");
+            }
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        Cmd::Demo { out, fixtures, sweep } => {
+            let mut models = vec![("broad".to_string(), fixtures.join("models/broad.npz"))];
+            let comps = if sweep {
+                models.push(("narrow".to_string(), fixtures.join("models/narrow.npz")));
+                vec![20, 30, 40, 50]
+            } else {
+                vec![20]
+            };
+            let rows = cmd_reconstruct::run_demo(&fixtures, &models, &comps, &out)?;
+            print_demo_summary(&rows);
+            let json = serde_json::json!({"subjects": rows, "units": "mm; fraction_below_mm: fraction of vertices below each threshold; seconds: whole protocol per subject"});
+            bodyfit::io::atomic::write_bytes_atomic(&out.join("report.json"), serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
+            println!("wrote {}", out.join("report.json").display());
+            Ok(())
+        }
         Cmd::Record {
             out,
             seed,
@@ -493,6 +599,29 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+fn print_demo_summary(rows: &[cmd_reconstruct::DemoRow]) {
+    let mut groups: Vec<(String, usize)> = rows.iter().map(|r| (r.model.clone(), r.components)).collect();
+    groups.dedup();
+    println!("summary (mean over subjects):");
+    println!("model   comps  joint mm  front mm  back mm  <15mm   truth mm  seconds");
+    for (m, k) in groups {
+        let g: Vec<&cmd_reconstruct::DemoRow> = rows.iter().filter(|r| r.model == m && r.components == k).collect();
+        let n = g.len().max(1) as f64;
+        let avg = |f: &dyn Fn(&cmd_reconstruct::DemoRow) -> f64| g.iter().map(|r| f(r)).sum::<f64>() / n;
+        println!(
+            "{:<7} {:>5}  {:>8.2}  {:>8.2}  {:>7.2}  {:>5.1}%  {:>8.2}  {:>7.2}",
+            m,
+            k,
+            avg(&|r| r.mean_mm),
+            avg(&|r| r.independent_front_mean_mm),
+            avg(&|r| r.independent_back_mean_mm),
+            100.0 * avg(&|r| r.fraction_below_mm.get("15").copied().unwrap_or(0.0)),
+            avg(&|r| r.truth_mean_mm.unwrap_or(f64::NAN)),
+            avg(&|r| r.seconds)
+        );
     }
 }
 

@@ -285,3 +285,25 @@ fn bad_model_files_give_clear_errors() {
     let e = err(read_model(Path::new("/nonexistent/m.npz")));
     assert!(e.contains("/nonexistent/m.npz"), "{e}");
 }
+
+#[test]
+fn subset_jacobian_rows_equal_the_full_rows() {
+    let m = model();
+    let shape = test_shape(m, 20);
+    let pose = test_pose(m);
+    let (full_pos, full) = m.posed_with_jacobian(&shape, &pose);
+    let subset: Vec<u32> = vec![5, 77, 1000, 3, 6000, 77];
+    let mut jac = full.clone();
+    let pos = m.posed_with_jacobian_subset(&shape, &pose, Some(&subset), &mut jac);
+    assert_eq!(jac.rows, 3 * subset.len());
+    for (e, &i) in subset.iter().enumerate() {
+        assert!((pos[e] - full_pos[i as usize]).norm() < 1e-9);
+        for r in 0..3 {
+            for c in 0..jac.cols {
+                let a = jac.at(3 * e + r, c);
+                let b = full.at(3 * i as usize + r, c);
+                assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "vertex {i} row {r} col {c}: {a} vs {b}");
+            }
+        }
+    }
+}

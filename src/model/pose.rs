@@ -13,7 +13,7 @@ use crate::geometry::Vec3;
 /// As a flat vector (see [`Pose::to_vec`]): `[rotation (3), translation (3), angles (J-1)]`,
 /// the reference release's 31-value pose vector without its unused 7th entry (30 values for
 /// its 25 joints); the scale is kept apart.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Pose {
     pub rotation: Vec3,
     pub translation: Vec3,

@@ -338,7 +338,22 @@ impl SScape {
         pose: &Pose,
         jac: &mut Jacobian,
     ) -> Vec<Vec3> {
-        let n = self.n_vertices();
+        self.posed_with_jacobian_subset(shape, pose, None, jac)
+    }
+
+    /// As [`SScape::posed_with_jacobian_into`] for the vertices `subset` only (None: all):
+    /// row `3 k + c` of the Jacobian and entry `k` of the result belong to `subset[k]`. An
+    /// iterative fit that matches a few thousand vertices needs only their rows.
+    pub fn posed_with_jacobian_subset(
+        &self,
+        shape: &[f64],
+        pose: &Pose,
+        subset: Option<&[u32]>,
+        jac: &mut Jacobian,
+    ) -> Vec<Vec3> {
+        let n_all = self.n_vertices();
+        let n = subset.map(|s| s.len()).unwrap_or(n_all);
+        let vertex = |e: usize| subset.map(|s| s[e] as usize).unwrap_or(e);
         let d = self.n_components();
         let k = shape.len();
         let nj = self.n_joints();
@@ -392,16 +407,25 @@ impl SScape {
         let mut blend_t = vec![0.0; 3 * k];
         // The basis is component-major; copy it a tile of vertices at a time into vertex-major
         // order (tile[(local vertex * 3 + c) * k + q]) so the per-vertex loop reads it in rows.
+        // With a subset, each vertex's rows are gathered into the tile's first slot instead.
         const TILE: usize = 64;
-        let n3 = 3 * n;
+        let n3 = 3 * n_all;
         let mut tile = vec![0.0f64; TILE * 3 * k];
-        for i in 0..n {
-            if i % TILE == 0 && k > 0 {
-                let len = 3 * TILE.min(n - i);
+        for e in 0..n {
+            let i = vertex(e);
+            let slot = if subset.is_some() { 0 } else { e % TILE };
+            if k > 0 && subset.is_some() {
+                for c in 0..3 {
+                    for q in 0..k {
+                        tile[c * k + q] = f64::from(self.basis[q * n3 + 3 * i + c]);
+                    }
+                }
+            } else if e % TILE == 0 && k > 0 {
+                let len = 3 * TILE.min(n - e);
                 for q in 0..k {
                     let src = &self.basis[q * n3 + 3 * i..q * n3 + 3 * i + len];
-                    for (e, &x) in src.iter().enumerate() {
-                        tile[e * k + q] = f64::from(x);
+                    for (x, &b) in src.iter().enumerate() {
+                        tile[x * k + q] = f64::from(b);
                     }
                 }
             }
@@ -417,10 +441,10 @@ impl SScape {
                 }
             }
             out.push((y - j0) * s + j0 + pose.translation);
-            let rows = &mut data[3 * i * cols..3 * (i + 1) * cols];
+            let rows = &mut data[3 * e * cols..3 * (e + 1) * cols];
             // Shape: s (Rbar B_i + sum_j w_ij T_j) + (1 - s) JB_root.
             if k > 0 {
-                let base = (i % TILE) * 3 * k;
+                let base = slot * 3 * k;
                 let b0 = &tile[base..base + k];
                 let b1 = &tile[base + k..base + 2 * k];
                 let b2 = &tile[base + 2 * k..base + 3 * k];

@@ -48,7 +48,7 @@ impl Template {
                 &adapter,
                 target,
                 0.05,
-                meshopt::SimplifyOptions::None,
+                meshopt::SimplifyOptions::Regularize,
                 None,
             );
             let nv = count_unique(&simplified);

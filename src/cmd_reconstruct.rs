@@ -1,0 +1,308 @@
+//! Commands of the main job: reconstruct, evaluate, demo.
+
+use bodyfit::error::{Error, Result};
+use bodyfit::fit::evaluate::{error_stats, errors_after_alignment, fit_scan, vertex_errors, ErrorStats};
+use bodyfit::fit::reconstruct::{posed_frame, reconstruct, standard_posture, ReconstructOptions};
+use bodyfit::fit::segment::{from_cloud, segment_frame, Segmented};
+use bodyfit::geometry::{Mesh, Vec3};
+use bodyfit::io::atomic::write_bytes_atomic;
+use bodyfit::io::{read_mesh, write_mesh};
+use bodyfit::model::{self, SScape};
+use bodyfit::sensor::camera::Intrinsics;
+use bodyfit::sensor::depth::DepthFrame;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Units of a point-cloud input.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Units {
+    /// Guess from the extent (under 10 units tall: metres).
+    Auto,
+    M,
+    Mm,
+}
+
+/// Inputs of `reconstruct`.
+pub struct Inputs {
+    pub front: PathBuf,
+    pub back: PathBuf,
+    pub intrinsics: Option<PathBuf>,
+    pub depth_scale: f64,
+    pub units: Units,
+    pub model: PathBuf,
+    pub components: usize,
+    pub out: PathBuf,
+}
+
+/// A loaded frame: its segmentation and what it was.
+pub struct Loaded {
+    pub seg: Segmented,
+    pub size: Option<(usize, usize)>,
+}
+
+fn intrinsics_for(path: &Path, f: &DepthFrame, given: Option<&Path>) -> Result<Intrinsics> {
+    if let Some(p) = given {
+        return Intrinsics::read(p);
+    }
+    let beside = path.with_file_name("intrinsics.json");
+    if beside.exists() {
+        return Intrinsics::read(&beside);
+    }
+    match (f.width, f.height) {
+        (640, 480) => Ok(Intrinsics::kinect_v1()),
+        (512, 424) => Ok(Intrinsics::kinect_v2()),
+        (w, h) => Err(Error::parse(path, 0, format!("{w}x{h} frame and no intrinsics: pass --intrinsics (Open3D JSON)"))),
+    }
+}
+
+/// Load and segment one input (16-bit PNG, EXR, or a segmented PLY/OBJ point cloud).
+pub fn load(path: &Path, intrinsics: Option<&Path>, depth_scale: f64, units: Units) -> Result<Loaded> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+    match ext.as_str() {
+        "png" | "exr" => {
+            let f = DepthFrame::read(path, depth_scale)?;
+            let k = intrinsics_for(path, &f, intrinsics)?;
+            let seg = segment_frame(path, &f, &k)?;
+            Ok(Loaded { seg, size: Some((f.width, f.height)) })
+        }
+        "ply" | "obj" => {
+            let mut m = read_mesh(path)?;
+            let (lo, hi) = m.bounds().ok_or_else(|| Error::parse(path, 0, "empty point cloud"))?;
+            let extent = (hi - lo).max();
+            let metres = match units {
+                Units::M => true,
+                Units::Mm => false,
+                Units::Auto => {
+                    let m = extent < 10.0;
+                    eprintln!("note: {} looks like {} (extent {extent:.3}); pass --units to override", path.display(), if m { "metres" } else { "millimetres" });
+                    m
+                }
+            };
+            if metres {
+                m.positions.iter_mut().for_each(|p| *p *= 1000.0);
+            }
+            let extent_mm = if metres { extent * 1000.0 } else { extent };
+            if !(300.0..4000.0).contains(&extent_mm) {
+                eprintln!("warning: {} spans {extent_mm:.0} mm: is --units right?", path.display());
+            }
+            m.faces.clear();
+            Ok(Loaded { seg: from_cloud(path, &m)?, size: None })
+        }
+        e => Err(Error::parse(path, 0, format!("unknown input {e:?}: expected a 16-bit .png, .exr, or a segmented .ply/.obj point cloud"))),
+    }
+}
+
+fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
+    model.mesh_from(&pos)
+}
+
+/// Run the protocol and write every output into `out`.
+pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
+    let t0 = Instant::now();
+    let model = model::read_model(&inp.model)?;
+    let t_model = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let front = load(&inp.front, inp.intrinsics.as_deref(), inp.depth_scale, inp.units)?;
+    let back = load(&inp.back, inp.intrinsics.as_deref(), inp.depth_scale, inp.units)?;
+    if let (Some(a), Some(b)) = (front.size, back.size) {
+        if a != b {
+            return Err(Error::invalid(format!(
+                "front frame is {}x{} but back frame is {}x{}: both must come from one sensor",
+                a.0, a.1, b.0, b.1
+            )));
+        }
+    }
+    let t_load = t1.elapsed().as_secs_f64();
+    let opts = ReconstructOptions { components: inp.components, ..Default::default() };
+    let t2 = Instant::now();
+    let r = reconstruct(&model, &front.seg, &back.seg, &opts)?;
+    let t_fit = t2.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
+    write_mesh(&inp.out.join("fit_front.ply"), &mesh_of(&model, posed_frame(&model, &r.joint, 0)), "mm")?;
+    write_mesh(&inp.out.join("fit_back.ply"), &mesh_of(&model, posed_frame(&model, &r.joint, 1)), "mm")?;
+    write_mesh(&inp.out.join("shape.ply"), &mesh_of(&model, standard_posture(&model, &r.joint)), "mm")?;
+    let params = serde_json::json!({
+        "units": {"translation": "mm", "angles": "rad", "shape": "mm along unit eigenvectors", "frames": "camera frame of each depth frame (x right, y down, z forward)"},
+        "model": inp.model, "components": inp.components,
+        "shape": r.joint.shape, "scale": r.joint.scale,
+        "poses": {"front": r.joint.poses[0], "back": r.joint.poses[1]},
+        "independent": {"front": r.front, "back": r.back},
+        "pose_layout": "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order",
+    });
+    write_bytes_atomic(&inp.out.join("params.json"), serde_json::to_string_pretty(&params).unwrap_or_default().as_bytes())?;
+    let fit_secs: serde_json::Map<String, serde_json::Value> = r.reports.iter().map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds))).collect();
+    let report = serde_json::json!({
+        "front": inp.front, "back": inp.back, "model": inp.model, "components": inp.components,
+        "points": {
+            "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
+            "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
+        },
+        "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
+        "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
+    });
+    write_bytes_atomic(&inp.out.join("report.json"), serde_json::to_string_pretty(&report).unwrap_or_default().as_bytes())?;
+    Ok(report)
+}
+
+/// Inputs of `evaluate`.
+pub struct EvalInputs {
+    pub fit: PathBuf,
+    pub scan: PathBuf,
+    pub scan_landmarks: Option<PathBuf>,
+    pub truth: Option<PathBuf>,
+    pub model: Option<PathBuf>,
+    pub out: PathBuf,
+}
+
+fn state(v: &serde_json::Value, what: &str) -> Result<bodyfit::fit::engine::FitState> {
+    serde_json::from_value(v.clone()).map_err(|e| Error::invalid(format!("params.json: {what}: {e}")))
+}
+
+/// The evaluation: ground-truth fit to the scan, errors, outputs.
+pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
+    let ppath = inp.fit.join("params.json");
+    let bytes = bodyfit::io::atomic::read_limited(&ppath, 16 << 20)?;
+    let params: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| Error::parse(&ppath, e.line(), format!("{e}")))?;
+    let model_path = inp
+        .model
+        .clone()
+        .or_else(|| params["model"].as_str().map(PathBuf::from))
+        .ok_or_else(|| Error::parse(&ppath, 0, "no model named; pass --model"))?;
+    let model = model::read_model(&model_path)?;
+    let k = params["components"].as_u64().ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
+    let joint = bodyfit::fit::engine::FitState {
+        shape: serde_json::from_value(params["shape"].clone()).map_err(|e| Error::parse(&ppath, 0, format!("shape: {e}")))?,
+        scale: params["scale"].as_f64().unwrap_or(1.0),
+        poses: Vec::new(),
+    };
+    let front = state(&params["independent"]["front"], "independent front")?;
+    let back = state(&params["independent"]["back"], "independent back")?;
+    let t0 = Instant::now();
+    let scan = read_mesh(&inp.scan)?;
+    let lms = match &inp.scan_landmarks {
+        Some(p) => bodyfit::sensor::lnd::read_landmarks(p)?,
+        None => Vec::new(),
+    };
+    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k)?;
+    let t_gt = t0.elapsed().as_secs_f64();
+    let gt_std = standard_posture(&model, &gt);
+    let std_joint = standard_posture(&model, &joint);
+    let errors = vertex_errors(&std_joint, &gt_std);
+    let stats = error_stats(&errors);
+    let ind_front = error_stats(&vertex_errors(&standard_posture(&model, &front), &gt_std));
+    let ind_back = error_stats(&vertex_errors(&standard_posture(&model, &back), &gt_std));
+    let truth_stats: Option<ErrorStats> = match &inp.truth {
+        Some(p) => {
+            let t = read_mesh(p)?;
+            Some(error_stats(&errors_after_alignment(&std_joint, &t.positions)?))
+        }
+        None => None,
+    };
+    std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
+    let mut mesh = model.mesh_from(&std_joint);
+    mesh.colors = Some(errors.iter().map(|&e| bodyfit::sensor::preview::colormap(e / 50.0)).collect());
+    write_mesh(&inp.out.join("errors.ply"), &mesh, "mm")?;
+    let mut csv = String::from("vertex,error_mm\n");
+    for (i, e) in errors.iter().enumerate() {
+        csv += &format!("{i},{e:.4}\n");
+    }
+    write_bytes_atomic(&inp.out.join("errors.csv"), csv.as_bytes())?;
+    write_mesh(&inp.out.join("ground_truth_fit.ply"), &model.mesh_from(&gt_std), "mm")?;
+    bodyfit::render::pictures::error_pictures(&model, &std_joint, &errors, &inp.out)?;
+    let report = serde_json::json!({
+        "mean_mm": stats.mean_mm, "median_mm": stats.median_mm, "p90_mm": stats.p90_mm, "max_mm": stats.max_mm,
+        "fraction_below_mm": stats.fraction_below_mm,
+        "independent_front": ind_front, "independent_back": ind_back,
+        "truth": truth_stats,
+        "ground_truth_fit": {"scan": inp.scan, "landmarks_used": lms.iter().filter(|l| l.1.is_some() && model.landmark(&l.0).is_some()).count(),
+            "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone())},
+        "model": model_path, "components": k,
+        "units": "mm, per-vertex Euclidean distance in the model's standard posture",
+    });
+    write_bytes_atomic(&inp.out.join("report.json"), serde_json::to_string_pretty(&report).unwrap_or_default().as_bytes())?;
+    Ok(report)
+}
+
+/// One row of the demo table.
+#[derive(serde::Serialize, Clone, Debug)]
+pub struct DemoRow {
+    pub id: String,
+    pub model: String,
+    pub components: usize,
+    pub mean_mm: f64,
+    pub fraction_below_mm: std::collections::BTreeMap<String, f64>,
+    pub independent_front_mean_mm: f64,
+    pub independent_back_mean_mm: f64,
+    pub truth_mean_mm: Option<f64>,
+    pub seconds: f64,
+}
+
+/// reconstruct + evaluate on every subject of `fixtures/kinect`.
+pub fn run_demo(fixtures: &Path, models: &[(String, PathBuf)], components: &[usize], out: &Path) -> Result<Vec<DemoRow>> {
+    let kinect = fixtures.join("kinect");
+    let mut ids: Vec<String> = std::fs::read_dir(&kinect)
+        .map_err(|e| Error::io(&kinect, e))?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().join("front.png").exists())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    ids.sort();
+    if ids.is_empty() {
+        return Err(Error::invalid(format!("no subjects (with front.png) under {}", kinect.display())));
+    }
+    let mut rows = Vec::new();
+    for (mname, mpath) in models {
+        for &k in components {
+            for id in &ids {
+                let d = kinect.join(id);
+                let run = out.join(format!("{mname}-{k}")).join(id);
+                let t = Instant::now();
+                let result = (|| -> Result<DemoRow> {
+                    let rep = run_reconstruct(&Inputs {
+                        front: d.join("front.png"),
+                        back: d.join("back.png"),
+                        intrinsics: Some(d.join("intrinsics.json")),
+                        depth_scale: 1000.0,
+                        units: Units::Auto,
+                        model: mpath.clone(),
+                        components: k,
+                        out: run.join("fit"),
+                    })?;
+                    let secs = rep["timings_s"]["protocol_total"].as_f64().unwrap_or(f64::NAN);
+                    let ev = run_evaluate(&EvalInputs {
+                        fit: run.join("fit"),
+                        scan: d.join("laser/scan.ply"),
+                        scan_landmarks: Some(d.join("laser/scan.lnd")),
+                        truth: Some(d.join("truth_rest.ply")),
+                        model: None,
+                        out: run.join("eval"),
+                    })?;
+                    Ok(DemoRow {
+                        id: id.clone(),
+                        model: mname.clone(),
+                        components: k,
+                        mean_mm: ev["mean_mm"].as_f64().unwrap_or(f64::NAN),
+                        fraction_below_mm: serde_json::from_value(ev["fraction_below_mm"].clone()).unwrap_or_default(),
+                        independent_front_mean_mm: ev["independent_front"]["mean_mm"].as_f64().unwrap_or(f64::NAN),
+                        independent_back_mean_mm: ev["independent_back"]["mean_mm"].as_f64().unwrap_or(f64::NAN),
+                        truth_mean_mm: ev["truth"]["mean_mm"].as_f64(),
+                        seconds: secs,
+                    })
+                })();
+                match result {
+                    Ok(r) => {
+                        println!(
+                            "{:<4} {:<7} {:>3}  mean {:>6.2} mm  <15mm {:>5.1}%  (front {:>6.2}, back {:>6.2})  truth {:>6.2} mm  {:>5.2} s  [{:.1} s total]",
+                            r.id, r.model, r.components, r.mean_mm, 100.0 * r.fraction_below_mm.get("15").copied().unwrap_or(0.0),
+                            r.independent_front_mean_mm, r.independent_back_mean_mm, r.truth_mean_mm.unwrap_or(f64::NAN), r.seconds,
+                            t.elapsed().as_secs_f64()
+                        );
+                        rows.push(r);
+                    }
+                    Err(e) => eprintln!("{id} {mname} {k}: failed: {e}"),
+                }
+            }
+        }
+    }
+    Ok(rows)
+}

@@ -1,0 +1,498 @@
+//! The fitting engine: Levenberg-Marquardt on the model's analytic Jacobians, inside an
+//! iterative-closest-point loop.
+//!
+//! Energy, for frames f with poses θ_f, a shared shape φ (K components) and scale s:
+//!
+//! `E = Σ_f Σ_pairs ρ(|v_i(φ, s, θ_f) - q|²) + w_φ Σ_k φ_k² / λ_k + w_θ Σ angles² +
+//!      ((s - 1) / σ_s)² + w_l Σ_landmarks |v_k - l|²`
+//!
+//! Pairs are model-to-data (each usable model vertex and its nearest data point) and
+//! data-to-model (each data point and its nearest usable model vertex; this matters for
+//! partial views); a pair counts only within the current distance gate and when normals
+//! agree within 60 degrees. Usable vertices: a subsample of the template without the hands;
+//! for a sensor frame also only those facing the sensor and not occluded (a splatted depth
+//! buffer of the model's own vertices). ρ is a Geman-McClure-like reweighting (IRLS).
+//! Pairs sharing a vertex are merged into one weighted residual (exact for the quadratic).
+
+use crate::error::{Error, Result};
+use crate::geometry::nearest::PointIndex;
+use crate::geometry::Vec3;
+use crate::model::{Jacobian, Pose, Region, SScape};
+use nalgebra::{DMatrix, DVector};
+
+/// Data for one frame (a depth view or a full scan), in that frame's coordinates (mm).
+pub struct FrameTarget {
+    pub points: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    index: PointIndex,
+    /// True for a sensor view in camera coordinates (sensor at the origin, looking along +z):
+    /// then only model vertices the sensor can see are matched.
+    pub sensor_view: bool,
+    /// Landmarks: (model vertex, position mm).
+    pub landmarks: Vec<(u32, Vec3)>,
+}
+
+impl FrameTarget {
+    /// A frame from points and normals (same length, at least 100 points).
+    pub fn new(points: Vec<Vec3>, normals: Vec<Vec3>, sensor_view: bool) -> Result<FrameTarget> {
+        if points.len() < 100 || normals.len() != points.len() {
+            return Err(Error::invalid(format!("a fit needs at least 100 points with normals, got {}", points.len())));
+        }
+        if points.iter().any(|p| !crate::geometry::mesh::all_finite(p)) {
+            return Err(Error::invalid("fit target has non-finite points"));
+        }
+        let index = PointIndex::new(&points)?;
+        Ok(FrameTarget { points, normals, index, sensor_view, landmarks: Vec::new() })
+    }
+}
+
+/// Settings of a fit.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct FitOptions {
+    /// Outer (correspondence) iterations.
+    pub iterations: usize,
+    /// Distance gate, from `gate_start_mm` to `gate_end_mm` over the iterations.
+    pub gate_start_mm: f64,
+    pub gate_end_mm: f64,
+    /// Largest angle between model and data normals of a pair (degrees).
+    pub max_normal_deg: f64,
+    /// Scale of the robust loss (mm).
+    pub robust_mm: f64,
+    /// Weight of the data-to-model pairs relative to model-to-data.
+    pub data_to_model: f64,
+    /// The priors, as in a Gaussian model with data noise `data_sigma_mm` per pair: shape
+    /// coefficients with s.d. `shape_sd_factor` times their eigenvalue's, joint angles with
+    /// s.d. `angle_sd` (radians) about the rest posture, scale with s.d. `scale_sd` about 1.
+    pub data_sigma_mm: f64,
+    pub shape_sd_factor: f64,
+    pub angle_sd: f64,
+    pub scale_sd: f64,
+    /// Weight of a landmark residual (per mm²).
+    pub landmark_weight: f64,
+    /// Use every `vertex_stride`-th template vertex.
+    pub vertex_stride: usize,
+    /// Data points used for data-to-model pairs (a stride over the data).
+    pub max_data_points: usize,
+    /// Stop when the energy changes by less than this fraction between iterations.
+    pub tolerance: f64,
+    /// Largest |angle| of any joint (radians).
+    pub angle_limit: f64,
+    /// Each frame's data term is normalised to this many pairs (dense samples of one surface
+    /// are not independent evidence; this fixes the balance of data and priors whatever the
+    /// point count).
+    pub effective_pairs: f64,
+    /// Fit the global scale too. Off by default: the shape space already spans body size,
+    /// and a free scale trades off against the first components (a flat valley the priors
+    /// resolve only slowly).
+    pub free_scale: bool,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            iterations: 30,
+            gate_start_mm: 150.0,
+            gate_end_mm: 40.0,
+            max_normal_deg: 60.0,
+            robust_mm: 25.0,
+            data_to_model: 1.0,
+            data_sigma_mm: 10.0,
+            shape_sd_factor: 1.0,
+            angle_sd: 0.3,
+            scale_sd: 0.02,
+            landmark_weight: 0.0,
+            vertex_stride: 2,
+            max_data_points: 4000,
+            tolerance: 1e-4,
+            angle_limit: 1.6,
+            free_scale: false,
+            effective_pairs: 400.0,
+        }
+    }
+}
+
+/// What is being fitted: which parameter blocks are free.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Free {
+    /// Global rotation and translation of each frame only.
+    Rigid,
+    /// Poses only (shape and scale fixed).
+    Pose,
+    /// Poses, shape and scale.
+    All,
+}
+
+/// The parameters: a shared shape (K) and scale, one pose per frame.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct FitState {
+    pub shape: Vec<f64>,
+    pub scale: f64,
+    pub poses: Vec<Pose>,
+}
+
+impl FitState {
+    fn pose_with_scale(&self, f: usize) -> Pose {
+        Pose { scale: self.scale, ..self.poses[f].clone() }
+    }
+}
+
+/// Summary of a fit.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct FitReport {
+    pub iterations: usize,
+    pub energy: Vec<f64>,
+    /// Mean distance (mm) of the matched model-to-data pairs at the end, per frame.
+    pub mean_pair_mm: Vec<f64>,
+    /// Matched pairs at the end, per frame.
+    pub pairs: Vec<usize>,
+    pub converged: bool,
+    pub seconds: f64,
+}
+
+/// The data term of one vertex as a quadratic form: `E_i(v) = vᵀ A v - 2 bᵀ v + c`, the sum
+/// of its pairs' `w ((1 - α) (n · (v - q))² + α |v - q|²)` (point-to-plane with a little
+/// point-to-point).
+#[derive(Clone, Copy)]
+struct Quad {
+    a: nalgebra::Matrix3<f64>,
+    b: Vec3,
+    c: f64,
+}
+
+impl Quad {
+    fn zero() -> Quad {
+        Quad { a: nalgebra::Matrix3::zeros(), b: Vec3::zeros(), c: 0.0 }
+    }
+    fn add(&mut self, w: f64, q: &Vec3, n: &Vec3, alpha: f64) {
+        let m = (nalgebra::Matrix3::identity() * alpha + n * n.transpose() * (1.0 - alpha)) * w;
+        let mq = m * q;
+        self.a += m;
+        self.b += mq;
+        self.c += q.dot(&mq);
+    }
+    fn eval(&self, v: &Vec3) -> f64 {
+        v.dot(&(self.a * v)) - 2.0 * self.b.dot(v) + self.c
+    }
+}
+
+/// Share of point-to-point in each pair's residual.
+const POINT_TO_POINT: f64 = 0.1;
+
+struct Pairs {
+    /// Per used vertex: its quadratic data term.
+    targets: Vec<(u32, Quad)>,
+    mean_mm: f64,
+    count: usize,
+}
+
+/// Which template vertices take part: a stride over the template, hands excluded.
+pub fn usable_vertices(model: &SScape, stride: usize) -> Vec<u32> {
+    (0..model.n_vertices())
+        .step_by(stride.max(1))
+        .filter(|&i| model.regions[i] != Region::Hands)
+        .map(|i| i as u32)
+        .collect()
+}
+
+/// Visibility of posed vertices from a sensor at the origin looking along +z: facing the
+/// sensor and within 25 mm of the nearest vertex depth in their cell of an angular grid.
+fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
+    const CELL: f64 = 1.0 / 150.0; // about 4 pixels of a Kinect v1 at 2.5 m
+    let key = |p: &Vec3| ((p.x / p.z / CELL).floor() as i64, (p.y / p.z / CELL).floor() as i64);
+    let mut zbuf: std::collections::HashMap<(i64, i64), f64> = std::collections::HashMap::with_capacity(pos.len());
+    for p in pos {
+        if p.z > 0.0 {
+            let e = zbuf.entry(key(p)).or_insert(f64::INFINITY);
+            *e = e.min(p.z);
+        }
+    }
+    pos.iter()
+        .zip(normals)
+        .map(|(p, n)| p.z > 0.0 && n.dot(p) < 0.0 && p.z <= zbuf[&key(p)] + 25.0)
+        .collect()
+}
+
+fn correspondences(model: &SScape, pos: &[Vec3], frame: &FrameTarget, usable: &[u32], gate: f64, opts: &FitOptions) -> Pairs {
+    let normals = crate::geometry::mesh::vertex_normals(pos, &model.faces);
+    let vis = frame.sensor_view.then(|| visible_from_origin(pos, &normals));
+    let cand: Vec<u32> = usable.iter().copied().filter(|&i| vis.as_ref().is_none_or(|v| v[i as usize])).collect();
+    let cos_max = opts.max_normal_deg.to_radians().cos();
+    let robust = |d: f64| {
+        let x = d / opts.robust_mm;
+        1.0 / (1.0 + x * x)
+    };
+    let mut acc: std::collections::HashMap<u32, Quad> = std::collections::HashMap::with_capacity(cand.len());
+    let mut sum_d = 0.0;
+    let mut count = 0usize;
+    for &i in &cand {
+        let v = pos[i as usize];
+        let (j, d) = frame.index.nearest(&v);
+        if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
+            acc.entry(i).or_insert_with(Quad::zero).add(robust(d), &frame.points[j], &frame.normals[j], POINT_TO_POINT);
+            sum_d += d;
+            count += 1;
+        }
+    }
+    if opts.data_to_model > 0.0 && !cand.is_empty() {
+        let cpos: Vec<Vec3> = cand.iter().map(|&i| pos[i as usize]).collect();
+        if let Ok(mi) = PointIndex::new(&cpos) {
+            let step = (frame.points.len() / opts.max_data_points.max(1)).max(1);
+            for j in (0..frame.points.len()).step_by(step) {
+                let (k, d) = mi.nearest(&frame.points[j]);
+                let i = cand[k];
+                if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
+                    let w = opts.data_to_model * robust(d) * step as f64 * 0.5;
+                    acc.entry(i).or_insert_with(Quad::zero).add(w, &frame.points[j], &normals[i as usize], POINT_TO_POINT);
+                }
+            }
+        }
+    }
+    let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
+    let total: f64 = targets.iter().map(|(_, q)| q.a.trace() / (3.0 * POINT_TO_POINT + (1.0 - POINT_TO_POINT))).sum();
+    if total > 0.0 {
+        let f = opts.effective_pairs / total;
+        for (_, q) in &mut targets {
+            q.a *= f;
+            q.b *= f;
+            q.c *= f;
+        }
+    }
+    targets.sort_by_key(|t| t.0);
+    Pairs { targets, mean_mm: if count > 0 { sum_d / count as f64 } else { f64::NAN }, count }
+}
+
+/// Column layout of the global parameter vector.
+struct Layout {
+    k: usize,
+    np: usize,
+    frames: usize,
+}
+
+impl Layout {
+    fn len(&self) -> usize {
+        self.k + 1 + self.frames * self.np
+    }
+    /// Global index of local Jacobian column `c` of frame `f` (local: shape K | pose | scale).
+    fn global(&self, f: usize, c: usize) -> usize {
+        if c < self.k {
+            c
+        } else if c < self.k + self.np {
+            self.k + 1 + f * self.np + (c - self.k)
+        } else {
+            self.k
+        }
+    }
+}
+
+/// Fit `state` to `frames` (one pose per frame, shared shape) in place.
+pub fn fit(model: &SScape, frames: &[FrameTarget], state: &mut FitState, opts: &FitOptions, free: Free) -> Result<FitReport> {
+    let t0 = std::time::Instant::now();
+    if frames.len() != state.poses.len() {
+        return Err(Error::invalid("one pose per frame is needed"));
+    }
+    let k = state.shape.len().min(model.n_components());
+    state.shape.truncate(k);
+    let np = model.n_pose();
+    let lay = Layout { k, np, frames: frames.len() };
+    let usable = usable_vertices(model, opts.vertex_stride);
+    let pw = prior_weights(model, k, opts);
+    let mut report = FitReport::default();
+    let mut jac = Jacobian { rows: 0, cols: 0, data: Vec::new(), n_shape: 0 };
+    let mut mu = 1e-3;
+    let mut last = f64::INFINITY;
+    for it in 0..opts.iterations.max(1) {
+        let a = if opts.iterations > 1 { it as f64 / (opts.iterations - 1) as f64 } else { 1.0 };
+        let gate = opts.gate_start_mm + (opts.gate_end_mm - opts.gate_start_mm) * a;
+        // 1. Correspondences for every frame at the current parameters.
+        let pairs: Vec<Pairs> = frames
+            .iter()
+            .enumerate()
+            .map(|(f, fr)| {
+                let pos = model.posed(&state.shape, &state.pose_with_scale(f));
+                correspondences(model, &pos, fr, &usable, gate, opts)
+            })
+            .collect();
+        if pairs.iter().any(|p| p.targets.len() < 30) {
+            return Err(Error::invalid(format!(
+                "fit diverged or the data does not overlap the model: only {} matched vertices at iteration {it} (gate {gate:.0} mm)",
+                pairs.iter().map(|p| p.targets.len()).min().unwrap_or(0)
+            )));
+        }
+        // 2. Normal equations.
+        let n = lay.len();
+        let mut h = DMatrix::<f64>::zeros(n, n);
+        let mut g = DVector::<f64>::zeros(n);
+        for (f, (fr, pr)) in frames.iter().zip(&pairs).enumerate() {
+            let mut rows: Vec<u32> = pr.targets.iter().map(|t| t.0).collect();
+            let mut quads: Vec<Quad> = pr.targets.iter().map(|t| t.1).collect();
+            for &(v, l) in &fr.landmarks {
+                rows.push(v);
+                let mut q = Quad::zero();
+                q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
+                quads.push(q);
+            }
+            let pos = model.posed_with_jacobian_subset(&state.shape, &state.pose_with_scale(f), Some(&rows), &mut jac);
+            let cols = jac.cols;
+            let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c)).collect();
+            let mut aj = vec![0.0; 3 * cols];
+            for (e, q) in quads.iter().enumerate() {
+                let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
+                // A J (3 x cols) and the gradient factor A v - b.
+                for r in 0..3 {
+                    for c in 0..cols {
+                        aj[r * cols + c] = (0..3).map(|s| q.a[(r, s)] * block[s * cols + c]).sum();
+                    }
+                }
+                let grad = q.a * pos[e] - q.b;
+                for a in 0..cols {
+                    let (j0, j1, j2) = (block[a], block[cols + a], block[2 * cols + a]);
+                    if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
+                        continue;
+                    }
+                    let ga = map[a];
+                    g[ga] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
+                    for b in a..cols {
+                        h[(ga, map[b])] += j0 * aj[b] + j1 * aj[cols + b] + j2 * aj[2 * cols + b];
+                    }
+                }
+            }
+        }
+        // Symmetrise (only one triangle of each frame block was written, with mapped indices).
+        for a in 0..n {
+            for b in (a + 1)..n {
+                let s = h[(a, b)] + h[(b, a)];
+                h[(a, b)] = s;
+                h[(b, a)] = s;
+            }
+        }
+        add_priors(&pw, state, &lay, &mut h, &mut g);
+        let fixed: Vec<bool> = (0..n)
+            .map(|i| match free {
+                Free::All => i == k && !opts.free_scale,
+                Free::Pose => i <= k,
+                Free::Rigid => i <= k || (i - k - 1) % np >= 6,
+            })
+            .collect();
+        for i in 0..n {
+            if fixed[i] {
+                for j in 0..n {
+                    h[(i, j)] = 0.0;
+                    h[(j, i)] = 0.0;
+                }
+                h[(i, i)] = 1.0;
+                g[i] = 0.0;
+            }
+        }
+        // 3. Levenberg-Marquardt step with the correspondences held fixed.
+        let e0 = energy(model, frames, &pairs, state, &lay, opts, &pw);
+        let mut accepted = false;
+        for _ in 0..6 {
+            let mut a = h.clone();
+            for i in 0..n {
+                a[(i, i)] += mu * h[(i, i)].max(1e-6) + 1e-9;
+            }
+            let Some(ch) = a.cholesky() else {
+                mu *= 10.0;
+                continue;
+            };
+            let delta = ch.solve(&(-&g));
+            let trial = apply(state, &delta, &lay, opts);
+            let e1 = energy(model, frames, &pairs, &trial, &lay, opts, &pw);
+            if e1.is_finite() && e1 <= e0 {
+                *state = trial;
+                mu = (mu * 0.3).max(1e-7);
+                accepted = true;
+                report.energy.push(e1);
+                break;
+            }
+            mu *= 10.0;
+        }
+        report.iterations = it + 1;
+        report.mean_pair_mm = pairs.iter().map(|p| p.mean_mm).collect();
+        report.pairs = pairs.iter().map(|p| p.count).collect();
+        let e = *report.energy.last().unwrap_or(&e0);
+        if !accepted {
+            report.energy.push(e0);
+        }
+        if it > 3 && (last - e).abs() < opts.tolerance * e.abs().max(1.0) && a >= 0.999 {
+            report.converged = true;
+            break;
+        }
+        last = e;
+    }
+    if !state.shape.iter().chain(std::iter::once(&state.scale)).all(|x| x.is_finite()) {
+        return Err(Error::invalid("fit diverged: non-finite parameters"));
+    }
+    report.converged |= report.iterations == opts.iterations;
+    report.seconds = t0.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Prior weights (per unit² of shape coefficient, angle, scale) in the data's units (mm²).
+struct PriorWeights {
+    shape: Vec<f64>,
+    angle: f64,
+    scale: f64,
+}
+
+fn prior_weights(model: &SScape, k: usize, opts: &FitOptions) -> PriorWeights {
+    let s2 = opts.data_sigma_mm * opts.data_sigma_mm;
+    PriorWeights {
+        shape: (0..k).map(|q| s2 / (opts.shape_sd_factor.powi(2) * model.eigenvalues[q].max(1e-9))).collect(),
+        angle: s2 / (opts.angle_sd * opts.angle_sd),
+        scale: s2 / (opts.scale_sd * opts.scale_sd),
+    }
+}
+
+fn add_priors(pw: &PriorWeights, state: &FitState, lay: &Layout, h: &mut DMatrix<f64>, g: &mut DVector<f64>) {
+    for q in 0..lay.k {
+        h[(q, q)] += pw.shape[q];
+        g[q] += pw.shape[q] * state.shape[q];
+    }
+    h[(lay.k, lay.k)] += pw.scale;
+    g[lay.k] += pw.scale * (state.scale - 1.0);
+    for (f, p) in state.poses.iter().enumerate() {
+        for (a, &x) in p.angles.iter().enumerate() {
+            let i = lay.k + 1 + f * lay.np + 6 + a;
+            h[(i, i)] += pw.angle;
+            g[i] += pw.angle * x;
+        }
+    }
+}
+
+fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, opts: &FitOptions) -> FitState {
+    let mut s = state.clone();
+    for q in 0..lay.k {
+        s.shape[q] += d[q];
+    }
+    s.scale += d[lay.k];
+    for (f, p) in s.poses.iter_mut().enumerate() {
+        let b = lay.k + 1 + f * lay.np;
+        p.rotation += Vec3::new(d[b], d[b + 1], d[b + 2]);
+        p.translation += Vec3::new(d[b + 3], d[b + 4], d[b + 5]);
+        for (a, x) in p.angles.iter_mut().enumerate() {
+            *x = (*x + d[b + 6 + a]).clamp(-opts.angle_limit, opts.angle_limit);
+        }
+    }
+    s
+}
+
+fn energy(model: &SScape, frames: &[FrameTarget], pairs: &[Pairs], s: &FitState, lay: &Layout, opts: &FitOptions, pw: &PriorWeights) -> f64 {
+    let mut e = 0.0;
+    for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
+        let pos = model.posed(&s.shape, &s.pose_with_scale(f));
+        for (i, q) in &pr.targets {
+            e += q.eval(&pos[*i as usize]);
+        }
+        for &(v, l) in &fr.landmarks {
+            e += opts.landmark_weight * (pos[v as usize] - l).norm_squared();
+        }
+        for &x in &s.poses[f].angles {
+            e += pw.angle * x * x;
+        }
+    }
+    for q in 0..lay.k {
+        e += pw.shape[q] * s.shape[q] * s.shape[q];
+    }
+    e + pw.scale * (s.scale - 1.0).powi(2)
+}

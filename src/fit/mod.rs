@@ -1,0 +1,15 @@
+//! Fitting the S-SCAPE model to data (above the model): one engine serves the depth
+//! reconstruction (partial views from a sensor) and the laser-scan fit (full scans).
+//!
+//! - [`engine`]: ICP-style Levenberg-Marquardt over shape, scale and one pose per frame,
+//!   with visibility-aware two-way correspondences, gating, a robust loss and priors;
+//! - [`segment`]: floor removal and person extraction from raw depth frames;
+//! - [`reconstruct`]: the Helten et al. protocol (front and back frame, independent fits,
+//!   then a joint fit with one shared shape);
+//! - [`evaluate`]: the ground truth (the same model fitted to a laser scan) and per-vertex
+//!   errors, with reports and pictures.
+
+pub mod engine;
+pub mod evaluate;
+pub mod reconstruct;
+pub mod segment;

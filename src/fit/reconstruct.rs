@@ -1,0 +1,137 @@
+//! The main job, after Helten et al. (2013): fit shape and pose to a front and a back depth
+//! frame independently, then fit one shared shape with a pose per frame, initialised from
+//! the two independent fits.
+
+use super::engine::{fit, Free, FitOptions, FitReport, FitState, FrameTarget};
+use super::segment::Segmented;
+use crate::error::{Error, Result};
+use crate::geometry::Vec3;
+use crate::model::{Pose, SScape};
+use nalgebra::{Matrix3, Rotation3};
+
+/// Which side of the person a frame shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    Front,
+    Back,
+}
+
+/// Settings of the protocol.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ReconstructOptions {
+    pub components: usize,
+    /// Pose-only iterations, then pose-and-shape iterations, of each independent fit.
+    pub pose_iterations: usize,
+    pub shape_iterations: usize,
+    /// Iterations of the joint fit.
+    pub joint_iterations: usize,
+    pub fit: FitOptions,
+}
+
+impl Default for ReconstructOptions {
+    fn default() -> Self {
+        ReconstructOptions { components: 20, pose_iterations: 12, shape_iterations: 20, joint_iterations: 12, fit: FitOptions::default() }
+    }
+}
+
+/// The result.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Reconstruction {
+    pub front: FitState,
+    pub back: FitState,
+    /// The joint fit: `poses[0]` front, `poses[1]` back.
+    pub joint: FitState,
+    pub reports: Vec<(String, FitReport)>,
+}
+
+/// Root-joint height above the floor of the model's mean in its rest posture (mm).
+fn root_height(model: &SScape) -> f64 {
+    let mean = model.posed(&[], &model.zero_pose());
+    let low = mean.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    model.joints(&[])[model.skeleton.root].z - low
+}
+
+/// The starting pose for a frame: model up along the frame's up, facing the sensor (front)
+/// or away from it (back), root above the floor under the centroid, 100 mm behind the
+/// visible surface.
+pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
+    let n = s.points.len().max(1) as f64;
+    let c = s.points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
+    let u = s.up.normalize();
+    let horiz = c - u * u.dot(&c);
+    let vdir = if horiz.norm() > 1e-6 { horiz.normalize() } else { Vec3::new(0.0, 0.0, 1.0) };
+    let face = if side == Side::Front { -vdir } else { vdir };
+    let ex = (-face).cross(&u);
+    let r = Matrix3::from_columns(&[ex, -face, u]);
+    let rot = Rotation3::from_matrix(&r).scaled_axis();
+    let heights: Vec<f64> = s.points.iter().map(|p| u.dot(p)).collect();
+    let floor_level = match s.floor {
+        Some((fu, d)) if fu.dot(&u) > 0.99 => d,
+        _ => heights.iter().cloned().fold(f64::INFINITY, f64::min),
+    };
+    let target = c + u * (floor_level + root_height(model) - u.dot(&c)) + vdir * 100.0;
+    let j0 = model.joints(&[])[model.skeleton.root];
+    let mut p = model.zero_pose();
+    p.rotation = rot;
+    p.translation = target - j0;
+    p
+}
+
+/// A fit target from a segmented frame.
+pub fn target(s: &Segmented, sensor_view: bool) -> Result<FrameTarget> {
+    FrameTarget::new(s.points.clone(), s.normals.clone(), sensor_view)
+}
+
+/// Fit one frame: pose first, then pose, shape and scale.
+pub fn fit_frame(model: &SScape, t: &FrameTarget, init: Pose, opts: &ReconstructOptions) -> Result<(FitState, FitReport, FitReport)> {
+    let mut st = FitState { shape: vec![0.0; opts.components.min(model.n_components())], scale: 1.0, poses: vec![init] };
+    let frames = std::slice::from_ref(t);
+    let ro = FitOptions { iterations: 8, gate_start_mm: 300.0, gate_end_mm: 150.0, ..opts.fit.clone() };
+    fit(model, frames, &mut st, &ro, Free::Rigid)?;
+    let po = FitOptions { iterations: opts.pose_iterations, gate_start_mm: 150.0, gate_end_mm: 60.0, ..opts.fit.clone() };
+    let r1 = fit(model, frames, &mut st, &po, Free::Pose)?;
+    let so = FitOptions { iterations: opts.shape_iterations, gate_start_mm: 60.0, gate_end_mm: opts.fit.gate_end_mm, ..opts.fit.clone() };
+    let r2 = fit(model, frames, &mut st, &so, Free::All)?;
+    Ok((st, r1, r2))
+}
+
+/// The whole protocol on two segmented frames.
+pub fn reconstruct(model: &SScape, front: &Segmented, back: &Segmented, opts: &ReconstructOptions) -> Result<Reconstruction> {
+    if opts.components > model.n_components() {
+        return Err(Error::invalid(format!("{} components asked, the model has {}", opts.components, model.n_components())));
+    }
+    let tf = target(front, true)?;
+    let tb = target(back, true)?;
+    let (sf, f1, f2) = fit_frame(model, &tf, initial_pose(model, front, Side::Front), opts)?;
+    let (sb, b1, b2) = fit_frame(model, &tb, initial_pose(model, back, Side::Back), opts)?;
+    let shape: Vec<f64> = sf.shape.iter().zip(&sb.shape).map(|(a, b)| 0.5 * (a + b)).collect();
+    let mut joint = FitState { shape, scale: 0.5 * (sf.scale + sb.scale), poses: vec![sf.poses[0].clone(), sb.poses[0].clone()] };
+    let jo = FitOptions { iterations: opts.joint_iterations, gate_start_mm: 60.0, gate_end_mm: opts.fit.gate_end_mm, ..opts.fit.clone() };
+    let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
+    Ok(Reconstruction {
+        front: sf,
+        back: sb,
+        joint,
+        reports: vec![
+            ("front_pose".into(), f1),
+            ("front_shape".into(), f2),
+            ("back_pose".into(), b1),
+            ("back_shape".into(), b2),
+            ("joint".into(), j),
+        ],
+    })
+}
+
+/// The standard-posture mesh of a fitted state (zero pose, the fitted scale), N vertices mm.
+pub fn standard_posture(model: &SScape, st: &FitState) -> Vec<Vec3> {
+    let mut p = model.zero_pose();
+    p.scale = st.scale;
+    model.posed(&st.shape, &p)
+}
+
+/// The posed mesh of frame `f` of a fitted state.
+pub fn posed_frame(model: &SScape, st: &FitState, f: usize) -> Vec<Vec3> {
+    let p = Pose { scale: st.scale, ..st.poses[f].clone() };
+    model.posed(&st.shape, &p)
+}

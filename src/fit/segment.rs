@@ -1,0 +1,242 @@
+//! Person segmentation of raw depth frames: find the floor (RANSAC over upward-facing
+//! planes), drop it, split the rest into connected regions on the pixel grid, and keep the
+//! one region of human size in front of the sensor.
+
+use crate::error::{Error, Result};
+use crate::geometry::{Mesh, Vec3};
+use crate::rng::Rng;
+use crate::sensor::camera::Intrinsics;
+use crate::sensor::depth::DepthFrame;
+use std::path::Path;
+
+/// A segmented person, camera frame (mm).
+#[derive(Clone, Debug)]
+pub struct Segmented {
+    pub points: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// Pixel index of each point.
+    pub pixels: Vec<usize>,
+    /// The floor plane `up · p = offset` (up unit, pointing away from the floor), if found.
+    pub floor: Option<(Vec3, f64)>,
+    /// Up direction in the camera frame (the floor normal, else the person's long axis).
+    pub up: Vec3,
+    /// Pixels with a reading, and pixels kept for the person.
+    pub valid_pixels: usize,
+    pub kept: usize,
+}
+
+/// Fit the floor: the plane with most inliers (within 20 mm) among planes whose normal is
+/// within 40 degrees of image-up (-y). Returns (up, offset) or None when no plane holds 5%
+/// of the points.
+pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
+    if points.len() < 100 {
+        return None;
+    }
+    let mut rng = Rng::new(seed);
+    let image_up = Vec3::new(0.0, -1.0, 0.0);
+    let sample: Vec<usize> = (0..points.len()).step_by((points.len() / 5000).max(1)).collect();
+    let mut best: Option<(usize, Vec3, f64)> = None;
+    for _ in 0..300 {
+        let (a, b, c) = (points[rng.below(points.len())], points[rng.below(points.len())], points[rng.below(points.len())]);
+        let n = (b - a).cross(&(c - a));
+        if n.norm() < 1e-6 {
+            continue;
+        }
+        let mut n = n.normalize();
+        if n.dot(&image_up) < 0.0 {
+            n = -n;
+        }
+        if n.dot(&image_up) < 40f64.to_radians().cos() {
+            continue;
+        }
+        let d = n.dot(&a);
+        let count = sample.iter().filter(|&&i| (n.dot(&points[i]) - d).abs() < 20.0).count();
+        if best.as_ref().is_none_or(|b| count > b.0) {
+            best = Some((count, n, d));
+        }
+    }
+    let (count, n, d) = best?;
+    if count * 20 < sample.len() {
+        return None;
+    }
+    // Refine by least squares over the inliers (the smallest principal axis).
+    let inl: Vec<Vec3> = points.iter().copied().filter(|p| (n.dot(p) - d).abs() < 20.0).collect();
+    let c = inl.iter().fold(Vec3::zeros(), |a, p| a + p) / inl.len() as f64;
+    let mut cov = nalgebra::Matrix3::zeros();
+    for p in &inl {
+        let q = p - c;
+        cov += q * q.transpose();
+    }
+    let e = nalgebra::SymmetricEigen::new(cov);
+    let k = (0..3).min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b])).unwrap_or(0);
+    let mut m: Vec3 = e.eigenvectors.column(k).into();
+    if m.dot(&n) < 0.0 {
+        m = -m;
+    }
+    Some((m, m.dot(&c)))
+}
+
+/// The long axis of a point set, oriented towards image-up.
+pub fn long_axis(points: &[Vec3]) -> Vec3 {
+    let c = points.iter().fold(Vec3::zeros(), |a, p| a + p) / points.len().max(1) as f64;
+    let mut cov = nalgebra::Matrix3::zeros();
+    for p in points {
+        let q = p - c;
+        cov += q * q.transpose();
+    }
+    let e = nalgebra::SymmetricEigen::new(cov);
+    let k = (0..3).max_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b])).unwrap_or(1);
+    let v: Vec3 = e.eigenvectors.column(k).into();
+    if v.y > 0.0 {
+        -v
+    } else {
+        v
+    }
+}
+
+/// Segment the person of a raw frame (`path` names it in errors).
+pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segmented> {
+    f.check(path, k)?;
+    let (cloud, pix) = f.to_points(k, None);
+    let valid = cloud.len();
+    let normals = cloud.normals.clone().unwrap_or_default();
+    let floor = find_floor(&cloud.positions, 17);
+    // Label pixels: 0 = dropped, 1 = candidate.
+    let (w, h) = (f.width, f.height);
+    let mut point_of = vec![usize::MAX; w * h];
+    for (e, &p) in pix.iter().enumerate() {
+        let above = floor.map(|(n, d)| n.dot(&cloud.positions[e]) - d).unwrap_or(f64::INFINITY);
+        if above > 40.0 {
+            point_of[p] = e;
+        }
+    }
+    // Connected regions: 4-neighbours closer than 40 mm in 3D.
+    let mut comp = vec![u32::MAX; w * h];
+    let mut regions: Vec<Vec<usize>> = Vec::new();
+    for start in 0..w * h {
+        if point_of[start] == usize::MAX || comp[start] != u32::MAX {
+            continue;
+        }
+        let id = regions.len() as u32;
+        let mut stack = vec![start];
+        comp[start] = id;
+        let mut members = Vec::new();
+        while let Some(p) = stack.pop() {
+            members.push(p);
+            let (u, v) = (p % w, p / w);
+            let here = cloud.positions[point_of[p]];
+            let mut visit = |q: usize| {
+                if point_of[q] != usize::MAX && comp[q] == u32::MAX && (cloud.positions[point_of[q]] - here).norm() < 40.0 {
+                    comp[q] = id;
+                    stack.push(q);
+                }
+            };
+            if u > 0 {
+                visit(p - 1);
+            }
+            if u + 1 < w {
+                visit(p + 1);
+            }
+            if v > 0 {
+                visit(p - w);
+            }
+            if v + 1 < h {
+                visit(p + w);
+            }
+        }
+        regions.push(members);
+    }
+    let up_guess = floor.map(|f| f.0).unwrap_or(Vec3::new(0.0, -1.0, 0.0));
+    let human: Vec<usize> = (0..regions.len())
+        .filter(|&r| {
+            let m = &regions[r];
+            if m.len() < 1000 {
+                return false;
+            }
+            let pts: Vec<Vec3> = m.iter().map(|&p| cloud.positions[point_of[p]]).collect();
+            let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up_guess)).collect();
+            let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - hs.iter().cloned().fold(f64::INFINITY, f64::min);
+            let side = Vec3::new(1.0, 0.0, 0.0) - up_guess * up_guess.x;
+            let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
+            let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+            (800.0..2500.0).contains(&extent) && width < 1600.0
+        })
+        .collect();
+    let person = match human.len() {
+        0 => {
+            return Err(Error::parse(
+                path,
+                0,
+                format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels)", regions.len()),
+            ))
+        }
+        1 => human[0],
+        n => return Err(Error::parse(path, 0, format!("found {n} person-sized regions; a frame must show exactly one person"))),
+    };
+    // Keep the region, without its boundary pixels (mixed and flying pixels live there).
+    let mut points = Vec::new();
+    let mut out_normals = Vec::new();
+    let mut pixels = Vec::new();
+    for &p in &regions[person] {
+        let (u, v) = (p % w, p / w);
+        let inside = u > 0 && v > 0 && u + 1 < w && v + 1 < h && [p - 1, p + 1, p - w, p + w].iter().all(|&q| comp[q] == person as u32);
+        if inside {
+            let e = point_of[p];
+            points.push(cloud.positions[e]);
+            out_normals.push(normals[e]);
+            pixels.push(p);
+        }
+    }
+    // Normals from 3D neighbourhoods (pixel differences are too noisy at Kinect depths).
+    let out_normals = estimate_normals(&points).unwrap_or(out_normals);
+    let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
+    let kept = points.len();
+    Ok(Segmented { points, normals: out_normals, pixels, floor, up, valid_pixels: valid, kept })
+}
+
+/// An already segmented point cloud (mm, camera frame): normals from the file or estimated
+/// from neighbours, up from its long axis.
+pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
+    if cloud.len() < 500 {
+        return Err(Error::parse(path, 0, format!("point cloud has {} points; a person needs at least 500", cloud.len())));
+    }
+    let normals = match &cloud.normals {
+        Some(n) => n.clone(),
+        None => estimate_normals(&cloud.positions)?,
+    };
+    let up = long_axis(&cloud.positions);
+    Ok(Segmented {
+        points: cloud.positions.clone(),
+        normals,
+        pixels: Vec::new(),
+        floor: None,
+        up,
+        valid_pixels: cloud.len(),
+        kept: cloud.len(),
+    })
+}
+
+/// Normals of a point cloud from its 16 nearest neighbours, oriented towards the origin.
+pub fn estimate_normals(points: &[Vec3]) -> Result<Vec<Vec3>> {
+    let index = crate::geometry::nearest::PointIndex::new(points)?;
+    Ok(points
+        .iter()
+        .map(|p| {
+            let nb = index.nearest_n(p, 16);
+            let c = nb.iter().fold(Vec3::zeros(), |a, &(i, _)| a + points[i]) / nb.len() as f64;
+            let mut cov = nalgebra::Matrix3::zeros();
+            for &(i, _) in &nb {
+                let q = points[i] - c;
+                cov += q * q.transpose();
+            }
+            let e = nalgebra::SymmetricEigen::new(cov);
+            let k = (0..3).min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b])).unwrap_or(0);
+            let n: Vec3 = e.eigenvectors.column(k).into();
+            if n.dot(p) > 0.0 {
+                -n
+            } else {
+                n
+            }
+        })
+        .collect())
+}
