@@ -202,7 +202,10 @@ pub fn holdout(
     let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
     let data = g.template_bodies(&subjects, posed)?;
     let curve = reconstruction_curve(m, &data, 50)?;
-    println!("held-out {pop:?} bodies: n = {n}, seed {seed}, {} posture", if posed { "sampled" } else { "rest" });
+    println!(
+        "held-out {pop:?} bodies: n = {n}, seed {seed}, {} posture",
+        if posed { "sampled" } else { "rest" }
+    );
     println!("components  mean vertex error (mm)");
     for (k, e) in curve.iter().enumerate() {
         if k <= 10 || k % 5 == 0 || k + 1 == curve.len() {

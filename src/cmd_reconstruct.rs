@@ -1,7 +1,9 @@
 //! Commands of the main job: reconstruct, evaluate, demo.
 
 use bodyfit::error::{Error, Result};
-use bodyfit::fit::evaluate::{error_stats, errors_after_alignment, fit_scan, vertex_errors, ErrorStats};
+use bodyfit::fit::evaluate::{
+    error_stats, errors_after_alignment, fit_scan, vertex_errors, ErrorStats,
+};
 use bodyfit::fit::reconstruct::{posed_frame, reconstruct, standard_posture, ReconstructOptions};
 use bodyfit::fit::segment::{from_cloud, segment_frame, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
@@ -51,13 +53,25 @@ fn intrinsics_for(path: &Path, f: &DepthFrame, given: Option<&Path>) -> Result<I
     match (f.width, f.height) {
         (640, 480) => Ok(Intrinsics::kinect_v1()),
         (512, 424) => Ok(Intrinsics::kinect_v2()),
-        (w, h) => Err(Error::parse(path, 0, format!("{w}x{h} frame and no intrinsics: pass --intrinsics (Open3D JSON)"))),
+        (w, h) => Err(Error::parse(
+            path,
+            0,
+            format!("{w}x{h} frame and no intrinsics: pass --intrinsics (Open3D JSON)"),
+        )),
     }
 }
 
 /// Load and segment one input (16-bit PNG, EXR, or a segmented PLY/OBJ point cloud).
-pub fn load(path: &Path, intrinsics: Option<&Path>, depth_scale: f64, units: Units) -> Result<Loaded> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
+pub fn load(
+    path: &Path,
+    intrinsics: Option<&Path>,
+    depth_scale: f64,
+    units: Units,
+) -> Result<Loaded> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default();
     match ext.as_str() {
         "png" | "exr" => {
             let f = DepthFrame::read(path, depth_scale)?;
@@ -102,8 +116,18 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
     let model = model::read_model(&inp.model)?;
     let t_model = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-    let front = load(&inp.front, inp.intrinsics.as_deref(), inp.depth_scale, inp.units)?;
-    let back = load(&inp.back, inp.intrinsics.as_deref(), inp.depth_scale, inp.units)?;
+    let front = load(
+        &inp.front,
+        inp.intrinsics.as_deref(),
+        inp.depth_scale,
+        inp.units,
+    )?;
+    let back = load(
+        &inp.back,
+        inp.intrinsics.as_deref(),
+        inp.depth_scale,
+        inp.units,
+    )?;
     if let (Some(a), Some(b)) = (front.size, back.size) {
         if a != b {
             return Err(Error::invalid(format!(
@@ -113,14 +137,29 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         }
     }
     let t_load = t1.elapsed().as_secs_f64();
-    let opts = ReconstructOptions { components: inp.components, ..Default::default() };
+    let opts = ReconstructOptions {
+        components: inp.components,
+        ..Default::default()
+    };
     let t2 = Instant::now();
     let r = reconstruct(&model, &front.seg, &back.seg, &opts)?;
     let t_fit = t2.elapsed().as_secs_f64();
     std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
-    write_mesh(&inp.out.join("fit_front.ply"), &mesh_of(&model, posed_frame(&model, &r.joint, 0)), "mm")?;
-    write_mesh(&inp.out.join("fit_back.ply"), &mesh_of(&model, posed_frame(&model, &r.joint, 1)), "mm")?;
-    write_mesh(&inp.out.join("shape.ply"), &mesh_of(&model, standard_posture(&model, &r.joint)), "mm")?;
+    write_mesh(
+        &inp.out.join("fit_front.ply"),
+        &mesh_of(&model, posed_frame(&model, &r.joint, 0)),
+        "mm",
+    )?;
+    write_mesh(
+        &inp.out.join("fit_back.ply"),
+        &mesh_of(&model, posed_frame(&model, &r.joint, 1)),
+        "mm",
+    )?;
+    write_mesh(
+        &inp.out.join("shape.ply"),
+        &mesh_of(&model, standard_posture(&model, &r.joint)),
+        "mm",
+    )?;
     let params = serde_json::json!({
         "units": {"translation": "mm", "angles": "rad", "shape": "mm along unit eigenvectors", "frames": "camera frame of each depth frame (x right, y down, z forward)"},
         "model": inp.model, "components": inp.components,
@@ -129,8 +168,17 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         "independent": {"front": r.front, "back": r.back},
         "pose_layout": "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order",
     });
-    write_bytes_atomic(&inp.out.join("params.json"), serde_json::to_string_pretty(&params).unwrap_or_default().as_bytes())?;
-    let fit_secs: serde_json::Map<String, serde_json::Value> = r.reports.iter().map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds))).collect();
+    write_bytes_atomic(
+        &inp.out.join("params.json"),
+        serde_json::to_string_pretty(&params)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
+    let fit_secs: serde_json::Map<String, serde_json::Value> = r
+        .reports
+        .iter()
+        .map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds)))
+        .collect();
     let report = serde_json::json!({
         "front": inp.front, "back": inp.back, "model": inp.model, "components": inp.components,
         "points": {
@@ -140,7 +188,12 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
         "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
     });
-    write_bytes_atomic(&inp.out.join("report.json"), serde_json::to_string_pretty(&report).unwrap_or_default().as_bytes())?;
+    write_bytes_atomic(
+        &inp.out.join("report.json"),
+        serde_json::to_string_pretty(&report)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
     Ok(report)
 }
 
@@ -155,23 +208,28 @@ pub struct EvalInputs {
 }
 
 fn state(v: &serde_json::Value, what: &str) -> Result<bodyfit::fit::engine::FitState> {
-    serde_json::from_value(v.clone()).map_err(|e| Error::invalid(format!("params.json: {what}: {e}")))
+    serde_json::from_value(v.clone())
+        .map_err(|e| Error::invalid(format!("params.json: {what}: {e}")))
 }
 
 /// The evaluation: ground-truth fit to the scan, errors, outputs.
 pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
     let ppath = inp.fit.join("params.json");
     let bytes = bodyfit::io::atomic::read_limited(&ppath, 16 << 20)?;
-    let params: serde_json::Value = serde_json::from_slice(&bytes).map_err(|e| Error::parse(&ppath, e.line(), format!("{e}")))?;
+    let params: serde_json::Value = serde_json::from_slice(&bytes)
+        .map_err(|e| Error::parse(&ppath, e.line(), format!("{e}")))?;
     let model_path = inp
         .model
         .clone()
         .or_else(|| params["model"].as_str().map(PathBuf::from))
         .ok_or_else(|| Error::parse(&ppath, 0, "no model named; pass --model"))?;
     let model = model::read_model(&model_path)?;
-    let k = params["components"].as_u64().ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
+    let k = params["components"]
+        .as_u64()
+        .ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
     let joint = bodyfit::fit::engine::FitState {
-        shape: serde_json::from_value(params["shape"].clone()).map_err(|e| Error::parse(&ppath, 0, format!("shape: {e}")))?,
+        shape: serde_json::from_value(params["shape"].clone())
+            .map_err(|e| Error::parse(&ppath, 0, format!("shape: {e}")))?,
         scale: params["scale"].as_f64().unwrap_or(1.0),
         poses: Vec::new(),
     };
@@ -194,20 +252,32 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
     let truth_stats: Option<ErrorStats> = match &inp.truth {
         Some(p) => {
             let t = read_mesh(p)?;
-            Some(error_stats(&errors_after_alignment(&std_joint, &t.positions)?))
+            Some(error_stats(&errors_after_alignment(
+                &std_joint,
+                &t.positions,
+            )?))
         }
         None => None,
     };
     std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
     let mut mesh = model.mesh_from(&std_joint);
-    mesh.colors = Some(errors.iter().map(|&e| bodyfit::sensor::preview::colormap(e / 50.0)).collect());
+    mesh.colors = Some(
+        errors
+            .iter()
+            .map(|&e| bodyfit::sensor::preview::colormap(e / 50.0))
+            .collect(),
+    );
     write_mesh(&inp.out.join("errors.ply"), &mesh, "mm")?;
     let mut csv = String::from("vertex,error_mm\n");
     for (i, e) in errors.iter().enumerate() {
         csv += &format!("{i},{e:.4}\n");
     }
     write_bytes_atomic(&inp.out.join("errors.csv"), csv.as_bytes())?;
-    write_mesh(&inp.out.join("ground_truth_fit.ply"), &model.mesh_from(&gt_std), "mm")?;
+    write_mesh(
+        &inp.out.join("ground_truth_fit.ply"),
+        &model.mesh_from(&gt_std),
+        "mm",
+    )?;
     bodyfit::render::pictures::error_pictures(&model, &std_joint, &errors, &inp.out)?;
     let report = serde_json::json!({
         "mean_mm": stats.mean_mm, "median_mm": stats.median_mm, "p90_mm": stats.p90_mm, "max_mm": stats.max_mm,
@@ -219,7 +289,12 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "model": model_path, "components": k,
         "units": "mm, per-vertex Euclidean distance in the model's standard posture",
     });
-    write_bytes_atomic(&inp.out.join("report.json"), serde_json::to_string_pretty(&report).unwrap_or_default().as_bytes())?;
+    write_bytes_atomic(
+        &inp.out.join("report.json"),
+        serde_json::to_string_pretty(&report)
+            .unwrap_or_default()
+            .as_bytes(),
+    )?;
     Ok(report)
 }
 
@@ -238,7 +313,12 @@ pub struct DemoRow {
 }
 
 /// reconstruct + evaluate on every subject of `fixtures/kinect`.
-pub fn run_demo(fixtures: &Path, models: &[(String, PathBuf)], components: &[usize], out: &Path) -> Result<Vec<DemoRow>> {
+pub fn run_demo(
+    fixtures: &Path,
+    models: &[(String, PathBuf)],
+    components: &[usize],
+    out: &Path,
+) -> Result<Vec<DemoRow>> {
     let kinect = fixtures.join("kinect");
     let mut ids: Vec<String> = std::fs::read_dir(&kinect)
         .map_err(|e| Error::io(&kinect, e))?
@@ -248,7 +328,10 @@ pub fn run_demo(fixtures: &Path, models: &[(String, PathBuf)], components: &[usi
         .collect();
     ids.sort();
     if ids.is_empty() {
-        return Err(Error::invalid(format!("no subjects (with front.png) under {}", kinect.display())));
+        return Err(Error::invalid(format!(
+            "no subjects (with front.png) under {}",
+            kinect.display()
+        )));
     }
     let mut rows = Vec::new();
     for (mname, mpath) in models {
@@ -268,7 +351,9 @@ pub fn run_demo(fixtures: &Path, models: &[(String, PathBuf)], components: &[usi
                         components: k,
                         out: run.join("fit"),
                     })?;
-                    let secs = rep["timings_s"]["protocol_total"].as_f64().unwrap_or(f64::NAN);
+                    let secs = rep["timings_s"]["protocol_total"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN);
                     let ev = run_evaluate(&EvalInputs {
                         fit: run.join("fit"),
                         scan: d.join("laser/scan.ply"),
@@ -282,9 +367,14 @@ pub fn run_demo(fixtures: &Path, models: &[(String, PathBuf)], components: &[usi
                         model: mname.clone(),
                         components: k,
                         mean_mm: ev["mean_mm"].as_f64().unwrap_or(f64::NAN),
-                        fraction_below_mm: serde_json::from_value(ev["fraction_below_mm"].clone()).unwrap_or_default(),
-                        independent_front_mean_mm: ev["independent_front"]["mean_mm"].as_f64().unwrap_or(f64::NAN),
-                        independent_back_mean_mm: ev["independent_back"]["mean_mm"].as_f64().unwrap_or(f64::NAN),
+                        fraction_below_mm: serde_json::from_value(ev["fraction_below_mm"].clone())
+                            .unwrap_or_default(),
+                        independent_front_mean_mm: ev["independent_front"]["mean_mm"]
+                            .as_f64()
+                            .unwrap_or(f64::NAN),
+                        independent_back_mean_mm: ev["independent_back"]["mean_mm"]
+                            .as_f64()
+                            .unwrap_or(f64::NAN),
                         truth_mean_mm: ev["truth"]["mean_mm"].as_f64(),
                         seconds: secs,
                     })

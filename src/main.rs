@@ -503,17 +503,57 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             &wheel_path(wheel),
             &out,
         ),
-        Cmd::Reconstruct { front, back, intrinsics, depth_scale, units, model, components, out } => {
-            let r = cmd_reconstruct::run_reconstruct(&cmd_reconstruct::Inputs { front, back, intrinsics, depth_scale, units, model, components, out: out.clone() })?;
+        Cmd::Reconstruct {
+            front,
+            back,
+            intrinsics,
+            depth_scale,
+            units,
+            model,
+            components,
+            out,
+        } => {
+            let r = cmd_reconstruct::run_reconstruct(&cmd_reconstruct::Inputs {
+                front,
+                back,
+                intrinsics,
+                depth_scale,
+                units,
+                model,
+                components,
+                out: out.clone(),
+            })?;
             println!(
                 "reconstructed: front {} points, back {} points kept; {:.2} s; wrote {}",
-                r["points"]["front"]["kept"], r["points"]["back"]["kept"], r["timings_s"]["protocol_total"].as_f64().unwrap_or(0.0), out.display()
+                r["points"]["front"]["kept"],
+                r["points"]["back"]["kept"],
+                r["timings_s"]["protocol_total"].as_f64().unwrap_or(0.0),
+                out.display()
             );
             Ok(())
         }
-        Cmd::Evaluate { fit, scan, scan_landmarks, truth, model, out } => {
-            let r = cmd_reconstruct::run_evaluate(&cmd_reconstruct::EvalInputs { fit, scan, scan_landmarks, truth, model, out: out.clone() })?;
-            println!("mean {:.2} mm, median {:.2} mm, p90 {:.2} mm against the laser-scan fit", r["mean_mm"].as_f64().unwrap_or(0.0), r["median_mm"].as_f64().unwrap_or(0.0), r["p90_mm"].as_f64().unwrap_or(0.0));
+        Cmd::Evaluate {
+            fit,
+            scan,
+            scan_landmarks,
+            truth,
+            model,
+            out,
+        } => {
+            let r = cmd_reconstruct::run_evaluate(&cmd_reconstruct::EvalInputs {
+                fit,
+                scan,
+                scan_landmarks,
+                truth,
+                model,
+                out: out.clone(),
+            })?;
+            println!(
+                "mean {:.2} mm, median {:.2} mm, p90 {:.2} mm against the laser-scan fit",
+                r["mean_mm"].as_f64().unwrap_or(0.0),
+                r["median_mm"].as_f64().unwrap_or(0.0),
+                r["p90_mm"].as_f64().unwrap_or(0.0)
+            );
             println!("fraction below (mm): {}", r["fraction_below_mm"]);
             if let Some(t) = r["truth"]["mean_mm"].as_f64() {
                 println!("against the true body: mean {t:.2} mm");
@@ -521,7 +561,11 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             println!("wrote {}", out.display());
             Ok(())
         }
-        Cmd::Demo { out, fixtures, sweep } => {
+        Cmd::Demo {
+            out,
+            fixtures,
+            sweep,
+        } => {
             let mut models = vec![("broad".to_string(), fixtures.join("models/broad.npz"))];
             let comps = if sweep {
                 models.push(("narrow".to_string(), fixtures.join("models/narrow.npz")));
@@ -532,7 +576,12 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             let rows = cmd_reconstruct::run_demo(&fixtures, &models, &comps, &out)?;
             print_demo_summary(&rows);
             let json = serde_json::json!({"subjects": rows, "units": "mm; fraction_below_mm: fraction of vertices below each threshold; seconds: whole protocol per subject"});
-            bodyfit::io::atomic::write_bytes_atomic(&out.join("report.json"), serde_json::to_string_pretty(&json).unwrap_or_default().as_bytes())?;
+            bodyfit::io::atomic::write_bytes_atomic(
+                &out.join("report.json"),
+                serde_json::to_string_pretty(&json)
+                    .unwrap_or_default()
+                    .as_bytes(),
+            )?;
             println!("wrote {}", out.join("report.json").display());
             Ok(())
         }
@@ -603,14 +652,21 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
 }
 
 fn print_demo_summary(rows: &[cmd_reconstruct::DemoRow]) {
-    let mut groups: Vec<(String, usize)> = rows.iter().map(|r| (r.model.clone(), r.components)).collect();
+    let mut groups: Vec<(String, usize)> = rows
+        .iter()
+        .map(|r| (r.model.clone(), r.components))
+        .collect();
     groups.dedup();
     println!("summary (mean over subjects):");
     println!("model   comps  joint mm  front mm  back mm  <15mm   truth mm  seconds");
     for (m, k) in groups {
-        let g: Vec<&cmd_reconstruct::DemoRow> = rows.iter().filter(|r| r.model == m && r.components == k).collect();
+        let g: Vec<&cmd_reconstruct::DemoRow> = rows
+            .iter()
+            .filter(|r| r.model == m && r.components == k)
+            .collect();
         let n = g.len().max(1) as f64;
-        let avg = |f: &dyn Fn(&cmd_reconstruct::DemoRow) -> f64| g.iter().map(|r| f(r)).sum::<f64>() / n;
+        let avg =
+            |f: &dyn Fn(&cmd_reconstruct::DemoRow) -> f64| g.iter().map(|r| f(r)).sum::<f64>() / n;
         println!(
             "{:<7} {:>5}  {:>8.2}  {:>8.2}  {:>7.2}  {:>5.1}%  {:>8.2}  {:>7.2}",
             m,

@@ -175,6 +175,7 @@ fn population_meshes_learn_into_the_same_space() {
         "4",
         "--components",
         "8",
+        "--posed",
         "-o",
         s(&direct),
     ]);
@@ -194,4 +195,105 @@ fn population_meshes_learn_into_the_same_space() {
         &meshes[1],
     ]);
     assert!(e.contains("--template-model"), "{e}");
+}
+
+#[test]
+fn demo_reconstructs_and_evaluates_every_recorded_subject() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = dir.path().join("demo");
+    let text = ok(&[
+        "demo",
+        "--fixtures",
+        s(&root.join("fixtures")),
+        "--out",
+        s(&out),
+    ]);
+    assert!(text.contains("summary"), "{text}");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let subjects = report["subjects"].as_array().unwrap();
+    assert_eq!(subjects.len(), 6);
+    for s in subjects {
+        for key in [
+            "id",
+            "model",
+            "components",
+            "mean_mm",
+            "fraction_below_mm",
+            "truth_mean_mm",
+            "seconds",
+        ] {
+            assert!(!s[key].is_null(), "{key} missing in {s}");
+        }
+        assert!(s["mean_mm"].as_f64().unwrap() < 25.0, "{s}");
+        assert!(s["seconds"].as_f64().unwrap() < 10.0);
+    }
+    // Every output of reconstruct and evaluate is there.
+    let one = out.join("broad-20/F1");
+    for f in [
+        "fit/fit_front.ply",
+        "fit/fit_back.ply",
+        "fit/shape.ply",
+        "fit/params.json",
+        "fit/report.json",
+    ] {
+        assert!(one.join(f).exists(), "{f}");
+    }
+    for f in [
+        "eval/errors.ply",
+        "eval/errors.csv",
+        "eval/curve.png",
+        "eval/heat_front.png",
+        "eval/heat_back.png",
+        "eval/report.json",
+    ] {
+        assert!(one.join(f).exists(), "{f}");
+    }
+    let ev: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(one.join("eval/report.json")).unwrap()).unwrap();
+    for t in ["5", "10", "15", "20", "30", "50"] {
+        let f = ev["fraction_below_mm"][t].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&f));
+    }
+    assert!(ev["median_mm"].as_f64().unwrap() <= ev["p90_mm"].as_f64().unwrap());
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(one.join("fit/report.json")).unwrap()).unwrap();
+    assert!(rep["points"]["front"]["kept"].as_u64().unwrap() > 5000);
+    assert!(rep["timings_s"]["fits"]["joint"].as_f64().unwrap() > 0.0);
+    // The fitted mesh overlays its frame: in the camera frame, about 2.5 m away.
+    let fit = bodyfit::io::read_mesh(&one.join("fit/fit_front.ply")).unwrap();
+    let z = fit.positions.iter().map(|p| p.z).sum::<f64>() / fit.len() as f64;
+    assert!((2300.0..2900.0).contains(&z), "{z}");
+}
+
+#[test]
+fn reconstruct_rejects_mismatched_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    // A Kinect v2-sized frame beside a v1 frame.
+    let small = dir.path().join("small.png");
+    let mut f = bodyfit::sensor::depth::DepthFrame::new(512, 424);
+    f.depth.iter_mut().for_each(|d| *d = 2.5);
+    f.write_png(&small, 1000.0).unwrap();
+    let e = fails(&[
+        "reconstruct",
+        "--front",
+        s(&root.join("front.png")),
+        "--back",
+        s(&small),
+        "--out",
+        s(&dir.path().join("o")),
+    ]);
+    assert!(e.contains("small.png") || e.contains("512x424"), "{e}");
+    let e = fails(&[
+        "reconstruct",
+        "--front",
+        s(&root.join("front.png")),
+        "--back",
+        s(&root.join("intrinsics.json")),
+        "--out",
+        s(&dir.path().join("o")),
+    ]);
+    assert!(e.contains("intrinsics.json"), "{e}");
 }

@@ -302,7 +302,10 @@ fn subset_jacobian_rows_equal_the_full_rows() {
             for c in 0..jac.cols {
                 let a = jac.at(3 * e + r, c);
                 let b = full.at(3 * i as usize + r, c);
-                assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "vertex {i} row {r} col {c}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                    "vertex {i} row {r} col {c}: {a} vs {b}"
+                );
             }
         }
     }

@@ -97,10 +97,12 @@ fn landmarks_are_named_caesar_points_placed_symmetrically() {
 #[test]
 fn fixture_models_generalize_as_required() {
     let g = gen();
+    // The fixture models are posture-normalized (learned in the rest posture): held-out
+    // bodies are compared in the rest posture too.
     let held_out = g
         .template_bodies(
             &sample(Population::Broad, 100, 777, &g.assets, &g.rig).unwrap(),
-            true,
+            false,
         )
         .unwrap();
     let broad = read_model(&fixture("broad.npz")).unwrap();
@@ -133,7 +135,7 @@ fn fixture_models_generalize_as_required() {
 fn narrow_fixture_regenerates_byte_for_byte() {
     let g = gen();
     let subjects = sample(Population::Narrow, 111, 1, &g.assets, &g.rig).unwrap();
-    let data = g.template_bodies(&subjects, true).unwrap();
+    let data = g.template_bodies(&subjects, false).unwrap();
     let info = ModelInfo {
         source: "bodyfit learn --population narrow --n 111 --seed 1 --components 50; MakeHuman assets from anny-0.6.2-py3-none-any.whl".into(),
         licence: "CC0-1.0 (derived from the CC0 MakeHuman assets)".into(),

@@ -36,13 +36,22 @@ impl FrameTarget {
     /// A frame from points and normals (same length, at least 100 points).
     pub fn new(points: Vec<Vec3>, normals: Vec<Vec3>, sensor_view: bool) -> Result<FrameTarget> {
         if points.len() < 100 || normals.len() != points.len() {
-            return Err(Error::invalid(format!("a fit needs at least 100 points with normals, got {}", points.len())));
+            return Err(Error::invalid(format!(
+                "a fit needs at least 100 points with normals, got {}",
+                points.len()
+            )));
         }
         if points.iter().any(|p| !crate::geometry::mesh::all_finite(p)) {
             return Err(Error::invalid("fit target has non-finite points"));
         }
         let index = PointIndex::new(&points)?;
-        Ok(FrameTarget { points, normals, index, sensor_view, landmarks: Vec::new() })
+        Ok(FrameTarget {
+            points,
+            normals,
+            index,
+            sensor_view,
+            landmarks: Vec::new(),
+        })
     }
 }
 
@@ -97,7 +106,7 @@ impl Default for FitOptions {
             robust_mm: 25.0,
             data_to_model: 1.0,
             data_sigma_mm: 10.0,
-            shape_sd_factor: 1.0,
+            shape_sd_factor: 0.5,
             angle_sd: 0.3,
             scale_sd: 0.02,
             landmark_weight: 0.0,
@@ -106,7 +115,7 @@ impl Default for FitOptions {
             tolerance: 1e-4,
             angle_limit: 1.6,
             free_scale: false,
-            effective_pairs: 400.0,
+            effective_pairs: 1000.0,
         }
     }
 }
@@ -132,7 +141,10 @@ pub struct FitState {
 
 impl FitState {
     fn pose_with_scale(&self, f: usize) -> Pose {
-        Pose { scale: self.scale, ..self.poses[f].clone() }
+        Pose {
+            scale: self.scale,
+            ..self.poses[f].clone()
+        }
     }
 }
 
@@ -161,7 +173,11 @@ struct Quad {
 
 impl Quad {
     fn zero() -> Quad {
-        Quad { a: nalgebra::Matrix3::zeros(), b: Vec3::zeros(), c: 0.0 }
+        Quad {
+            a: nalgebra::Matrix3::zeros(),
+            b: Vec3::zeros(),
+            c: 0.0,
+        }
     }
     fn add(&mut self, w: f64, q: &Vec3, n: &Vec3, alpha: f64) {
         let m = (nalgebra::Matrix3::identity() * alpha + n * n.transpose() * (1.0 - alpha)) * w;
@@ -198,8 +214,14 @@ pub fn usable_vertices(model: &SScape, stride: usize) -> Vec<u32> {
 /// sensor and within 25 mm of the nearest vertex depth in their cell of an angular grid.
 fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
     const CELL: f64 = 1.0 / 150.0; // about 4 pixels of a Kinect v1 at 2.5 m
-    let key = |p: &Vec3| ((p.x / p.z / CELL).floor() as i64, (p.y / p.z / CELL).floor() as i64);
-    let mut zbuf: std::collections::HashMap<(i64, i64), f64> = std::collections::HashMap::with_capacity(pos.len());
+    let key = |p: &Vec3| {
+        (
+            (p.x / p.z / CELL).floor() as i64,
+            (p.y / p.z / CELL).floor() as i64,
+        )
+    };
+    let mut zbuf: std::collections::HashMap<(i64, i64), f64> =
+        std::collections::HashMap::with_capacity(pos.len());
     for p in pos {
         if p.z > 0.0 {
             let e = zbuf.entry(key(p)).or_insert(f64::INFINITY);
@@ -212,23 +234,42 @@ fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
         .collect()
 }
 
-fn correspondences(model: &SScape, pos: &[Vec3], frame: &FrameTarget, usable: &[u32], gate: f64, opts: &FitOptions) -> Pairs {
+fn correspondences(
+    model: &SScape,
+    pos: &[Vec3],
+    frame: &FrameTarget,
+    usable: &[u32],
+    gate: f64,
+    opts: &FitOptions,
+) -> Pairs {
     let normals = crate::geometry::mesh::vertex_normals(pos, &model.faces);
-    let vis = frame.sensor_view.then(|| visible_from_origin(pos, &normals));
-    let cand: Vec<u32> = usable.iter().copied().filter(|&i| vis.as_ref().is_none_or(|v| v[i as usize])).collect();
+    let vis = frame
+        .sensor_view
+        .then(|| visible_from_origin(pos, &normals));
+    let cand: Vec<u32> = usable
+        .iter()
+        .copied()
+        .filter(|&i| vis.as_ref().is_none_or(|v| v[i as usize]))
+        .collect();
     let cos_max = opts.max_normal_deg.to_radians().cos();
     let robust = |d: f64| {
         let x = d / opts.robust_mm;
         1.0 / (1.0 + x * x)
     };
-    let mut acc: std::collections::HashMap<u32, Quad> = std::collections::HashMap::with_capacity(cand.len());
+    let mut acc: std::collections::HashMap<u32, Quad> =
+        std::collections::HashMap::with_capacity(cand.len());
     let mut sum_d = 0.0;
     let mut count = 0usize;
     for &i in &cand {
         let v = pos[i as usize];
         let (j, d) = frame.index.nearest(&v);
         if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
-            acc.entry(i).or_insert_with(Quad::zero).add(robust(d), &frame.points[j], &frame.normals[j], POINT_TO_POINT);
+            acc.entry(i).or_insert_with(Quad::zero).add(
+                robust(d),
+                &frame.points[j],
+                &frame.normals[j],
+                POINT_TO_POINT,
+            );
             sum_d += d;
             count += 1;
         }
@@ -242,13 +283,21 @@ fn correspondences(model: &SScape, pos: &[Vec3], frame: &FrameTarget, usable: &[
                 let i = cand[k];
                 if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
                     let w = opts.data_to_model * robust(d) * step as f64 * 0.5;
-                    acc.entry(i).or_insert_with(Quad::zero).add(w, &frame.points[j], &normals[i as usize], POINT_TO_POINT);
+                    acc.entry(i).or_insert_with(Quad::zero).add(
+                        w,
+                        &frame.points[j],
+                        &normals[i as usize],
+                        POINT_TO_POINT,
+                    );
                 }
             }
         }
     }
     let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
-    let total: f64 = targets.iter().map(|(_, q)| q.a.trace() / (3.0 * POINT_TO_POINT + (1.0 - POINT_TO_POINT))).sum();
+    let total: f64 = targets
+        .iter()
+        .map(|(_, q)| q.a.trace() / (3.0 * POINT_TO_POINT + (1.0 - POINT_TO_POINT)))
+        .sum();
     if total > 0.0 {
         let f = opts.effective_pairs / total;
         for (_, q) in &mut targets {
@@ -258,7 +307,15 @@ fn correspondences(model: &SScape, pos: &[Vec3], frame: &FrameTarget, usable: &[
         }
     }
     targets.sort_by_key(|t| t.0);
-    Pairs { targets, mean_mm: if count > 0 { sum_d / count as f64 } else { f64::NAN }, count }
+    Pairs {
+        targets,
+        mean_mm: if count > 0 {
+            sum_d / count as f64
+        } else {
+            f64::NAN
+        },
+        count,
+    }
 }
 
 /// Column layout of the global parameter vector.
@@ -285,7 +342,13 @@ impl Layout {
 }
 
 /// Fit `state` to `frames` (one pose per frame, shared shape) in place.
-pub fn fit(model: &SScape, frames: &[FrameTarget], state: &mut FitState, opts: &FitOptions, free: Free) -> Result<FitReport> {
+pub fn fit(
+    model: &SScape,
+    frames: &[FrameTarget],
+    state: &mut FitState,
+    opts: &FitOptions,
+    free: Free,
+) -> Result<FitReport> {
     let t0 = std::time::Instant::now();
     if frames.len() != state.poses.len() {
         return Err(Error::invalid("one pose per frame is needed"));
@@ -293,15 +356,28 @@ pub fn fit(model: &SScape, frames: &[FrameTarget], state: &mut FitState, opts: &
     let k = state.shape.len().min(model.n_components());
     state.shape.truncate(k);
     let np = model.n_pose();
-    let lay = Layout { k, np, frames: frames.len() };
+    let lay = Layout {
+        k,
+        np,
+        frames: frames.len(),
+    };
     let usable = usable_vertices(model, opts.vertex_stride);
     let pw = prior_weights(model, k, opts);
     let mut report = FitReport::default();
-    let mut jac = Jacobian { rows: 0, cols: 0, data: Vec::new(), n_shape: 0 };
+    let mut jac = Jacobian {
+        rows: 0,
+        cols: 0,
+        data: Vec::new(),
+        n_shape: 0,
+    };
     let mut mu = 1e-3;
     let mut last = f64::INFINITY;
     for it in 0..opts.iterations.max(1) {
-        let a = if opts.iterations > 1 { it as f64 / (opts.iterations - 1) as f64 } else { 1.0 };
+        let a = if opts.iterations > 1 {
+            it as f64 / (opts.iterations - 1) as f64
+        } else {
+            1.0
+        };
         let gate = opts.gate_start_mm + (opts.gate_end_mm - opts.gate_start_mm) * a;
         // 1. Correspondences for every frame at the current parameters.
         let pairs: Vec<Pairs> = frames
@@ -331,7 +407,12 @@ pub fn fit(model: &SScape, frames: &[FrameTarget], state: &mut FitState, opts: &
                 q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
                 quads.push(q);
             }
-            let pos = model.posed_with_jacobian_subset(&state.shape, &state.pose_with_scale(f), Some(&rows), &mut jac);
+            let pos = model.posed_with_jacobian_subset(
+                &state.shape,
+                &state.pose_with_scale(f),
+                Some(&rows),
+                &mut jac,
+            );
             let cols = jac.cols;
             let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c)).collect();
             let mut aj = vec![0.0; 3 * cols];
@@ -420,7 +501,12 @@ pub fn fit(model: &SScape, frames: &[FrameTarget], state: &mut FitState, opts: &
         }
         last = e;
     }
-    if !state.shape.iter().chain(std::iter::once(&state.scale)).all(|x| x.is_finite()) {
+    if !state
+        .shape
+        .iter()
+        .chain(std::iter::once(&state.scale))
+        .all(|x| x.is_finite())
+    {
         return Err(Error::invalid("fit diverged: non-finite parameters"));
     }
     report.converged |= report.iterations == opts.iterations;
@@ -438,13 +524,21 @@ struct PriorWeights {
 fn prior_weights(model: &SScape, k: usize, opts: &FitOptions) -> PriorWeights {
     let s2 = opts.data_sigma_mm * opts.data_sigma_mm;
     PriorWeights {
-        shape: (0..k).map(|q| s2 / (opts.shape_sd_factor.powi(2) * model.eigenvalues[q].max(1e-9))).collect(),
+        shape: (0..k)
+            .map(|q| s2 / (opts.shape_sd_factor.powi(2) * model.eigenvalues[q].max(1e-9)))
+            .collect(),
         angle: s2 / (opts.angle_sd * opts.angle_sd),
         scale: s2 / (opts.scale_sd * opts.scale_sd),
     }
 }
 
-fn add_priors(pw: &PriorWeights, state: &FitState, lay: &Layout, h: &mut DMatrix<f64>, g: &mut DVector<f64>) {
+fn add_priors(
+    pw: &PriorWeights,
+    state: &FitState,
+    lay: &Layout,
+    h: &mut DMatrix<f64>,
+    g: &mut DVector<f64>,
+) {
     for q in 0..lay.k {
         h[(q, q)] += pw.shape[q];
         g[q] += pw.shape[q] * state.shape[q];
@@ -477,7 +571,15 @@ fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, opts: &FitOptions) ->
     s
 }
 
-fn energy(model: &SScape, frames: &[FrameTarget], pairs: &[Pairs], s: &FitState, lay: &Layout, opts: &FitOptions, pw: &PriorWeights) -> f64 {
+fn energy(
+    model: &SScape,
+    frames: &[FrameTarget],
+    pairs: &[Pairs],
+    s: &FitState,
+    lay: &Layout,
+    opts: &FitOptions,
+    pw: &PriorWeights,
+) -> f64 {
     let mut e = 0.0;
     for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
         let pos = model.posed(&s.shape, &s.pose_with_scale(f));

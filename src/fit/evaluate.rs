@@ -2,7 +2,7 @@
 //! registration's S-SCAPE fit: pose from landmarks, then pose and shape on the surface), and
 //! per-vertex Euclidean errors between two fits in the model's standard posture.
 
-use super::engine::{fit, Free, FitOptions, FitReport, FitState, FrameTarget};
+use super::engine::{fit, FitOptions, FitReport, FitState, FrameTarget, Free};
 use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Vec3};
 use crate::learn::procrustes::absolute_orientation;
@@ -30,7 +30,11 @@ pub fn error_stats(errors: &[f64]) -> ErrorStats {
     let mut s = errors.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len().max(1);
-    let q = |f: f64| s.get(((n - 1) as f64 * f).round() as usize).copied().unwrap_or(f64::NAN);
+    let q = |f: f64| {
+        s.get(((n - 1) as f64 * f).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
     ErrorStats {
         mean_mm: s.iter().sum::<f64>() / n as f64,
         median_mm: q(0.5),
@@ -38,7 +42,12 @@ pub fn error_stats(errors: &[f64]) -> ErrorStats {
         max_mm: s.last().copied().unwrap_or(f64::NAN),
         fraction_below_mm: THRESHOLDS_MM
             .iter()
-            .map(|&t| (format!("{t}"), s.iter().filter(|&&e| e < t).count() as f64 / n as f64))
+            .map(|&t| {
+                (
+                    format!("{t}"),
+                    s.iter().filter(|&&e| e < t).count() as f64 / n as f64,
+                )
+            })
             .collect(),
     }
 }
@@ -46,7 +55,14 @@ pub fn error_stats(errors: &[f64]) -> ErrorStats {
 /// The cumulative error curve: fraction of vertices below 0, 1, ..., `max_mm` mm.
 pub fn cumulative_curve(errors: &[f64], max_mm: usize) -> Vec<(f64, f64)> {
     let n = errors.len().max(1) as f64;
-    (0..=max_mm).map(|t| (t as f64, errors.iter().filter(|&&e| e < t as f64).count() as f64 / n)).collect()
+    (0..=max_mm)
+        .map(|t| {
+            (
+                t as f64,
+                errors.iter().filter(|&&e| e < t as f64).count() as f64 / n,
+            )
+        })
+        .collect()
 }
 
 /// Vertex-to-vertex distances (mm) of two meshes in one topology.
@@ -58,16 +74,29 @@ pub fn vertex_errors(a: &[Vec3], b: &[Vec3]) -> Vec<f64> {
 /// for comparing a standard-posture fit with a true body in another frame.
 pub fn errors_after_alignment(fit: &[Vec3], truth: &[Vec3]) -> Result<Vec<f64>> {
     if fit.len() != truth.len() {
-        return Err(Error::invalid(format!("truth mesh has {} vertices, the fit {}", truth.len(), fit.len())));
+        return Err(Error::invalid(format!(
+            "truth mesh has {} vertices, the fit {}",
+            truth.len(),
+            fit.len()
+        )));
     }
     let t = absolute_orientation(fit, truth, None, false)?;
-    Ok(fit.iter().zip(truth).map(|(p, q)| (t.apply(p) - q).norm()).collect())
+    Ok(fit
+        .iter()
+        .zip(truth)
+        .map(|(p, q)| (t.apply(p) - q).norm())
+        .collect())
 }
 
 /// Fit the model to a full scan (points with normals, mm): landmarks (>= 4 shared with the
 /// model) give the starting similarity; a pose-only fit with the landmark term follows, then
 /// pose, shape and scale on the surface.
-pub fn fit_scan(model: &SScape, scan: &Mesh, landmarks: &Landmarks, components: usize) -> Result<(FitState, Vec<FitReport>)> {
+pub fn fit_scan(
+    model: &SScape,
+    scan: &Mesh,
+    landmarks: &Landmarks,
+    components: usize,
+) -> Result<(FitState, Vec<FitReport>)> {
     let normals = match &scan.normals {
         Some(n) => n.clone(),
         None => super::segment::estimate_normals(&scan.positions)?,
@@ -95,10 +124,41 @@ pub fn fit_scan(model: &SScape, scan: &Mesh, landmarks: &Landmarks, components: 
         let m = mean.iter().fold(Vec3::zeros(), |a, p| a + p) / mean.len() as f64;
         pose.translation = c - m;
     }
-    let mut st = FitState { shape: vec![0.0; components.min(model.n_components())], scale, poses: vec![pose] };
+    let mut st = FitState {
+        shape: vec![0.0; components.min(model.n_components())],
+        scale,
+        poses: vec![pose],
+    };
     let frames = std::slice::from_ref(&target);
-    let base = FitOptions { landmark_weight: 0.05, effective_pairs: 2000.0, ..FitOptions::default() };
-    let r1 = fit(model, frames, &mut st, &FitOptions { iterations: 10, gate_start_mm: 200.0, gate_end_mm: 80.0, ..base.clone() }, Free::Pose)?;
-    let r2 = fit(model, frames, &mut st, &FitOptions { iterations: 25, gate_start_mm: 80.0, gate_end_mm: 25.0, landmark_weight: 0.005, ..base }, Free::All)?;
+    let base = FitOptions {
+        landmark_weight: 0.05,
+        effective_pairs: 2000.0,
+        ..FitOptions::default()
+    };
+    let r1 = fit(
+        model,
+        frames,
+        &mut st,
+        &FitOptions {
+            iterations: 10,
+            gate_start_mm: 200.0,
+            gate_end_mm: 80.0,
+            ..base.clone()
+        },
+        Free::Pose,
+    )?;
+    let r2 = fit(
+        model,
+        frames,
+        &mut st,
+        &FitOptions {
+            iterations: 25,
+            gate_start_mm: 80.0,
+            gate_end_mm: 25.0,
+            landmark_weight: 0.005,
+            ..base
+        },
+        Free::All,
+    )?;
     Ok((st, vec![r1, r2]))
 }

@@ -2,7 +2,7 @@
 //! frame independently, then fit one shared shape with a pose per frame, initialised from
 //! the two independent fits.
 
-use super::engine::{fit, Free, FitOptions, FitReport, FitState, FrameTarget};
+use super::engine::{fit, FitOptions, FitReport, FitState, FrameTarget, Free};
 use super::segment::Segmented;
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -31,7 +31,13 @@ pub struct ReconstructOptions {
 
 impl Default for ReconstructOptions {
     fn default() -> Self {
-        ReconstructOptions { components: 20, pose_iterations: 12, shape_iterations: 20, joint_iterations: 12, fit: FitOptions::default() }
+        ReconstructOptions {
+            components: 20,
+            pose_iterations: 12,
+            shape_iterations: 20,
+            joint_iterations: 12,
+            fit: FitOptions::default(),
+        }
     }
 }
 
@@ -60,7 +66,11 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     let c = s.points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
     let u = s.up.normalize();
     let horiz = c - u * u.dot(&c);
-    let vdir = if horiz.norm() > 1e-6 { horiz.normalize() } else { Vec3::new(0.0, 0.0, 1.0) };
+    let vdir = if horiz.norm() > 1e-6 {
+        horiz.normalize()
+    } else {
+        Vec3::new(0.0, 0.0, 1.0)
+    };
     let face = if side == Side::Front { -vdir } else { vdir };
     let ex = (-face).cross(&u);
     let r = Matrix3::from_columns(&[ex, -face, u]);
@@ -84,30 +94,77 @@ pub fn target(s: &Segmented, sensor_view: bool) -> Result<FrameTarget> {
 }
 
 /// Fit one frame: pose first, then pose, shape and scale.
-pub fn fit_frame(model: &SScape, t: &FrameTarget, init: Pose, opts: &ReconstructOptions) -> Result<(FitState, FitReport, FitReport)> {
-    let mut st = FitState { shape: vec![0.0; opts.components.min(model.n_components())], scale: 1.0, poses: vec![init] };
+pub fn fit_frame(
+    model: &SScape,
+    t: &FrameTarget,
+    init: Pose,
+    opts: &ReconstructOptions,
+) -> Result<(FitState, FitReport, FitReport)> {
+    let mut st = FitState {
+        shape: vec![0.0; opts.components.min(model.n_components())],
+        scale: 1.0,
+        poses: vec![init],
+    };
     let frames = std::slice::from_ref(t);
-    let ro = FitOptions { iterations: 8, gate_start_mm: 300.0, gate_end_mm: 150.0, ..opts.fit.clone() };
+    let ro = FitOptions {
+        iterations: 8,
+        gate_start_mm: 300.0,
+        gate_end_mm: 150.0,
+        ..opts.fit.clone()
+    };
     fit(model, frames, &mut st, &ro, Free::Rigid)?;
-    let po = FitOptions { iterations: opts.pose_iterations, gate_start_mm: 150.0, gate_end_mm: 60.0, ..opts.fit.clone() };
+    let po = FitOptions {
+        iterations: opts.pose_iterations,
+        gate_start_mm: 150.0,
+        gate_end_mm: 60.0,
+        ..opts.fit.clone()
+    };
     let r1 = fit(model, frames, &mut st, &po, Free::Pose)?;
-    let so = FitOptions { iterations: opts.shape_iterations, gate_start_mm: 60.0, gate_end_mm: opts.fit.gate_end_mm, ..opts.fit.clone() };
+    let so = FitOptions {
+        iterations: opts.shape_iterations,
+        gate_start_mm: 60.0,
+        gate_end_mm: opts.fit.gate_end_mm,
+        ..opts.fit.clone()
+    };
     let r2 = fit(model, frames, &mut st, &so, Free::All)?;
     Ok((st, r1, r2))
 }
 
 /// The whole protocol on two segmented frames.
-pub fn reconstruct(model: &SScape, front: &Segmented, back: &Segmented, opts: &ReconstructOptions) -> Result<Reconstruction> {
+pub fn reconstruct(
+    model: &SScape,
+    front: &Segmented,
+    back: &Segmented,
+    opts: &ReconstructOptions,
+) -> Result<Reconstruction> {
     if opts.components > model.n_components() {
-        return Err(Error::invalid(format!("{} components asked, the model has {}", opts.components, model.n_components())));
+        return Err(Error::invalid(format!(
+            "{} components asked, the model has {}",
+            opts.components,
+            model.n_components()
+        )));
     }
     let tf = target(front, true)?;
     let tb = target(back, true)?;
     let (sf, f1, f2) = fit_frame(model, &tf, initial_pose(model, front, Side::Front), opts)?;
     let (sb, b1, b2) = fit_frame(model, &tb, initial_pose(model, back, Side::Back), opts)?;
-    let shape: Vec<f64> = sf.shape.iter().zip(&sb.shape).map(|(a, b)| 0.5 * (a + b)).collect();
-    let mut joint = FitState { shape, scale: 0.5 * (sf.scale + sb.scale), poses: vec![sf.poses[0].clone(), sb.poses[0].clone()] };
-    let jo = FitOptions { iterations: opts.joint_iterations, gate_start_mm: 60.0, gate_end_mm: opts.fit.gate_end_mm, ..opts.fit.clone() };
+    let shape: Vec<f64> = sf
+        .shape
+        .iter()
+        .zip(&sb.shape)
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let mut joint = FitState {
+        shape,
+        scale: 0.5 * (sf.scale + sb.scale),
+        poses: vec![sf.poses[0].clone(), sb.poses[0].clone()],
+    };
+    let jo = FitOptions {
+        iterations: opts.joint_iterations,
+        gate_start_mm: 60.0,
+        gate_end_mm: opts.fit.gate_end_mm,
+        ..opts.fit.clone()
+    };
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
     Ok(Reconstruction {
         front: sf,
@@ -132,6 +189,9 @@ pub fn standard_posture(model: &SScape, st: &FitState) -> Vec<Vec3> {
 
 /// The posed mesh of frame `f` of a fitted state.
 pub fn posed_frame(model: &SScape, st: &FitState, f: usize) -> Vec<Vec3> {
-    let p = Pose { scale: st.scale, ..st.poses[f].clone() };
+    let p = Pose {
+        scale: st.scale,
+        ..st.poses[f].clone()
+    };
     model.posed(&st.shape, &p)
 }

@@ -34,10 +34,16 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
     }
     let mut rng = Rng::new(seed);
     let image_up = Vec3::new(0.0, -1.0, 0.0);
-    let sample: Vec<usize> = (0..points.len()).step_by((points.len() / 5000).max(1)).collect();
+    let sample: Vec<usize> = (0..points.len())
+        .step_by((points.len() / 5000).max(1))
+        .collect();
     let mut best: Option<(usize, Vec3, f64)> = None;
     for _ in 0..300 {
-        let (a, b, c) = (points[rng.below(points.len())], points[rng.below(points.len())], points[rng.below(points.len())]);
+        let (a, b, c) = (
+            points[rng.below(points.len())],
+            points[rng.below(points.len())],
+            points[rng.below(points.len())],
+        );
         let n = (b - a).cross(&(c - a));
         if n.norm() < 1e-6 {
             continue;
@@ -50,7 +56,10 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
             continue;
         }
         let d = n.dot(&a);
-        let count = sample.iter().filter(|&&i| (n.dot(&points[i]) - d).abs() < 20.0).count();
+        let count = sample
+            .iter()
+            .filter(|&&i| (n.dot(&points[i]) - d).abs() < 20.0)
+            .count();
         if best.as_ref().is_none_or(|b| count > b.0) {
             best = Some((count, n, d));
         }
@@ -60,7 +69,11 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
         return None;
     }
     // Refine by least squares over the inliers (the smallest principal axis).
-    let inl: Vec<Vec3> = points.iter().copied().filter(|p| (n.dot(p) - d).abs() < 20.0).collect();
+    let inl: Vec<Vec3> = points
+        .iter()
+        .copied()
+        .filter(|p| (n.dot(p) - d).abs() < 20.0)
+        .collect();
     let c = inl.iter().fold(Vec3::zeros(), |a, p| a + p) / inl.len() as f64;
     let mut cov = nalgebra::Matrix3::zeros();
     for p in &inl {
@@ -68,7 +81,9 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
         cov += q * q.transpose();
     }
     let e = nalgebra::SymmetricEigen::new(cov);
-    let k = (0..3).min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b])).unwrap_or(0);
+    let k = (0..3)
+        .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
+        .unwrap_or(0);
     let mut m: Vec3 = e.eigenvectors.column(k).into();
     if m.dot(&n) < 0.0 {
         m = -m;
@@ -85,7 +100,9 @@ pub fn long_axis(points: &[Vec3]) -> Vec3 {
         cov += q * q.transpose();
     }
     let e = nalgebra::SymmetricEigen::new(cov);
-    let k = (0..3).max_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b])).unwrap_or(1);
+    let k = (0..3)
+        .max_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
+        .unwrap_or(1);
     let v: Vec3 = e.eigenvectors.column(k).into();
     if v.y > 0.0 {
         -v
@@ -105,7 +122,9 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     let (w, h) = (f.width, f.height);
     let mut point_of = vec![usize::MAX; w * h];
     for (e, &p) in pix.iter().enumerate() {
-        let above = floor.map(|(n, d)| n.dot(&cloud.positions[e]) - d).unwrap_or(f64::INFINITY);
+        let above = floor
+            .map(|(n, d)| n.dot(&cloud.positions[e]) - d)
+            .unwrap_or(f64::INFINITY);
         if above > 40.0 {
             point_of[p] = e;
         }
@@ -126,7 +145,10 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             let (u, v) = (p % w, p / w);
             let here = cloud.positions[point_of[p]];
             let mut visit = |q: usize| {
-                if point_of[q] != usize::MAX && comp[q] == u32::MAX && (cloud.positions[point_of[q]] - here).norm() < 40.0 {
+                if point_of[q] != usize::MAX
+                    && comp[q] == u32::MAX
+                    && (cloud.positions[point_of[q]] - here).norm() < 40.0
+                {
                     comp[q] = id;
                     stack.push(q);
                 }
@@ -155,10 +177,12 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             }
             let pts: Vec<Vec3> = m.iter().map(|&p| cloud.positions[point_of[p]]).collect();
             let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up_guess)).collect();
-            let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - hs.iter().cloned().fold(f64::INFINITY, f64::min);
+            let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - hs.iter().cloned().fold(f64::INFINITY, f64::min);
             let side = Vec3::new(1.0, 0.0, 0.0) - up_guess * up_guess.x;
             let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
-            let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+            let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+                - xs.iter().cloned().fold(f64::INFINITY, f64::min);
             (800.0..2500.0).contains(&extent) && width < 1600.0
         })
         .collect();
@@ -179,7 +203,13 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     let mut pixels = Vec::new();
     for &p in &regions[person] {
         let (u, v) = (p % w, p / w);
-        let inside = u > 0 && v > 0 && u + 1 < w && v + 1 < h && [p - 1, p + 1, p - w, p + w].iter().all(|&q| comp[q] == person as u32);
+        let inside = u > 0
+            && v > 0
+            && u + 1 < w
+            && v + 1 < h
+            && [p - 1, p + 1, p - w, p + w]
+                .iter()
+                .all(|&q| comp[q] == person as u32);
         if inside {
             let e = point_of[p];
             points.push(cloud.positions[e]);
@@ -191,14 +221,29 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     let out_normals = estimate_normals(&points).unwrap_or(out_normals);
     let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
     let kept = points.len();
-    Ok(Segmented { points, normals: out_normals, pixels, floor, up, valid_pixels: valid, kept })
+    Ok(Segmented {
+        points,
+        normals: out_normals,
+        pixels,
+        floor,
+        up,
+        valid_pixels: valid,
+        kept,
+    })
 }
 
 /// An already segmented point cloud (mm, camera frame): normals from the file or estimated
 /// from neighbours, up from its long axis.
 pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
     if cloud.len() < 500 {
-        return Err(Error::parse(path, 0, format!("point cloud has {} points; a person needs at least 500", cloud.len())));
+        return Err(Error::parse(
+            path,
+            0,
+            format!(
+                "point cloud has {} points; a person needs at least 500",
+                cloud.len()
+            ),
+        ));
     }
     let normals = match &cloud.normals {
         Some(n) => n.clone(),
@@ -230,7 +275,9 @@ pub fn estimate_normals(points: &[Vec3]) -> Result<Vec<Vec3>> {
                 cov += q * q.transpose();
             }
             let e = nalgebra::SymmetricEigen::new(cov);
-            let k = (0..3).min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b])).unwrap_or(0);
+            let k = (0..3)
+                .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
+                .unwrap_or(0);
             let n: Vec3 = e.eigenvectors.column(k).into();
             if n.dot(p) > 0.0 {
                 -n

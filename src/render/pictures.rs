@@ -14,11 +14,24 @@ use std::path::Path;
 pub const HEAT_MAX_MM: f64 = 50.0;
 
 /// A heat map of `errors` (mm) on `positions` seen from `view`, with a colour bar.
-pub fn heat_map(model: &SScape, positions: &[Vec3], errors: &[f64], view: View, title: &str) -> Canvas {
+pub fn heat_map(
+    model: &SScape,
+    positions: &[Vec3],
+    errors: &[f64],
+    view: View,
+    title: &str,
+) -> Canvas {
     let (w, h) = (420usize, 640usize);
     let mut c = Canvas::new(w, h, [255, 255, 255]);
     let colors: Vec<[u8; 3]> = errors.iter().map(|&e| colormap(e / HEAT_MAX_MM)).collect();
-    draw_mesh(&mut c, positions, &model.faces, &colors, view, (10, 40, 300, 590));
+    draw_mesh(
+        &mut c,
+        positions,
+        &model.faces,
+        &colors,
+        view,
+        (10, 40, 300, 590),
+    );
     c.text(10, 10, title, 2, [40, 40, 40]);
     // Colour bar.
     let (bx, by, bh) = (340i64, 60i64, 520i64);
@@ -39,10 +52,19 @@ pub fn heat_map(model: &SScape, positions: &[Vec3], errors: &[f64], view: View, 
 
 /// Write `curve.png` (fraction of vertices below 0..50 mm), `heat_front.png` and
 /// `heat_back.png` into `dir`.
-pub fn error_pictures(model: &SScape, positions: &[Vec3], errors: &[f64], dir: &Path) -> Result<()> {
+pub fn error_pictures(
+    model: &SScape,
+    positions: &[Vec3],
+    errors: &[f64],
+    dir: &Path,
+) -> Result<()> {
     let curve = crate::fit::evaluate::cumulative_curve(errors, 50);
     let plot = plot_curves(
-        &[Series { label: "depth fit".into(), color: [200, 40, 40], points: curve }],
+        &[Series {
+            label: "depth fit".into(),
+            color: [200, 40, 40],
+            points: curve,
+        }],
         50.0,
         "error (mm)",
         "fraction of vertices below",
@@ -50,6 +72,7 @@ pub fn error_pictures(model: &SScape, positions: &[Vec3], errors: &[f64], dir: &
         440,
     );
     plot.write_png(&dir.join("curve.png"))?;
-    heat_map(model, positions, errors, View::Front, "front").write_png(&dir.join("heat_front.png"))?;
+    heat_map(model, positions, errors, View::Front, "front")
+        .write_png(&dir.join("heat_front.png"))?;
     heat_map(model, positions, errors, View::Back, "back").write_png(&dir.join("heat_back.png"))
 }

@@ -16,15 +16,30 @@ pub enum View {
 
 /// Render `positions` (model frame: z up, facing -y) with `colors` into `canvas`, inside the
 /// box (x0, y0, w, h) in pixels, with Lambert shading.
-pub fn draw_mesh(canvas: &mut Canvas, positions: &[Vec3], faces: &[[u32; 3]], colors: &[[u8; 3]], view: View, rect: (usize, usize, usize, usize)) {
+pub fn draw_mesh(
+    canvas: &mut Canvas,
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+    colors: &[[u8; 3]],
+    view: View,
+    rect: (usize, usize, usize, usize),
+) {
     let (right, depth) = match view {
         View::Front => (Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)),
         View::Back => (Vec3::new(-1.0, 0.0, 0.0), Vec3::new(0.0, -1.0, 0.0)),
         View::Side => (Vec3::new(0.0, -1.0, 0.0), Vec3::new(-1.0, 0.0, 0.0)),
     };
     let up = Vec3::new(0.0, 0.0, 1.0);
-    let uv: Vec<(f64, f64, f64)> = positions.iter().map(|p| (p.dot(&right), p.dot(&up), p.dot(&depth))).collect();
-    let (mut lo_u, mut hi_u, mut lo_v, mut hi_v) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let uv: Vec<(f64, f64, f64)> = positions
+        .iter()
+        .map(|p| (p.dot(&right), p.dot(&up), p.dot(&depth)))
+        .collect();
+    let (mut lo_u, mut hi_u, mut lo_v, mut hi_v) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for &(u, v, _) in &uv {
         lo_u = lo_u.min(u);
         hi_u = hi_u.max(u);
@@ -32,10 +47,16 @@ pub fn draw_mesh(canvas: &mut Canvas, positions: &[Vec3], faces: &[[u32; 3]], co
         hi_v = hi_v.max(v);
     }
     let (x0, y0, w, h) = rect;
-    let s = ((w as f64 - 4.0) / (hi_u - lo_u).max(1e-9)).min((h as f64 - 4.0) / (hi_v - lo_v).max(1e-9));
+    let s = ((w as f64 - 4.0) / (hi_u - lo_u).max(1e-9))
+        .min((h as f64 - 4.0) / (hi_v - lo_v).max(1e-9));
     let cu = 0.5 * (lo_u + hi_u);
     let cv = 0.5 * (lo_v + hi_v);
-    let to_px = |u: f64, v: f64| (x0 as f64 + w as f64 / 2.0 + (u - cu) * s, y0 as f64 + h as f64 / 2.0 - (v - cv) * s);
+    let to_px = |u: f64, v: f64| {
+        (
+            x0 as f64 + w as f64 / 2.0 + (u - cu) * s,
+            y0 as f64 + h as f64 / 2.0 - (v - cv) * s,
+        )
+    };
     let mut zbuf = vec![f64::INFINITY; w * h];
     for f in faces {
         let p: Vec<(f64, f64, f64)> = f.iter().map(|&i| uv[i as usize]).collect();
@@ -47,10 +68,30 @@ pub fn draw_mesh(canvas: &mut Canvas, positions: &[Vec3], faces: &[[u32; 3]], co
         if area.abs() < 1e-9 {
             continue;
         }
-        let minx = q.iter().map(|t| t.0).fold(f64::INFINITY, f64::min).floor().max(x0 as f64) as usize;
-        let maxx = q.iter().map(|t| t.0).fold(f64::NEG_INFINITY, f64::max).ceil().min((x0 + w - 1) as f64) as usize;
-        let miny = q.iter().map(|t| t.1).fold(f64::INFINITY, f64::min).floor().max(y0 as f64) as usize;
-        let maxy = q.iter().map(|t| t.1).fold(f64::NEG_INFINITY, f64::max).ceil().min((y0 + h - 1) as f64) as usize;
+        let minx = q
+            .iter()
+            .map(|t| t.0)
+            .fold(f64::INFINITY, f64::min)
+            .floor()
+            .max(x0 as f64) as usize;
+        let maxx = q
+            .iter()
+            .map(|t| t.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil()
+            .min((x0 + w - 1) as f64) as usize;
+        let miny = q
+            .iter()
+            .map(|t| t.1)
+            .fold(f64::INFINITY, f64::min)
+            .floor()
+            .max(y0 as f64) as usize;
+        let maxy = q
+            .iter()
+            .map(|t| t.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil()
+            .min((y0 + h - 1) as f64) as usize;
         for y in miny..=maxy {
             for x in minx..=maxx {
                 let (px, py) = (x as f64 + 0.5, y as f64 + 0.5);
@@ -65,9 +106,15 @@ pub fn draw_mesh(canvas: &mut Canvas, positions: &[Vec3], faces: &[[u32; 3]], co
                 if z < zbuf[zi] {
                     zbuf[zi] = z;
                     let c: [f64; 3] = std::array::from_fn(|k| {
-                        w0 * colors[f[0] as usize][k] as f64 + w1 * colors[f[1] as usize][k] as f64 + w2 * colors[f[2] as usize][k] as f64
+                        w0 * colors[f[0] as usize][k] as f64
+                            + w1 * colors[f[1] as usize][k] as f64
+                            + w2 * colors[f[2] as usize][k] as f64
                     });
-                    canvas.put(x as i64, y as i64, c.map(|v| (v * shade).clamp(0.0, 255.0) as u8));
+                    canvas.put(
+                        x as i64,
+                        y as i64,
+                        c.map(|v| (v * shade).clamp(0.0, 255.0) as u8),
+                    );
                 }
             }
         }

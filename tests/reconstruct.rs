@@ -1,0 +1,190 @@
+//! The main job on the committed fixtures: accuracy against the laser-scan fit and the true
+//! body, the joint fit against the independent ones, robustness, and bad input.
+
+use bodyfit::fit::evaluate::{error_stats, errors_after_alignment, fit_scan, vertex_errors};
+use bodyfit::fit::reconstruct::{reconstruct, standard_posture, ReconstructOptions};
+use bodyfit::fit::segment::{segment_frame, Segmented};
+use bodyfit::model::{read_model, SScape};
+use bodyfit::sensor::camera::Intrinsics;
+use bodyfit::sensor::depth::DepthFrame;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
+}
+
+fn broad() -> &'static SScape {
+    static M: OnceLock<SScape> = OnceLock::new();
+    M.get_or_init(|| read_model(&root().join("models/broad.npz")).unwrap())
+}
+
+fn seg(f: &DepthFrame, k: &Intrinsics, name: &str) -> Segmented {
+    segment_frame(Path::new(name), f, k).unwrap()
+}
+
+struct Outcome {
+    joint: f64,
+    front: f64,
+    back: f64,
+    truth: f64,
+}
+
+/// Reconstruct a subject from (possibly modified) frames and evaluate it.
+fn run(id: &str, front: &DepthFrame, back: &DepthFrame, k: &Intrinsics) -> Outcome {
+    let m = broad();
+    let d = root().join("kinect").join(id);
+    let r = reconstruct(
+        m,
+        &seg(front, k, "front"),
+        &seg(back, k, "back"),
+        &ReconstructOptions::default(),
+    )
+    .unwrap();
+    let scan = bodyfit::io::read_mesh(&d.join("laser/scan.ply")).unwrap();
+    let lms = bodyfit::sensor::lnd::read_landmarks(&d.join("laser/scan.lnd")).unwrap();
+    let (gt, _) = fit_scan(m, &scan, &lms, 20).unwrap();
+    let g = standard_posture(m, &gt);
+    let e = |st| error_stats(&vertex_errors(&standard_posture(m, st), &g)).mean_mm;
+    let truth = bodyfit::io::read_mesh(&d.join("truth_rest.ply")).unwrap();
+    let t = error_stats(
+        &errors_after_alignment(&standard_posture(m, &r.joint), &truth.positions).unwrap(),
+    )
+    .mean_mm;
+    Outcome {
+        joint: e(&r.joint),
+        front: e(&r.front),
+        back: e(&r.back),
+        truth: t,
+    }
+}
+
+fn frames(id: &str) -> (DepthFrame, DepthFrame, Intrinsics) {
+    let d = root().join("kinect").join(id);
+    (
+        DepthFrame::read_png(&d.join("front.png"), 1000.0).unwrap(),
+        DepthFrame::read_png(&d.join("back.png"), 1000.0).unwrap(),
+        Intrinsics::read(&d.join("intrinsics.json")).unwrap(),
+    )
+}
+
+#[test]
+fn joint_fit_is_accurate_and_beats_the_independent_fits() {
+    let mut sum = (0.0, 0.0, 0.0, 0.0);
+    for id in ["F1", "M1"] {
+        let (f, b, k) = frames(id);
+        let o = run(id, &f, &b, &k);
+        eprintln!(
+            "{id}: joint {:.2} mm, front {:.2}, back {:.2}, truth {:.2}",
+            o.joint, o.front, o.back, o.truth
+        );
+        assert!(
+            o.joint < 20.0,
+            "{id}: {} mm against the laser-scan fit",
+            o.joint
+        );
+        assert!(o.truth < 25.0, "{id}: {} mm against the true body", o.truth);
+        sum = (
+            sum.0 + o.joint,
+            sum.1 + o.front,
+            sum.2 + o.back,
+            sum.3 + o.truth,
+        );
+    }
+    assert!(
+        sum.0 < sum.1 && sum.0 < sum.2,
+        "joint {} vs front {} and back {}",
+        sum.0,
+        sum.1,
+        sum.2
+    );
+}
+
+/// Remove blobs of person pixels until `fraction` of them are gone.
+fn drop_blobs(f: &DepthFrame, k: &Intrinsics, fraction: f64, seed: u64) -> DepthFrame {
+    let s = seg(f, k, "x");
+    let mut person = vec![false; f.depth.len()];
+    for &p in &s.pixels {
+        person[p] = true;
+    }
+    let mut out = f.clone();
+    let mut rng = bodyfit::rng::Rng::new(seed);
+    let target = (fraction * s.pixels.len() as f64) as usize;
+    let mut removed = 0;
+    while removed < target {
+        let c = s.pixels[rng.below(s.pixels.len())];
+        let (cu, cv) = ((c % f.width) as i64, (c / f.width) as i64);
+        let r = 6i64;
+        for v in (cv - r).max(0)..(cv + r).min(f.height as i64) {
+            for u in (cu - r).max(0)..(cu + r).min(f.width as i64) {
+                let i = v as usize * f.width + u as usize;
+                if (u - cu).pow(2) + (v - cv).pow(2) <= r * r && out.depth[i] > 0.0 && person[i] {
+                    out.depth[i] = 0.0;
+                    removed += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn thirty_percent_dropped_in_blobs_stays_within_one_and_a_half_times() {
+    let (f, b, k) = frames("F3");
+    let clean = run("F3", &f, &b, &k);
+    let holes = run(
+        "F3",
+        &drop_blobs(&f, &k, 0.3, 1),
+        &drop_blobs(&b, &k, 0.3, 2),
+        &k,
+    );
+    eprintln!(
+        "clean {:.2} mm, 30% dropped {:.2} mm",
+        clean.joint, holes.joint
+    );
+    assert!(
+        holes.joint <= 1.5 * clean.joint.max(8.0),
+        "{} vs {}",
+        holes.joint,
+        clean.joint
+    );
+}
+
+#[test]
+fn bad_frames_are_clear_errors() {
+    let (f, _, k) = frames("F1");
+    let empty = DepthFrame::new(640, 480);
+    let e = segment_frame(Path::new("empty.png"), &empty, &k)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("empty.png") && e.contains("no valid depth"),
+        "{e}"
+    );
+    let e = segment_frame(Path::new("f.png"), &f, &Intrinsics::kinect_v2())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("640x480") && e.contains("512x424"), "{e}");
+    // A wall and a floor only: no person.
+    let mut bg = f.clone();
+    let s = seg(&f, &k, "x");
+    for &p in &s.pixels {
+        bg.depth[p] = 0.0;
+    }
+    let e = segment_frame(Path::new("bg.png"), &bg, &k)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no person"), "{e}");
+    // Two people: the same person copied beside itself.
+    let mut two = f.clone();
+    for &p in &s.pixels {
+        let (u, v) = (p % f.width, p / f.width);
+        if u + 200 < f.width {
+            two.depth[v * f.width + u + 200] = f.depth[p];
+        }
+    }
+    let e = segment_frame(Path::new("two.png"), &two, &k)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("2 person-sized"), "{e}");
+}
