@@ -183,33 +183,93 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
             let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
                 - xs.iter().cloned().fold(f64::INFINITY, f64::min);
-            (800.0..2500.0).contains(&extent) && width < 1600.0
+            // Not a plane: walls and doors split by the person are flat.
+            let c = pts.iter().fold(Vec3::zeros(), |a, p| a + p) / pts.len() as f64;
+            let mut cov = nalgebra::Matrix3::zeros();
+            for p in pts.iter().step_by(4) {
+                let q = p - c;
+                cov += q * q.transpose();
+            }
+            let thin = nalgebra::SymmetricEigen::new(cov / (pts.len() / 4).max(1) as f64)
+                .eigenvalues
+                .min()
+                .max(0.0)
+                .sqrt();
+            (800.0..2500.0).contains(&extent) && width < 1600.0 && thin > 30.0
         })
         .collect();
-    let person = match human.len() {
-        0 => {
-            return Err(Error::parse(
-                path,
-                0,
-                format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels)", regions.len()),
-            ))
-        }
-        1 => human[0],
-        n => return Err(Error::parse(path, 0, format!("found {n} person-sized regions; a frame must show exactly one person"))),
+    if human.is_empty() {
+        return Err(Error::parse(
+            path,
+            0,
+            format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels)", regions.len()),
+        ));
+    }
+    // The largest human-sized region is the person; other regions whose centre lies within
+    // 0.4 m of it (sideways and in depth) are parts of the same person (a limb cut off by a
+    // shadow band); a second human-sized region elsewhere is a second person.
+    let centre = |r: usize| {
+        regions[r]
+            .iter()
+            .fold(Vec3::zeros(), |a, &p| a + cloud.positions[point_of[p]])
+            / regions[r].len() as f64
     };
+    let main = *human
+        .iter()
+        .max_by_key(|&&r| regions[r].len())
+        .expect("non-empty");
+    let c0 = centre(main);
+    let flat = |v: Vec3| v - up_guess * up_guess.dot(&v);
+    let near = |r: usize| flat(centre(r) - c0).norm() < 400.0;
+    let others: Vec<usize> = human
+        .iter()
+        .copied()
+        .filter(|&r| r != main && !near(r))
+        .collect();
+    if !others.is_empty() {
+        let describe = |r: usize| {
+            let c = centre(r);
+            format!(
+                "{} pixels at ({:.0}, {:.0}, {:.0}) mm",
+                regions[r].len(),
+                c.x,
+                c.y,
+                c.z
+            )
+        };
+        let list: Vec<String> = std::iter::once(main)
+            .chain(others.iter().copied())
+            .map(describe)
+            .collect();
+        return Err(Error::parse(
+            path,
+            0,
+            format!(
+                "found {} person-sized regions ({}); a frame must show exactly one person",
+                others.len() + 1,
+                list.join("; ")
+            ),
+        ));
+    }
+    let members: Vec<usize> = (0..regions.len())
+        .filter(|&r| r == main || (regions[r].len() >= 200 && near(r)))
+        .collect();
+    let mut keep = vec![false; regions.len()];
+    for &r in &members {
+        keep[r] = true;
+    }
     // Keep the region, without its boundary pixels (mixed and flying pixels live there).
     let mut points = Vec::new();
     let mut out_normals = Vec::new();
     let mut pixels = Vec::new();
-    for &p in &regions[person] {
+    let same = |q: usize| comp[q] != u32::MAX && keep[comp[q] as usize];
+    for &p in members.iter().flat_map(|&r| regions[r].iter()) {
         let (u, v) = (p % w, p / w);
         let inside = u > 0
             && v > 0
             && u + 1 < w
             && v + 1 < h
-            && [p - 1, p + 1, p - w, p + w]
-                .iter()
-                .all(|&q| comp[q] == person as u32);
+            && [p - 1, p + 1, p - w, p + w].iter().all(|&q| same(q));
         if inside {
             let e = point_of[p];
             points.push(cloud.positions[e]);
