@@ -78,12 +78,7 @@ pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
             "body_to_template_mean_mm": mean_b, "hausdorff_mm": haus,
             "landmarks": t.landmarks.iter().map(|(n, v)| serde_json::json!({"name": n, "vertex": v})).collect::<Vec<_>>(),
         });
-        bodyfit::io::atomic::write_bytes_atomic(
-            r,
-            serde_json::to_string_pretty(&v)
-                .unwrap_or_default()
-                .as_bytes(),
-        )?;
+        bodyfit::io::atomic::write_json_atomic(r, &v)?;
     }
     Ok(())
 }
@@ -215,12 +210,7 @@ pub fn holdout(
     if let Some(p) = json {
         let v = serde_json::json!({"population": format!("{pop:?}").to_lowercase(), "n": n, "seed": seed, "posed": posed,
             "mean_vertex_error_mm_by_components": curve});
-        bodyfit::io::atomic::write_bytes_atomic(
-            p,
-            serde_json::to_string_pretty(&v)
-                .unwrap_or_default()
-                .as_bytes(),
-        )?;
+        bodyfit::io::atomic::write_json_atomic(p, &v)?;
     }
     Ok(())
 }

@@ -7,7 +7,7 @@ use bodyfit::fit::evaluate::{
 use bodyfit::fit::reconstruct::{posed_frame, reconstruct, standard_posture, ReconstructOptions};
 use bodyfit::fit::segment::{from_cloud, segment_frame, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
-use bodyfit::io::atomic::write_bytes_atomic;
+use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
 use bodyfit::io::{read_mesh, write_mesh};
 use bodyfit::model::{self, SScape};
 use bodyfit::sensor::camera::Intrinsics;
@@ -168,12 +168,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         "independent": {"front": r.front, "back": r.back},
         "pose_layout": "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order",
     });
-    write_bytes_atomic(
-        &inp.out.join("params.json"),
-        serde_json::to_string_pretty(&params)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
+    write_json_atomic(&inp.out.join("params.json"), &params)?;
     let fit_secs: serde_json::Map<String, serde_json::Value> = r
         .reports
         .iter()
@@ -188,12 +183,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
         "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
     });
-    write_bytes_atomic(
-        &inp.out.join("report.json"),
-        serde_json::to_string_pretty(&report)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
+    write_json_atomic(&inp.out.join("report.json"), &report)?;
     Ok(report)
 }
 
@@ -289,12 +279,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "model": model_path, "components": k,
         "units": "mm, per-vertex Euclidean distance in the model's standard posture",
     });
-    write_bytes_atomic(
-        &inp.out.join("report.json"),
-        serde_json::to_string_pretty(&report)
-            .unwrap_or_default()
-            .as_bytes(),
-    )?;
+    write_json_atomic(&inp.out.join("report.json"), &report)?;
     Ok(report)
 }
 

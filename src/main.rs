@@ -576,12 +576,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             let rows = cmd_reconstruct::run_demo(&fixtures, &models, &comps, &out)?;
             print_demo_summary(&rows);
             let json = serde_json::json!({"subjects": rows, "units": "mm; fraction_below_mm: fraction of vertices below each threshold; seconds: whole protocol per subject"});
-            bodyfit::io::atomic::write_bytes_atomic(
-                &out.join("report.json"),
-                serde_json::to_string_pretty(&json)
-                    .unwrap_or_default()
-                    .as_bytes(),
-            )?;
+            bodyfit::io::atomic::write_json_atomic(&out.join("report.json"), &json)?;
             println!("wrote {}", out.join("report.json").display());
             Ok(())
         }

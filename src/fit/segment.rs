@@ -74,36 +74,48 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
         .copied()
         .filter(|p| (n.dot(p) - d).abs() < 20.0)
         .collect();
-    let c = inl.iter().fold(Vec3::zeros(), |a, p| a + p) / inl.len() as f64;
-    let mut cov = nalgebra::Matrix3::zeros();
-    for p in &inl {
-        let q = p - c;
-        cov += q * q.transpose();
-    }
-    let e = nalgebra::SymmetricEigen::new(cov);
-    let k = (0..3)
-        .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
-        .unwrap_or(0);
-    let mut m: Vec3 = e.eigenvectors.column(k).into();
+    let (c, e) = principal_axes(&inl, 1);
+    let mut m = axis(&e, true);
     if m.dot(&n) < 0.0 {
         m = -m;
     }
     Some((m, m.dot(&c)))
 }
 
-/// The long axis of a point set, oriented towards image-up.
-pub fn long_axis(points: &[Vec3]) -> Vec3 {
-    let c = points.iter().fold(Vec3::zeros(), |a, p| a + p) / points.len().max(1) as f64;
+/// Centroid and principal axes of `points` (every `step`-th): eigenvalues (variances, mm²)
+/// and unit eigenvectors as columns.
+pub fn principal_axes(
+    points: &[Vec3],
+    step: usize,
+) -> (Vec3, nalgebra::SymmetricEigen<f64, nalgebra::U3>) {
+    let sel: Vec<&Vec3> = points.iter().step_by(step.max(1)).collect();
+    let n = sel.len().max(1) as f64;
+    let c = sel.iter().fold(Vec3::zeros(), |a, p| a + *p) / n;
     let mut cov = nalgebra::Matrix3::zeros();
-    for p in points {
-        let q = p - c;
+    for p in &sel {
+        let q = *p - c;
         cov += q * q.transpose();
     }
-    let e = nalgebra::SymmetricEigen::new(cov);
+    (c, nalgebra::SymmetricEigen::new(cov / n))
+}
+
+/// The eigenvector of the smallest (`smallest`) or largest eigenvalue.
+fn axis(e: &nalgebra::SymmetricEigen<f64, nalgebra::U3>, smallest: bool) -> Vec3 {
     let k = (0..3)
-        .max_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
-        .unwrap_or(1);
-    let v: Vec3 = e.eigenvectors.column(k).into();
+        .min_by(|&a, &b| {
+            if smallest {
+                e.eigenvalues[a].total_cmp(&e.eigenvalues[b])
+            } else {
+                e.eigenvalues[b].total_cmp(&e.eigenvalues[a])
+            }
+        })
+        .unwrap_or(0);
+    e.eigenvectors.column(k).into()
+}
+
+/// The long axis of a point set, oriented towards image-up.
+pub fn long_axis(points: &[Vec3]) -> Vec3 {
+    let v = axis(&principal_axes(points, 1).1, false);
     if v.y > 0.0 {
         -v
     } else {
@@ -184,17 +196,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
                 - xs.iter().cloned().fold(f64::INFINITY, f64::min);
             // Not a plane: walls and doors split by the person are flat.
-            let c = pts.iter().fold(Vec3::zeros(), |a, p| a + p) / pts.len() as f64;
-            let mut cov = nalgebra::Matrix3::zeros();
-            for p in pts.iter().step_by(4) {
-                let q = p - c;
-                cov += q * q.transpose();
-            }
-            let thin = nalgebra::SymmetricEigen::new(cov / (pts.len() / 4).max(1) as f64)
-                .eigenvalues
-                .min()
-                .max(0.0)
-                .sqrt();
+            let thin = principal_axes(&pts, 4).1.eigenvalues.min().max(0.0).sqrt();
             (800.0..2500.0).contains(&extent) && width < 1600.0 && thin > 30.0
         })
         .collect();
@@ -327,18 +329,12 @@ pub fn estimate_normals(points: &[Vec3]) -> Result<Vec<Vec3>> {
     Ok(points
         .iter()
         .map(|p| {
-            let nb = index.nearest_n(p, 16);
-            let c = nb.iter().fold(Vec3::zeros(), |a, &(i, _)| a + points[i]) / nb.len() as f64;
-            let mut cov = nalgebra::Matrix3::zeros();
-            for &(i, _) in &nb {
-                let q = points[i] - c;
-                cov += q * q.transpose();
-            }
-            let e = nalgebra::SymmetricEigen::new(cov);
-            let k = (0..3)
-                .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
-                .unwrap_or(0);
-            let n: Vec3 = e.eigenvectors.column(k).into();
+            let nb: Vec<Vec3> = index
+                .nearest_n(p, 16)
+                .into_iter()
+                .map(|(i, _)| points[i])
+                .collect();
+            let n = axis(&principal_axes(&nb, 1).1, true);
             if n.dot(p) > 0.0 {
                 -n
             } else {

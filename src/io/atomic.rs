@@ -69,3 +69,10 @@ pub fn read_limited(path: &Path, max_bytes: u64) -> Result<Vec<u8>> {
     }
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
+
+/// Write `value` as pretty-printed JSON to `path`, atomically.
+pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::invalid(format!("{}: {e}", path.display())))?;
+    write_bytes_atomic(path, text.as_bytes())
+}

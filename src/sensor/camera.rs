@@ -116,8 +116,7 @@ impl Intrinsics {
 
     /// Write Open3D intrinsics JSON atomically.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let s = serde_json::to_string_pretty(&self.to_json()).unwrap_or_default();
-        crate::io::atomic::write_bytes_atomic(path, s.as_bytes())
+        crate::io::atomic::write_json_atomic(path, &self.to_json())
     }
 }
 

@@ -9,7 +9,7 @@ use super::scanner::LaserScanner;
 use super::scene::Scene;
 use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Vec3};
-use crate::io::atomic::write_bytes_atomic;
+use crate::io::atomic::{write_bytes_atomic, write_json_atomic};
 use crate::io::ply::{write_ply, PlyWriteOptions};
 use crate::model::skeleton::skin;
 use crate::model::Pose;
@@ -235,12 +235,7 @@ pub fn record_subject(
         "frames": frames,
         "seed": seed,
     });
-    write_bytes_atomic(
-        &dir.join("subject.json"),
-        serde_json::to_string_pretty(&meta)
-            .unwrap_or_default()
-            .as_bytes(),
-    )
+    write_json_atomic(&dir.join("subject.json"), &meta)
 }
 
 /// Record every fixture: `kinect/{F1,F2,F3,M1,M2,M3}` (broad-population subjects of a seed
