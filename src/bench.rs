@@ -84,6 +84,7 @@ pub fn run(quick: bool) -> BenchReport {
             std::hint::black_box(model.posed_with_jacobian_into(&shape, &pose, &mut jac));
         },
     ));
+    solver_comparison(&mut results);
     // Sensors on a real body, when the MakeHuman wheel is at hand.
     match crate::population::dataset::Generator::load(&crate::makehuman::wheel::default_wheel_path())
     {
@@ -166,4 +167,68 @@ fn sensor_cases(
             &g.assets.body_faces,
         ));
     }));
+}
+
+/// The dense fit (shape 20 + pose 30 to known vertices) with the engine's LM and with
+/// argmin's L-BFGS: time, iterations and the mean vertex error reached (in the case name).
+fn solver_comparison(results: &mut Vec<BenchResult>) {
+    use crate::fit::solvers::DenseFit;
+    let model = synthetic_model(20, 3);
+    let k = 20;
+    let mut truth = vec![0.0; k + model.n_pose()];
+    for (q, t) in truth.iter_mut().enumerate().take(k) {
+        *t = if q % 2 == 0 { 1.0 } else { -0.7 };
+    }
+    truth[k..k + 3].copy_from_slice(&[0.1, 0.2, 0.3]);
+    truth[k + 3..k + 6].copy_from_slice(&[100.0, -50.0, 2000.0]);
+    for a in 0..model.n_pose() - 6 {
+        truth[k + 6 + a] = 0.2 * ((a as f64) * 0.9).sin();
+    }
+    let fit0 = DenseFit {
+        model: &model,
+        targets: Vec::new(),
+        k,
+    };
+    let (s, p) = {
+        let shape: Vec<f64> = (0..k)
+            .map(|q| truth[q] * model.eigenvalues[q].sqrt())
+            .collect();
+        (shape, Pose::from_vec(&truth[k..], 1.0).expect("finite"))
+    };
+    let fit = DenseFit {
+        targets: model.posed(&s, &p),
+        ..fit0
+    };
+    let mut x0 = truth.clone();
+    x0[..k].iter_mut().for_each(|v| *v = 0.0);
+    x0[k + 6..].iter_mut().for_each(|v| *v = 0.0);
+    x0[k] += 0.1;
+    x0[k + 5] += 50.0;
+    let err = |x: &[f64]| {
+        let shape: Vec<f64> = (0..k).map(|q| x[q] * model.eigenvalues[q].sqrt()).collect();
+        let v = model.posed(&shape, &Pose::from_vec(&x[k..], 1.0).expect("finite"));
+        v.iter()
+            .zip(&fit.targets)
+            .map(|(a, b)| (a - b).norm())
+            .sum::<f64>()
+            / v.len() as f64
+    };
+    let (xl, il) = fit.solve_lm(&x0, 100);
+    let lm_err = err(&xl);
+    results.push(measure(
+        &format!("dense fit, own LM: {il} iterations, mean vertex error {lm_err:.4} mm"),
+        3,
+        || {
+            std::hint::black_box(fit.solve_lm(&x0, 100));
+        },
+    ));
+    let (xb, ib) = fit.solve_lbfgs(&x0, 500);
+    let bf_err = err(&xb);
+    results.push(measure(
+        &format!("dense fit, argmin L-BFGS: {ib} iterations, mean vertex error {bf_err:.4} mm"),
+        3,
+        || {
+            std::hint::black_box(fit.solve_lbfgs(&x0, 500));
+        },
+    ));
 }

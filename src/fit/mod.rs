@@ -13,3 +13,4 @@ pub mod engine;
 pub mod evaluate;
 pub mod reconstruct;
 pub mod segment;
+pub mod solvers;
