@@ -509,7 +509,6 @@ pub fn fit(
     {
         return Err(Error::invalid("fit diverged: non-finite parameters"));
     }
-    report.converged |= report.iterations == opts.iterations;
     report.seconds = t0.elapsed().as_secs_f64();
     Ok(report)
 }
