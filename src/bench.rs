@@ -110,7 +110,7 @@ fn sensor_cases(
     reps: usize,
     results: &mut Vec<BenchResult>,
 ) {
-    use crate::sensor::capture::{pose_subject, CaptureSettings};
+    use crate::sensor::capture::{pose_body, CaptureSettings};
     use crate::sensor::kinect::{render, KinectProfile};
     use crate::sensor::scanner::LaserScanner;
     use crate::sensor::scene::Scene;
@@ -123,15 +123,16 @@ fn sensor_cases(
     ) else {
         return;
     };
-    let Ok(posed) = pose_subject(
+    let Ok(body) = subjects[0].body(&g.assets, &g.rig) else {
+        return;
+    };
+    let posed = pose_body(
         g,
-        &subjects[0],
+        &body,
         &subjects[0].angles,
         0.0,
         crate::geometry::Vec3::zeros(),
-    ) else {
-        return;
-    };
+    );
     let tris = g.assets.body_faces.len();
     let scene = Scene::new(&posed.full, &g.assets.body_faces, Scene::room(1200.0));
     let cam = CaptureSettings::default().camera();

@@ -58,7 +58,7 @@ pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
     let max_on = on_body.iter().cloned().fold(0.0, f64::max);
     let haus = body_to_t.iter().cloned().fold(0.0, f64::max);
     let mean_b = body_to_t.iter().sum::<f64>() / body_to_t.len() as f64;
-    let model = pose_only_model(&g, &tpos)?;
+    let model = pose_only_model(&g, &b, &tpos)?;
     model::write_model(out, &model)?;
     println!(
         "template: {} vertices, {} triangles (closed, manifold), {} landmarks",
@@ -83,10 +83,13 @@ pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
     Ok(())
 }
 
-fn pose_only_model(g: &Generator, tpos: &[bodyfit::geometry::Vec3]) -> Result<SScape> {
+fn pose_only_model(
+    g: &Generator,
+    body: &bodyfit::makehuman::body::Body,
+    tpos: &[bodyfit::geometry::Vec3],
+) -> Result<SScape> {
     let rig = g.template_rig();
     let mean: Vec<f64> = tpos.iter().flat_map(|p| p.iter().copied()).collect();
-    let body = generate(&g.assets, &g.rig, &Phenotype::default(), &[])?;
     SScape::new(SScapeParts {
         mean,
         basis: Vec::new(),

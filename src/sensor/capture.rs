@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Vec3};
 use crate::io::atomic::{write_bytes_atomic, write_json_atomic};
 use crate::io::ply::{write_ply, PlyWriteOptions};
+use crate::makehuman::body::Body;
 use crate::model::skeleton::skin;
 use crate::model::Pose;
 use crate::population::dataset::Generator;
@@ -67,16 +68,9 @@ pub struct Posed {
     pub template: Vec<Vec3>,
 }
 
-/// Pose a subject's body with joint `angles` (25, radians), turned by `yaw` about the
+/// Pose a generated body with joint `angles` (25, radians), turned by `yaw` about the
 /// vertical axis through its root and moved by `offset` (mm).
-pub fn pose_subject(
-    g: &Generator,
-    s: &Subject,
-    angles: &[f64],
-    yaw: f64,
-    offset: Vec3,
-) -> Result<Posed> {
-    let body = s.body(&g.assets, &g.rig)?;
+pub fn pose_body(g: &Generator, body: &Body, angles: &[f64], yaw: f64, offset: Vec3) -> Posed {
     let skel = body.skeleton();
     let mut pose = Pose::zero(25);
     pose.angles.copy_from_slice(&angles[1..]);
@@ -94,7 +88,7 @@ pub fn pose_subject(
     );
     let t = g.template.restrict(&body.positions);
     let template = skin(&skel, &g.template.weights, &flat(&t), &body.joints, &pose);
-    Ok(Posed { full, template })
+    Posed { full, template }
 }
 
 fn write_mesh_mm(
@@ -144,8 +138,20 @@ pub fn landmarks_of(
 /// `scan.ply` (points + normals, mm), `scan.lnd`, `landmarks.json` and `truth.ply` (the true
 /// surface in template topology: the exact registration) into `dir`.
 pub fn record_scan(g: &Generator, s: &Subject, dir: &Path, seed: u64, points: usize) -> Result<()> {
+    record_scan_of(g, s, &s.body(&g.assets, &g.rig)?, dir, seed, points)
+}
+
+/// [`record_scan`] for a body already generated from `s`.
+fn record_scan_of(
+    g: &Generator,
+    s: &Subject,
+    body: &Body,
+    dir: &Path,
+    seed: u64,
+    points: usize,
+) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let posed = pose_subject(g, s, &s.angles, 0.0, Vec3::zeros())?;
+    let posed = pose_body(g, body, &s.angles, 0.0, Vec3::zeros());
     let scene = Scene::new(&posed.full, &g.assets.body_faces, Vec::new());
     let scan = LaserScanner::default().scan(&scene, seed, points);
     write_ply(
@@ -179,6 +185,7 @@ pub fn record_subject(
     seed: u64,
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let body = s.body(&g.assets, &g.rig)?;
     let mut rng = Rng::new(seed);
     let prof = KinectProfile::of(set.kinect);
     let cam = set.camera();
@@ -195,7 +202,7 @@ pub fn record_subject(
         let angles = frame_angles(&mut rng);
         let yaw = base_yaw + 0.05 * rng.normal();
         let offset = Vec3::new(60.0 * rng.normal(), 60.0 * rng.normal(), 0.0);
-        let posed = pose_subject(g, s, &angles, yaw, offset)?;
+        let posed = pose_body(g, &body, &angles, yaw, offset);
         let scene = Scene::new(&posed.full, &g.assets.body_faces, planes.clone());
         let r = render(&scene, &prof, &cam, true, rng.next_u64());
         r.depth
@@ -218,14 +225,21 @@ pub fn record_subject(
     }
     let k = prof.intrinsics;
     k.write(&dir.join("intrinsics.json"))?;
-    let rest = g.template.restrict(&s.body(&g.assets, &g.rig)?.positions);
+    let rest = g.template.restrict(&body.positions);
     write_mesh_mm(
         &dir.join("truth_rest.ply"),
         rest,
         &g.template.faces,
         "true body in the rest A-pose, world frame (z up, feet on z = 0)",
     )?;
-    record_scan(g, s, &dir.join("laser"), seed ^ 0x77, 3 * g.template.len())?;
+    record_scan_of(
+        g,
+        s,
+        &body,
+        &dir.join("laser"),
+        seed ^ 0x77,
+        3 * g.template.len(),
+    )?;
     let meta = serde_json::json!({
         "id": id, "source_subject": s.id, "sex": s.sex, "age_years": s.age_years,
         "stature_mm": s.target_stature_mm, "phenotype": s.phenotype, "local_modifiers": s.locals.len(),
