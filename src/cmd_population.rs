@@ -3,7 +3,7 @@
 use bodyfit::error::{Error, Result};
 use bodyfit::geometry::Mesh;
 use bodyfit::io::{read_mesh, write_mesh};
-use bodyfit::learn::{evaluate::reconstruction_curve, learn as learn_model, TemplateRig};
+use bodyfit::learn::{evaluate::reconstruction_curve, learn_with_joints, TemplateRig};
 use bodyfit::makehuman::body::{generate, Phenotype};
 use bodyfit::makehuman::wheel::ANNY_WHEEL;
 use bodyfit::model::sscape::{ModelInfo, SScapeParts};
@@ -100,6 +100,7 @@ fn pose_only_model(
         landmarks: rig.landmarks,
         regions: rig.regions,
         info: info("the MakeHuman template (default body), pose-only"),
+        regressor: None,
     })
 }
 
@@ -120,17 +121,27 @@ pub fn learn(
     seed: u64,
     components: usize,
     posed: bool,
+    learn_joints: bool,
     wheel: &Path,
     out: &Path,
 ) -> Result<()> {
     let t0 = Instant::now();
-    let (data, rig, what) = match (population, meshes.is_empty()) {
+    let (data, joints, rig, what) = match (population, meshes.is_empty()) {
         (Some(pop), true) => {
             let g = Generator::load(wheel)?;
             let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
-            let data = g.template_bodies(&subjects, posed)?;
-            let flag = if posed { " --posed" } else { "" };
-            (data, g.template_rig(), format!("bodyfit learn --population {pop:?} --n {n} --seed {seed} --components {components}{flag}").to_lowercase())
+            let (data, joints) = if posed || !learn_joints {
+                (g.template_bodies(&subjects, posed)?, None)
+            } else {
+                let (d, j) = g.template_bodies_with_joints(&subjects)?;
+                (d, Some(j))
+            };
+            let flag = match (posed, learn_joints) {
+                (true, _) => " --posed",
+                (false, true) => " --learn-joints",
+                _ => "",
+            };
+            (data, joints, g.template_rig(), format!("bodyfit learn --population {pop:?} --n {n} --seed {seed} --components {components}{flag}").to_lowercase())
         }
         (None, false) => {
             let tm = template_model.ok_or_else(|| {
@@ -159,6 +170,7 @@ pub fn learn(
                 .collect::<Result<Vec<_>>>()?;
             (
                 data,
+                None,
                 TemplateRig::from_model(&tmodel),
                 format!("bodyfit learn on {} meshes", meshes.len()),
             )
@@ -174,7 +186,12 @@ pub fn learn(
             ))
         }
     };
-    let model = learn_model(&data, &rig, components, info(&what))?;
+    let (model, fit) = learn_with_joints(&data, joints.as_deref(), &rig, components, info(&what))?;
+    if let Some((before, after)) = fit {
+        println!(
+            "joint regressor learned from the rig joints: mean joint error {after:.2} mm (min-weight rule {before:.2} mm)"
+        );
+    }
     model::write_model(out, &model)?;
     println!(
         "learned {} from {} meshes: {} components, {:.1}% of the variance in 10, {:.1} s",

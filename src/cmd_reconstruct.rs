@@ -81,29 +81,47 @@ pub fn load(
         }
         "ply" | "obj" => {
             let mut m = read_mesh(path)?;
-            let (lo, hi) = m.bounds().ok_or_else(|| Error::parse(path, 0, "empty point cloud"))?;
-            let extent = (hi - lo).max();
-            let metres = match units {
-                Units::M => true,
-                Units::Mm => false,
-                Units::Auto => {
-                    let m = extent < 10.0;
-                    eprintln!("note: {} looks like {} (extent {extent:.3}); pass --units to override", path.display(), if m { "metres" } else { "millimetres" });
-                    m
-                }
-            };
-            if metres {
-                m.positions.iter_mut().for_each(|p| *p *= 1000.0);
-            }
-            let extent_mm = if metres { extent * 1000.0 } else { extent };
-            if !(300.0..4000.0).contains(&extent_mm) {
-                eprintln!("warning: {} spans {extent_mm:.0} mm: is --units right?", path.display());
-            }
+            scale_to_mm(path, &mut m, units)?;
             m.faces.clear();
             Ok(Loaded { seg: from_cloud(path, &m)?, size: None })
         }
         e => Err(Error::parse(path, 0, format!("unknown input {e:?}: expected a 16-bit .png, .exr, or a segmented .ply/.obj point cloud"))),
     }
+}
+
+/// Scale a mesh or point cloud read from `path` to millimetres (`units`, or a guess from
+/// its extent: under 10 units tall is metres), warning when the extent is not a person's.
+/// Returns the factor applied (1000 or 1).
+pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
+    let (lo, hi) = m
+        .bounds()
+        .ok_or_else(|| Error::parse(path, 0, "empty point cloud"))?;
+    let extent = (hi - lo).max();
+    let metres = match units {
+        Units::M => true,
+        Units::Mm => false,
+        Units::Auto => {
+            let m = extent < 10.0;
+            if m {
+                eprintln!(
+                    "note: {} looks like metres (extent {extent:.3}); pass --units to override",
+                    path.display()
+                );
+            }
+            m
+        }
+    };
+    if metres {
+        m.positions.iter_mut().for_each(|p| *p *= 1000.0);
+    }
+    let extent_mm = if metres { extent * 1000.0 } else { extent };
+    if !(300.0..4000.0).contains(&extent_mm) {
+        eprintln!(
+            "warning: {} spans {extent_mm:.0} mm: is --units right?",
+            path.display()
+        );
+    }
+    Ok(if metres { 1000.0 } else { 1.0 })
 }
 
 fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
@@ -231,7 +249,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         Some(p) => bodyfit::sensor::lnd::read_landmarks(p)?,
         None => Vec::new(),
     };
-    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k)?;
+    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k, true)?;
     let t_gt = t0.elapsed().as_secs_f64();
     let gt_std = standard_posture(&model, &gt);
     let std_joint = standard_posture(&model, &joint);

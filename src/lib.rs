@@ -16,6 +16,7 @@ pub mod learn;
 pub mod makehuman;
 pub mod model;
 pub mod population;
+pub mod register;
 pub mod render;
 pub mod rng;
 pub mod sensor;

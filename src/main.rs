@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 
 mod cmd_population;
 mod cmd_reconstruct;
+mod cmd_register;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -131,6 +132,11 @@ enum Cmd {
         /// posture (an unnormalized space: posture variation leaks into the shape space).
         #[arg(long)]
         posed: bool,
+        /// With --population (rest posture): learn a joint regressor from the rig's joint
+        /// centres instead of the min-weight rule (joint error 31 -> 2-4 mm; stored in the
+        /// model file).
+        #[arg(long)]
+        learn_joints: bool,
         #[arg(long)]
         wheel: Option<PathBuf>,
         /// Output model file (.npz).
@@ -228,6 +234,63 @@ enum Cmd {
         #[arg(short, long)]
         out: PathBuf,
     },
+    /// Register a template to a scan: landmark alignment, S-SCAPE initialisation, NRD.
+    Register {
+        /// The scan: PLY/OBJ points (with normals, else estimated), see --units.
+        #[arg(long)]
+        scan: PathBuf,
+        /// Scan landmarks: CAESAR .lnd or JSON ({"landmarks": {"Sellion": [x, y, z]}}).
+        #[arg(long)]
+        scan_landmarks: Option<PathBuf>,
+        /// Template: a model .npz (its mean; landmarks and regions built in) or a PLY/OBJ
+        /// mesh in mm with --template-landmarks.
+        #[arg(long, default_value = "fixtures/models/narrow.npz")]
+        template: PathBuf,
+        /// Landmarks of a plain mesh template: JSON {"Sellion": 4121, ...} (0-based vertices).
+        #[arg(long)]
+        template_landmarks: Option<PathBuf>,
+        #[command(flatten)]
+        opts: RegisterArgs,
+        /// The true surface in template topology (generated scans): report the true
+        /// correspondence error.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// The paper's quality measure of any registration against its scan.
+    Quality {
+        /// The registered mesh (any topology, triangles needed for normals), mm.
+        #[arg(long)]
+        registered: PathBuf,
+        /// The scan (points with normals), see --units.
+        #[arg(long)]
+        scan: PathBuf,
+        #[arg(long, value_enum, default_value = "auto")]
+        units: cmd_reconstruct::Units,
+        /// Write quality.json and quality.csv (per-vertex distances) here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Register every scan of a manifest (SCAN [LANDMARKS] [TRUTH] per line): parallel,
+    /// resumable, failures recorded and skipped.
+    RegisterBatch {
+        manifest: PathBuf,
+        #[arg(long, default_value = "fixtures/models/narrow.npz")]
+        template: PathBuf,
+        #[arg(long)]
+        template_landmarks: Option<PathBuf>,
+        #[command(flatten)]
+        opts: RegisterArgs,
+        /// Parallel registrations (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Only items with index % N == K (0-based), for scheduler array jobs.
+        #[arg(long)]
+        shard: Option<bodyfit::register::batch::Shard>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench {
         /// Fewer repetitions.
@@ -317,6 +380,77 @@ enum MeshCmd {
         #[arg(long, default_value = "mm")]
         units: String,
     },
+}
+
+/// Registration options shared by `register` and `register-batch`.
+#[derive(clap::Args, Debug, Clone)]
+struct RegisterArgs {
+    /// Initialisation: the static template aligned by landmarks, or the S-SCAPE fit.
+    #[arg(long, value_enum, default_value = "sscape")]
+    init: InitArg,
+    /// NRD weights: relaxed (b, g *= 0.25 per pass) or constant (the paper's CW).
+    #[arg(long, value_enum, default_value = "relax")]
+    schedule: ScheduleArg,
+    /// Linear solver: exact sparse Cholesky, or the paper's L-BFGS-B (slow).
+    #[arg(long, value_enum, default_value = "cholesky")]
+    solver: SolverArg,
+    /// Shape components of the S-SCAPE initialisation.
+    #[arg(long, default_value_t = 20)]
+    components: usize,
+    /// Correspondence updates per NRD weight setting.
+    #[arg(long, default_value_t = 3)]
+    inner: usize,
+    /// Units of the scan (and its landmarks).
+    #[arg(long, value_enum, default_value = "auto")]
+    units: cmd_reconstruct::Units,
+    /// Seed of the scan subsample (3x the template's vertex count).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Give the hands no data or landmark term (the paper's setting, for scans with poor
+    /// hands); by default hands are fitted.
+    #[arg(long)]
+    exclude_hands: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum InitArg {
+    Static,
+    Sscape,
+}
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ScheduleArg {
+    Relax,
+    Constant,
+}
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum SolverArg {
+    Cholesky,
+    Lbfgsb,
+}
+
+impl RegisterArgs {
+    fn options(&self) -> bodyfit::register::RegisterOptions {
+        use bodyfit::register::{Init, Schedule, Solver};
+        bodyfit::register::RegisterOptions {
+            init: match self.init {
+                InitArg::Static => Init::Static,
+                InitArg::Sscape => Init::Sscape,
+            },
+            schedule: match self.schedule {
+                ScheduleArg::Relax => Schedule::Relax,
+                ScheduleArg::Constant => Schedule::Constant,
+            },
+            solver: match self.solver {
+                SolverArg::Cholesky => Solver::Cholesky,
+                SolverArg::Lbfgsb => Solver::Lbfgsb,
+            },
+            components: self.components,
+            inner_iterations: self.inner,
+            seed: self.seed,
+            hands: !self.exclude_hands,
+            ..Default::default()
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -490,6 +624,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             seed,
             components,
             posed,
+            learn_joints,
             wheel,
             out,
         } => cmd_population::learn(
@@ -500,6 +635,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             seed,
             components,
             posed,
+            learn_joints,
             &wheel_path(wheel),
             &out,
         ),
@@ -620,6 +756,48 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             );
             Ok(())
         }
+        Cmd::Register {
+            scan,
+            scan_landmarks,
+            template,
+            template_landmarks,
+            opts,
+            truth,
+            out,
+        } => cmd_register::run_register(
+            &scan,
+            scan_landmarks.as_deref(),
+            &template,
+            template_landmarks.as_deref(),
+            opts.units,
+            truth.as_deref(),
+            &opts.options(),
+            &out,
+        ),
+        Cmd::Quality {
+            registered,
+            scan,
+            units,
+            out,
+        } => cmd_register::run_quality(&registered, &scan, units, out.as_deref()),
+        Cmd::RegisterBatch {
+            manifest,
+            template,
+            template_landmarks,
+            opts,
+            jobs,
+            shard,
+            out,
+        } => cmd_register::run_batch(
+            &manifest,
+            &template,
+            template_landmarks.as_deref(),
+            &opts.options(),
+            opts.units,
+            jobs,
+            shard,
+            &out,
+        ),
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(

@@ -256,3 +256,44 @@ fn learned_joint_centres_sit_near_the_rig_joints() {
     let ankle = learned[m.skeleton.find("left_ankle").unwrap()];
     assert!(hip.z > knee.z && knee.z > ankle.z && hip.x > 0.0);
 }
+
+#[test]
+fn learned_joint_regressor_finds_the_rig_joints_and_survives_the_file() {
+    use bodyfit::learn::learn_with_joints;
+    let g = gen();
+    let train = sample(Population::Broad, 160, 11, &g.assets, &g.rig).unwrap();
+    let (meshes, joints) = g.template_bodies_with_joints(&train).unwrap();
+    let (m, fit) = learn_with_joints(
+        &meshes,
+        Some(&joints),
+        &g.template_rig(),
+        20,
+        ModelInfo::default(),
+    )
+    .unwrap();
+    let (before, after) = fit.unwrap();
+    assert!(
+        before > 15.0 && after < 6.0,
+        "min-weight {before:.2} mm, learned {after:.2} mm"
+    );
+    // Held-out bodies: the regressor applied to their meshes finds their rig joints.
+    let test = sample(Population::Broad, 20, 12, &g.assets, &g.rig).unwrap();
+    let (tm, tj) = g.template_bodies_with_joints(&test).unwrap();
+    let mut err = 0.0;
+    for (v, j) in tm.iter().zip(&tj) {
+        let flat: Vec<f64> = v.iter().flat_map(|p| p.iter().copied()).collect();
+        let pj = m.regressor.apply(&flat);
+        err += pj.iter().zip(j).map(|(a, b)| (a - b).norm()).sum::<f64>() / j.len() as f64;
+    }
+    err /= tm.len() as f64;
+    assert!(err < 8.0, "held-out mean joint error {err:.2} mm");
+    // The file keeps it.
+    let z = bodyfit::model::file::to_npz(&m).unwrap();
+    let back = bodyfit::model::file::from_npz(Path::new("mem.npz"), &z).unwrap();
+    assert!(back.regressor_learned);
+    assert_eq!(back.regressor.rows, m.regressor.rows);
+    // (the mean is stored in f32: joints agree to well under a micrometre per metre)
+    for (a, b) in back.joints(&[]).iter().zip(m.joints(&[])) {
+        assert!((a - b).norm() < 1e-3, "{a} vs {b}");
+    }
+}

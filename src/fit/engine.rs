@@ -94,6 +94,9 @@ pub struct FitOptions {
     /// and a free scale trades off against the first components (a flat valley the priors
     /// resolve only slowly).
     pub free_scale: bool,
+    /// Match the model's hand vertices too (off: the paper's release excludes hands, whose
+    /// scans are poor; on for clean synthetic scans).
+    pub include_hands: bool,
 }
 
 impl Default for FitOptions {
@@ -116,6 +119,7 @@ impl Default for FitOptions {
             angle_limit: 1.6,
             free_scale: false,
             effective_pairs: 1000.0,
+            include_hands: false,
         }
     }
 }
@@ -201,11 +205,11 @@ struct Pairs {
     count: usize,
 }
 
-/// Which template vertices take part: a stride over the template, hands excluded.
-pub fn usable_vertices(model: &SScape, stride: usize) -> Vec<u32> {
+/// Which template vertices take part: a stride over the template, hands excluded unless `hands`.
+pub fn usable_vertices(model: &SScape, stride: usize, hands: bool) -> Vec<u32> {
     (0..model.n_vertices())
         .step_by(stride.max(1))
-        .filter(|&i| model.regions[i] != Region::Hands)
+        .filter(|&i| hands || model.regions[i] != Region::Hands)
         .map(|i| i as u32)
         .collect()
 }
@@ -361,7 +365,7 @@ pub fn fit(
         np,
         frames: frames.len(),
     };
-    let usable = usable_vertices(model, opts.vertex_stride);
+    let usable = usable_vertices(model, opts.vertex_stride, opts.include_hands);
     let pw = prior_weights(model, k, opts);
     let mut report = FitReport::default();
     let mut jac = Jacobian {

@@ -207,6 +207,21 @@ impl Adjacency {
 /// Edge-manifold and closed test: every edge in exactly two triangles, used once in each
 /// direction (consistent orientation). Returns a description of the first problem found.
 pub fn check_closed_manifold(faces: &[[u32; 3]]) -> std::result::Result<(), String> {
+    let directed = check_edge_manifold(faces)?;
+    for &(a, b) in &directed {
+        if directed.binary_search(&(b, a)).is_err() {
+            return Err(format!(
+                "edge {a}-{b} is a boundary edge (mesh is not closed)"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Edge-manifold test with boundaries allowed: no degenerate face, every directed edge used
+/// once (so an edge has at most two consistently oriented triangles). Returns the sorted
+/// directed edges, or a description of the first problem found.
+pub fn check_edge_manifold(faces: &[[u32; 3]]) -> std::result::Result<Vec<(u32, u32)>, String> {
     let mut directed: Vec<(u32, u32)> = faces
         .iter()
         .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
@@ -226,12 +241,5 @@ pub fn check_closed_manifold(faces: &[[u32; 3]]) -> std::result::Result<(), Stri
             ));
         }
     }
-    for &(a, b) in &directed {
-        if directed.binary_search(&(b, a)).is_err() {
-            return Err(format!(
-                "edge {a}-{b} is a boundary edge (mesh is not closed)"
-            ));
-        }
-    }
-    Ok(())
+    Ok(directed)
 }

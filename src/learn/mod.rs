@@ -2,6 +2,7 @@
 //! Procrustes alignment, then PCA via the Gram matrix.
 
 pub mod evaluate;
+pub mod joints;
 pub mod pca;
 pub mod procrustes;
 
@@ -43,6 +44,20 @@ pub fn learn(
     n_components: usize,
     info: ModelInfo,
 ) -> Result<SScape> {
+    Ok(learn_with_joints(meshes, None, rig, n_components, info)?.0)
+}
+
+/// [`learn`], and when the meshes' joint centres are known (`joints`: per mesh, 25 release
+/// joints in the mesh's own frame, mm) a learned joint regressor
+/// ([`joints::fit_joint_regressor`]) instead of the min-weight rule. Also returns the
+/// regressor's training error (min-weight rule, learned; mean joint distance, mm).
+pub fn learn_with_joints(
+    meshes: &[Vec<Vec3>],
+    joints: Option<&[Vec<Vec3>]>,
+    rig: &TemplateRig,
+    n_components: usize,
+    info: ModelInfo,
+) -> Result<(SScape, Option<(f64, f64)>)> {
     if meshes.len() < 2 {
         return Err(Error::invalid(format!(
             "learning needs at least 2 meshes, got {}",
@@ -65,7 +80,7 @@ pub fn learn(
         .iter()
         .map(|&r| Vec3::new(r as f64, 0.0, 0.0))
         .collect();
-    let parts = |skeleton| SScapeParts {
+    let parts = |skeleton, regressor| SScapeParts {
         mean: pca.mean.clone(),
         basis: pca.basis.clone(),
         eigenvalues: pca.eigenvalues.clone(),
@@ -75,8 +90,30 @@ pub fn learn(
         landmarks: rig.landmarks.clone(),
         regions: rig.regions.clone(),
         info: info.clone(),
+        regressor,
     };
-    let first = SScape::new(parts(release_skeleton(&provisional)))?;
-    let joints = first.joints(&[]);
-    SScape::new(parts(release_skeleton(&joints)))
+    let first = SScape::new(parts(release_skeleton(&provisional), None))?;
+    let (regressor, fit) = match joints {
+        Some(js) => {
+            let f = joints::fit_joint_regressor(
+                &first.regressor,
+                &first.skeleton,
+                meshes,
+                js,
+                400,
+                400,
+            )?;
+            (
+                Some(f.regressor),
+                Some((f.mean_error_min_weight_mm, f.mean_error_mm)),
+            )
+        }
+        None => (None, None),
+    };
+    let second = SScape::new(parts(release_skeleton(&provisional), regressor.clone()))?;
+    let centres = second.joints(&[]);
+    Ok((
+        SScape::new(parts(release_skeleton(&centres), regressor))?,
+        fit,
+    ))
 }

@@ -15,6 +15,7 @@
 //! | `landmark_names` | (L,) | U | landmark names (CAESAR names where they exist) |
 //! | `landmark_vertices` | (L,) | i8 | 0-based template vertex per landmark |
 //! | `regions` | (N,) | u1 | 0 body, 1 head, 2 hands, 3 feet |
+//! | `joint_regressor_joint`, `_vertex`, `_weight` | (M,) | i8, i8, f8 | optional learned joint regressor: joint j = sum of weight * vertex over its entries (+ `joint_regressor_offset` (J, 3) f8, mm); absent: the min-weight rule |
 //! | `meta.json` | | JSON | format, version, units, axes, source, licence, notes |
 
 use super::skeleton::{Joint, Skeleton, SkinWeights};
@@ -119,6 +120,29 @@ pub fn to_npz(m: &SScape) -> Result<Npz> {
         "regions",
         NpyArray::u8(&[n], m.regions.iter().map(|&r| r as u8).collect()),
     );
+    if m.regressor_learned {
+        let r = &m.regressor;
+        let mut jj = Vec::new();
+        let mut vv = Vec::new();
+        let mut ww = Vec::new();
+        for (j, row) in r.rows.iter().enumerate() {
+            for &(v, w) in row {
+                jj.push(j as i64);
+                vv.push(v as i64);
+                ww.push(w);
+            }
+        }
+        z.insert("joint_regressor_joint", NpyArray::i64(&[jj.len()], jj));
+        z.insert("joint_regressor_vertex", NpyArray::i64(&[vv.len()], vv));
+        z.insert("joint_regressor_weight", NpyArray::f64(&[ww.len()], ww));
+        z.insert(
+            "joint_regressor_offset",
+            NpyArray::f64(
+                &[nj, 3],
+                r.offsets.iter().flat_map(|o| o.iter().copied()).collect(),
+            ),
+        );
+    }
     let meta = Meta {
         format: FORMAT.into(),
         version: VERSION,
@@ -348,6 +372,30 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
         .map(|&c| u8::try_from(c).ok().and_then(Region::from_code))
         .collect::<Option<Vec<_>>>()
         .ok_or_else(|| Error::parse(path, 0, "regions: unknown region code"))?;
+    let regressor = if z.arrays.contains_key("joint_regressor_weight") {
+        let (rs, rj) = ints(path, z, "joint_regressor_joint", &[None])?;
+        let (_, rv) = ints(path, z, "joint_regressor_vertex", &[Some(rs[0])])?;
+        let (_, rw) = floats(path, z, "joint_regressor_weight", &[Some(rs[0])])?;
+        let (_, ro) = floats(path, z, "joint_regressor_offset", &[Some(nj), Some(3)])?;
+        let mut rows = vec![Vec::new(); nj];
+        for ((&j, &v), &w) in rj.iter().zip(&rv).zip(&rw) {
+            if j < 0 || j as usize >= nj || v < 0 || v as usize >= n {
+                return Err(Error::parse(
+                    path,
+                    0,
+                    format!("joint regressor: entry ({j}, {v}) outside {nj} joints x {n} vertices"),
+                ));
+            }
+            rows[j as usize].push((v as u32, w));
+        }
+        let offsets = ro
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect();
+        Some(crate::model::skeleton::JointRegressor { rows, offsets })
+    } else {
+        None
+    };
     SScape::new(SScapeParts {
         mean,
         basis,
@@ -358,6 +406,7 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
         landmarks,
         regions,
         info: meta.info,
+        regressor,
     })
     .map_err(|e| Error::parse(path, 0, e.to_string()))
 }

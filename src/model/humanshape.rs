@@ -352,6 +352,7 @@ pub fn import_humanshape(dir: &Path) -> Result<SScape> {
             licence: "as the source model's licence".into(),
             notes: String::new(),
         },
+        regressor: None,
     })
 }
 

@@ -75,6 +75,8 @@ pub struct SScape {
     pub info: ModelInfo,
     /// Joint positions as a function of the shaped mesh (derived).
     pub regressor: JointRegressor,
+    /// True when the regressor was learned (stored in the file), false for the min-weight rule.
+    pub regressor_learned: bool,
     joint_mean: Vec<Vec3>,
     /// J*3 x D row-major: derivative of joint positions with respect to shape.
     joint_basis: Vec<f64>,
@@ -92,6 +94,9 @@ pub struct SScapeParts {
     pub landmarks: Vec<(String, u32)>,
     pub regions: Vec<Region>,
     pub info: ModelInfo,
+    /// A learned joint regressor (rows over vertices, see [`JointRegressor`]); `None`: the
+    /// paper's min-weight rule from the skinning weights.
+    pub regressor: Option<JointRegressor>,
 }
 
 /// Jacobian of the posed vertices: `3N x P` row-major, row `3i + c` is coordinate `c` of
@@ -183,8 +188,30 @@ impl SScape {
                 "landmark {name} is vertex {v}, but there are {n} vertices"
             )));
         }
-        let regressor = JointRegressor::min_weight_rule(&p.skeleton, &p.weights);
         let nj = p.skeleton.len();
+        let regressor_learned = p.regressor.is_some();
+        let regressor = match p.regressor {
+            Some(r) => {
+                if r.rows.len() != nj || r.offsets.len() != nj {
+                    return Err(Error::invalid(format!(
+                        "joint regressor has {} rows for {nj} joints",
+                        r.rows.len()
+                    )));
+                }
+                if let Some(&(i, _)) = r
+                    .rows
+                    .iter()
+                    .flatten()
+                    .find(|(i, w)| *i as usize >= n || !w.is_finite())
+                {
+                    return Err(Error::invalid(format!(
+                        "joint regressor names vertex {i} (of {n}) or holds a non-finite weight"
+                    )));
+                }
+                r
+            }
+            None => JointRegressor::min_weight_rule(&p.skeleton, &p.weights),
+        };
         let joint_mean = regressor.apply(&p.mean);
         let mut joint_basis = vec![0.0; nj * 3 * d];
         for (j, row) in regressor.rows.iter().enumerate() {
@@ -210,6 +237,7 @@ impl SScape {
             regions: p.regions,
             info: p.info,
             regressor,
+            regressor_learned,
             joint_mean,
             joint_basis,
             chains,
@@ -535,6 +563,7 @@ impl SScape {
             landmarks: self.landmarks.clone(),
             regions: self.regions.clone(),
             info: self.info.clone(),
+            regressor: None,
         })
     }
 }

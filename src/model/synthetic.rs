@@ -393,6 +393,7 @@ pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
             licence: "CC0-1.0".into(),
             notes: "for tests and benchmarks of the core only".into(),
         },
+        regressor: None,
     };
     let first = SScape::new(parts(skeleton.clone())).expect("synthetic model is valid");
     // Store the regressed joint centres as the rest positions.

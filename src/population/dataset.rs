@@ -16,6 +16,9 @@ use std::path::Path;
 pub const TEMPLATE_VERTICES: usize = 6500;
 
 /// The loaded assets, the reduced rig and the template.
+/// Vertex or joint positions of one body (mm).
+pub type Meshes = Vec<Vec3>;
+
 pub struct Generator {
     pub assets: Assets,
     pub rig: ReducedRig,
@@ -52,6 +55,23 @@ impl Generator {
             &body.joints,
             &s.pose(),
         ))
+    }
+
+    /// Rest-posture template bodies of many subjects (`Vec<Vec3>` each) with their rig joint centres (25
+    /// release joints, mm, the body's frame), in parallel.
+    pub fn template_bodies_with_joints(
+        &self,
+        subjects: &[Subject],
+    ) -> Result<(Vec<Meshes>, Vec<Meshes>)> {
+        use rayon::prelude::*;
+        let both: Vec<(Vec<Vec3>, Vec<Vec3>)> = subjects
+            .par_iter()
+            .map(|s| {
+                let body = s.body(&self.assets, &self.rig)?;
+                Ok((self.template.restrict(&body.positions), body.joints))
+            })
+            .collect::<Result<_>>()?;
+        Ok(both.into_iter().unzip())
     }
 
     /// Template bodies of many subjects, in parallel.

@@ -1,0 +1,293 @@
+//! Commands of scan registration: register, quality, register-batch.
+
+use crate::cmd_reconstruct::{scale_to_mm, Units};
+use bodyfit::error::{Error, Result};
+use bodyfit::fit::evaluate::{error_stats, vertex_errors};
+use bodyfit::geometry::Mesh;
+use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
+use bodyfit::io::npy::{encode_npy, NpyArray};
+use bodyfit::io::{read_mesh, write_mesh};
+use bodyfit::model::{self, SScape};
+use bodyfit::register::batch::{self, read_manifest, ItemResult, Job, Outcome, Shard};
+use bodyfit::register::{quality, register, RegisterOptions, Registration, Scan, Template};
+use bodyfit::sensor::lnd::read_landmarks;
+use std::path::Path;
+
+/// A loaded template: a model or a plain mesh with its landmark table.
+pub enum LoadedTemplate {
+    Model(Box<SScape>),
+    Mesh(Mesh, Vec<(String, u32)>),
+}
+
+impl LoadedTemplate {
+    /// Read `path`: a model `.npz`, or a PLY/OBJ mesh (mm) with landmarks from
+    /// `landmarks` (JSON `{"Sellion": 4121, ...}`, 0-based vertex indices).
+    pub fn read(path: &Path, landmarks: Option<&Path>) -> Result<LoadedTemplate> {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
+        {
+            return Ok(LoadedTemplate::Model(Box::new(model::read_model(path)?)));
+        }
+        let mesh = read_mesh(path)?;
+        let lm = match landmarks {
+            Some(p) => read_template_landmarks(p, mesh.len())?,
+            None => {
+                return Err(Error::Invalid(format!(
+                    "{}: a plain mesh template needs --template-landmarks (JSON {{\"Sellion\": 4121, ...}})",
+                    path.display()
+                )))
+            }
+        };
+        Ok(LoadedTemplate::Mesh(mesh, lm))
+    }
+
+    /// The template view for registration.
+    pub fn template(&self) -> Template<'_> {
+        match self {
+            LoadedTemplate::Model(m) => Template::from_model(m),
+            LoadedTemplate::Mesh(mesh, lm) => Template::from_mesh(mesh.clone(), lm.clone()),
+        }
+    }
+}
+
+/// Read a template landmark table: JSON object of name -> 0-based vertex index.
+pub fn read_template_landmarks(path: &Path, n_vertices: usize) -> Result<Vec<(String, u32)>> {
+    let bytes = bodyfit::io::atomic::read_limited(path, 16 << 20)?;
+    let v: serde_json::Value = serde_json::from_slice(&bytes)
+        .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
+    let obj = v
+        .as_object()
+        .ok_or_else(|| Error::parse(path, 0, "expected an object {\"name\": vertex index}"))?;
+    let mut out = Vec::new();
+    for (n, i) in obj {
+        let i = i
+            .as_u64()
+            .filter(|&i| (i as usize) < n_vertices)
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    0,
+                    format!("landmark {n:?}: expected a vertex index below {n_vertices}, got {i}"),
+                )
+            })?;
+        out.push((n.clone(), i as u32));
+    }
+    Ok(out)
+}
+
+/// Read a scan (mm after `units`) and its landmarks (scaled with it).
+pub fn read_scan(path: &Path, landmarks: Option<&Path>, units: Units) -> Result<Scan> {
+    let mut mesh = read_mesh(path)?;
+    let factor = scale_to_mm(path, &mut mesh, units)?;
+    let mut lms = match landmarks {
+        Some(p) => read_landmarks(p)?,
+        None => Vec::new(),
+    };
+    for (_, p) in lms.iter_mut() {
+        if let Some(p) = p {
+            *p *= factor;
+        }
+    }
+    Scan::new(&path.display().to_string(), &mesh, lms)
+}
+
+/// Write the outputs of one registration into `out` (atomic files); returns the report JSON.
+pub fn write_registration(
+    out: &Path,
+    template: &Template,
+    reg: &Registration,
+    truth: Option<&Path>,
+) -> Result<serde_json::Value> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let faces = template.mesh.faces.clone();
+    write_mesh(
+        &out.join("registered.ply"),
+        &Mesh::new(reg.positions.clone(), faces.clone()),
+        "mm",
+    )?;
+    write_mesh(
+        &out.join("initial.ply"),
+        &Mesh::new(reg.initial.clone(), faces),
+        "mm",
+    )?;
+    let flat: Vec<f64> = reg.affines.iter().flatten().flatten().copied().collect();
+    write_bytes_atomic(
+        &out.join("affines.npy"),
+        &encode_npy(&NpyArray::f64(&[reg.affines.len(), 3, 4], flat)),
+    )?;
+    let mut report =
+        serde_json::to_value(&reg.report).map_err(|e| Error::Invalid(e.to_string()))?;
+    report["units"] =
+        "mm; affines.npy: N x 3 x 4, v = A [p; 1] with p the initial.ply vertex".into();
+    if let Some(t) = truth {
+        let tm = read_mesh(t)?;
+        if tm.len() != reg.positions.len() {
+            return Err(Error::Invalid(format!(
+                "{}: {} vertices, the template has {}: the truth must be in template topology",
+                t.display(),
+                tm.len(),
+                reg.positions.len()
+            )));
+        }
+        let e = vertex_errors(&reg.positions, &tm.positions);
+        let ei = vertex_errors(&reg.initial, &tm.positions);
+        report["truth_error"] = serde_json::to_value(error_stats(&e)).unwrap_or_default();
+        report["truth_error_init"] = serde_json::to_value(error_stats(&ei)).unwrap_or_default();
+    }
+    write_json_atomic(&out.join("report.json"), &report)?;
+    Ok(report)
+}
+
+/// `bodyfit register`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_register(
+    scan: &Path,
+    scan_landmarks: Option<&Path>,
+    template: &Path,
+    template_landmarks: Option<&Path>,
+    units: Units,
+    truth: Option<&Path>,
+    o: &RegisterOptions,
+    out: &Path,
+) -> Result<()> {
+    let lt = LoadedTemplate::read(template, template_landmarks)?;
+    let t = lt.template();
+    let s = read_scan(scan, scan_landmarks, units)?;
+    let reg = register(&t, &s, o)?;
+    let rep = write_registration(out, &t, &reg, truth)?;
+    print_summary(&rep);
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn print_summary(rep: &serde_json::Value) {
+    let q = &rep["quality"];
+    let qi = &rep["quality_init"];
+    println!(
+        "quality: {:.1}% of vertices < 10 mm, {:.1}% < 20 mm, mean {:.2} mm (initialisation: {:.1}% / {:.2} mm)",
+        100.0 * q["fraction_below_mm"]["10"].as_f64().unwrap_or(0.0),
+        100.0 * q["fraction_below_mm"]["20"].as_f64().unwrap_or(0.0),
+        q["mean_mm"].as_f64().unwrap_or(0.0),
+        100.0 * qi["fraction_below_mm"]["10"].as_f64().unwrap_or(0.0),
+        qi["mean_mm"].as_f64().unwrap_or(0.0),
+    );
+    if let Some(m) = rep["truth_error"]["mean_mm"].as_f64() {
+        println!(
+            "true correspondence error: mean {m:.2} mm (initialisation {:.2} mm)",
+            rep["truth_error_init"]["mean_mm"].as_f64().unwrap_or(0.0)
+        );
+    }
+    println!(
+        "time: {:.2} s (align {:.3}, init {:.2}, setup {:.2}, NRD {:.2})",
+        rep["seconds_total"].as_f64().unwrap_or(0.0),
+        rep["seconds_align"].as_f64().unwrap_or(0.0),
+        rep["seconds_init"].as_f64().unwrap_or(0.0),
+        rep["seconds_setup"].as_f64().unwrap_or(0.0),
+        rep["seconds_nrd"].as_f64().unwrap_or(0.0),
+    );
+}
+
+/// `bodyfit quality`: the paper's measure of any registration against its scan.
+pub fn run_quality(registered: &Path, scan: &Path, units: Units, out: Option<&Path>) -> Result<()> {
+    let reg = read_mesh(registered)?;
+    let mut s = read_mesh(scan)?;
+    scale_to_mm(scan, &mut s, units)?;
+    let q = quality(&reg, &s)?;
+    println!(
+        "{}: {} vertices, {:.1}% counted; below 5/10/15/20/30/50 mm: {}; mean {:.2} mm",
+        registered.display(),
+        q.vertices,
+        100.0 * q.counted_fraction,
+        ["5", "10", "15", "20", "30", "50"]
+            .iter()
+            .map(|k| format!("{:.1}%", 100.0 * q.fraction_below_mm[*k]))
+            .collect::<Vec<_>>()
+            .join(" / "),
+        q.mean_mm
+    );
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let mut rep = serde_json::to_value(&q).map_err(|e| Error::Invalid(e.to_string()))?;
+        rep["registered"] = registered.display().to_string().into();
+        rep["scan"] = scan.display().to_string().into();
+        rep["units"] = "mm; fractions of all registered vertices".into();
+        write_json_atomic(&dir.join("quality.json"), &rep)?;
+        let mut csv = String::from("vertex,distance_mm,counted\n");
+        for (i, d) in q.per_vertex.iter().enumerate() {
+            match d {
+                Some(d) => csv.push_str(&format!("{i},{d:.4},1\n")),
+                None => csv.push_str(&format!("{i},,0\n")),
+            }
+        }
+        write_bytes_atomic(&dir.join("quality.csv"), csv.as_bytes())?;
+        println!("wrote {}", dir.display());
+    }
+    Ok(())
+}
+
+/// Register one batch item (used by `register-batch`).
+pub fn register_item(
+    template: &Template,
+    job: &Job,
+    units: Units,
+    o: &RegisterOptions,
+) -> Result<ItemResult> {
+    let s = read_scan(&job.scan, job.landmarks.as_deref(), units)?;
+    let reg = register(template, &s, o)?;
+    let rep = write_registration(&job.out, template, &reg, job.truth.as_deref())?;
+    Ok(ItemResult::from_report(&rep))
+}
+
+/// `bodyfit register-batch`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_batch(
+    manifest: &Path,
+    template: &Path,
+    template_landmarks: Option<&Path>,
+    o: &RegisterOptions,
+    units: Units,
+    jobs: Option<usize>,
+    shard: Option<Shard>,
+    out: &Path,
+) -> Result<()> {
+    let lt = LoadedTemplate::read(template, template_landmarks)?;
+    let t = lt.template();
+    t.validate(&template.display().to_string())?;
+    let items = read_manifest(manifest, out)?;
+    let threads =
+        jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    // Each registration runs its own inner loops single-threaded: the batch's workers
+    // share the cores.
+    let outcomes = batch::run(&items, shard, threads, |job| {
+        register_item(&t, job, units, o)
+    })?;
+    let table = batch::summary_table(&outcomes);
+    print!("{table}");
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let stem = match shard {
+        Some(s) => format!("summary-{}-of-{}", s.k, s.n),
+        None => "summary".into(),
+    };
+    let rows: Vec<serde_json::Value> = outcomes
+        .iter()
+        .map(|(j, o)| serde_json::json!({"name": j.name, "scan": j.scan.display().to_string(), "outcome": o}))
+        .collect();
+    write_json_atomic(
+        &out.join(format!("{stem}.json")),
+        &serde_json::json!({"units": "mm; fractions of registered vertices", "items": rows}),
+    )?;
+    write_bytes_atomic(&out.join(format!("{stem}.txt")), table.as_bytes())?;
+    let failed = outcomes
+        .iter()
+        .filter(|(_, o)| matches!(o, Outcome::Failed { .. }))
+        .count();
+    if failed > 0 {
+        eprintln!(
+            "{failed} of {} item(s) failed (see their error.txt); a re-run retries them",
+            outcomes.len()
+        );
+        return Err(Error::Invalid(format!("{failed} item(s) failed")));
+    }
+    Ok(())
+}

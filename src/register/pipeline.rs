@@ -1,0 +1,535 @@
+//! One scan registration, start to end (paper §3): landmark alignment, optional S-SCAPE
+//! initialisation, then NRD passes under the weight schedule.
+
+use super::nrd::{apply, Affine, AffineSystem, NrdTerms, NrdWeights, IDENTITY};
+use super::quality::{quality, Quality};
+use crate::error::{Error, Result};
+use crate::fit::evaluate::fit_scan;
+use crate::fit::reconstruct::posed_frame;
+use crate::geometry::mesh::{check_edge_manifold, edges, vertex_normals, Mesh, Vec3};
+use crate::geometry::nearest::PointIndex;
+use crate::learn::procrustes::absolute_orientation;
+use crate::model::{Region, SScape};
+use crate::rng::Rng;
+use crate::sensor::lnd::Landmarks;
+use std::time::Instant;
+
+/// How the template is placed before NRD.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Init {
+    /// The template as it is, aligned by a landmark similarity ("plain NRD").
+    Static,
+    /// The S-SCAPE model fitted to the scan: landmark pose, then pose and shape ("S-SCAPE + NRD").
+    Sscape,
+}
+
+/// The NRD weight schedule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    /// The paper's: `b, g *= 0.25` after each pass while `b > 1e3`.
+    Relax,
+    /// "CW": the same number of passes with the weights held at the relaxed schedule's last
+    /// values (the paper's constant-weight variant).
+    Constant,
+}
+
+/// The linear solver of each NRD step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// Exact: sparse Cholesky, symbolic factorisation reused.
+    Cholesky,
+    /// The paper's L-BFGS-B (slow; for comparison).
+    Lbfgsb,
+}
+
+/// Options of [`register`].
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RegisterOptions {
+    pub init: Init,
+    pub schedule: Schedule,
+    pub solver: Solver,
+    /// Shape components of the S-SCAPE initialisation.
+    pub components: usize,
+    /// Correspondence updates per weight setting (stops earlier when the mean distance
+    /// changes by less than 1e-3 relative).
+    pub inner_iterations: usize,
+    /// Data-term gates: distance (mm) and normal angle (degrees); head vertices use their own.
+    pub gate_mm: f64,
+    pub gate_deg: f64,
+    pub head_gate_mm: f64,
+    pub head_gate_deg: f64,
+    /// Scan points kept: at most this multiple of the template's vertex count (seeded subsample).
+    pub subsample_factor: usize,
+    pub seed: u64,
+    /// L-BFGS-B iterations per step (`Solver::Lbfgsb`).
+    pub lbfgsb_iterations: u64,
+    /// Use the template's hands in the initialisation and the data term. The paper gives
+    /// hands data and landmark weights 0 (CAESAR hands are poorly scanned); our synthetic
+    /// scans have clean hands, and using them is measurably better (README).
+    pub hands: bool,
+}
+
+impl Default for RegisterOptions {
+    fn default() -> Self {
+        RegisterOptions {
+            init: Init::Sscape,
+            schedule: Schedule::Relax,
+            solver: Solver::Cholesky,
+            components: 20,
+            inner_iterations: 3,
+            gate_mm: 20.0,
+            gate_deg: 60.0,
+            head_gate_mm: 50.0,
+            head_gate_deg: 30.0,
+            subsample_factor: 3,
+            seed: 1,
+            lbfgsb_iterations: 500,
+            hands: true,
+        }
+    }
+}
+
+/// A template: a mesh (mm), its landmark table and vertex regions (hands get no data or
+/// landmark term; head vertices their own gate), and the model when it is one.
+pub struct Template<'a> {
+    pub mesh: Mesh,
+    pub landmarks: Vec<(String, u32)>,
+    pub regions: Vec<Region>,
+    pub model: Option<&'a SScape>,
+}
+
+impl<'a> Template<'a> {
+    /// The model's mean in its rest posture, with the model's landmarks and regions.
+    pub fn from_model(model: &'a SScape) -> Template<'a> {
+        let pos = model.posed(&[], &model.zero_pose());
+        Template {
+            mesh: model.mesh_from(&pos),
+            landmarks: model.landmarks.clone(),
+            regions: model.regions.clone(),
+            model: Some(model),
+        }
+    }
+
+    /// A plain mesh with a landmark table (vertex indices); every vertex in the body region.
+    pub fn from_mesh(mesh: Mesh, landmarks: Vec<(String, u32)>) -> Template<'static> {
+        let regions = vec![Region::Body; mesh.len()];
+        Template {
+            mesh,
+            landmarks,
+            regions,
+            model: None,
+        }
+    }
+
+    /// Check what registration needs: finite vertices, triangles, an edge-manifold surface,
+    /// landmark indices in range.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        self.mesh.validate(what)?;
+        if self.mesh.faces.is_empty() {
+            return Err(Error::Invalid(format!(
+                "{what}: the template has no triangles"
+            )));
+        }
+        check_edge_manifold(&self.mesh.faces)
+            .map_err(|e| Error::Invalid(format!("{what}: the template is not a manifold: {e}")))?;
+        if let Some((n, i)) = self
+            .landmarks
+            .iter()
+            .find(|(_, i)| *i as usize >= self.mesh.len())
+        {
+            return Err(Error::Invalid(format!(
+                "{what}: landmark {n:?} names vertex {i}, but the template has {} vertices",
+                self.mesh.len()
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A scan: points and normals (mm), and its landmarks by name.
+pub struct Scan {
+    pub points: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    pub landmarks: Landmarks,
+}
+
+impl Scan {
+    /// From a read mesh or point cloud (mm): normals from the file, else estimated.
+    pub fn new(what: &str, mesh: &Mesh, landmarks: Landmarks) -> Result<Scan> {
+        if mesh.is_empty() {
+            return Err(Error::Invalid(format!("{what}: the scan has no points")));
+        }
+        if let Some(i) = mesh
+            .positions
+            .iter()
+            .position(|p| !crate::geometry::mesh::all_finite(p))
+        {
+            return Err(Error::Invalid(format!(
+                "{what}: scan point {i} is not finite ({:?})",
+                mesh.positions[i]
+            )));
+        }
+        let normals = match &mesh.normals {
+            Some(n) if n.len() == mesh.len() => n.clone(),
+            _ => crate::fit::segment::estimate_normals(&mesh.positions)?,
+        };
+        for (n, p) in &landmarks {
+            if let Some(p) = p {
+                if !crate::geometry::mesh::all_finite(p) {
+                    return Err(Error::Invalid(format!(
+                        "{what}: landmark {n:?} is not finite"
+                    )));
+                }
+            }
+        }
+        Ok(Scan {
+            points: mesh.positions.clone(),
+            normals,
+            landmarks,
+        })
+    }
+}
+
+/// One NRD pass in the report.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PassReport {
+    pub weights: NrdWeights,
+    /// Correspondence updates done.
+    pub iterations: usize,
+    /// Energy at the pass's solution for its last correspondences (mm^2).
+    pub energy: f64,
+    /// Mean distance of the matched vertices to their scan points (mm).
+    pub mean_matched_mm: f64,
+    /// Fraction of template vertices matched (passing the gates).
+    pub matched_fraction: f64,
+    pub seconds: f64,
+}
+
+/// What [`register`] reports.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RegisterReport {
+    pub options: RegisterOptions,
+    pub landmarks_used: usize,
+    /// Mean landmark distance after the alignment (mm).
+    pub landmark_error_aligned_mm: f64,
+    /// Mean landmark distance after the initialisation (mm).
+    pub landmark_error_init_mm: f64,
+    /// Mean landmark distance after NRD (mm).
+    pub landmark_error_final_mm: f64,
+    pub scan_points: usize,
+    pub scan_points_used: usize,
+    /// Quality of the initial (pre-NRD) mesh and of the result.
+    pub quality_init: Quality,
+    pub quality: Quality,
+    pub passes: Vec<PassReport>,
+    /// Stage wall times (s).
+    pub seconds_align: f64,
+    pub seconds_init: f64,
+    pub seconds_setup: f64,
+    pub seconds_nrd: f64,
+    pub seconds_total: f64,
+    /// S-SCAPE shape coefficients and scale of the initialisation, when used.
+    pub init_shape: Option<Vec<f64>>,
+    pub init_scale: Option<f64>,
+}
+
+/// A registration: the deformed template (template topology, scan frame, mm), the per-vertex
+/// affines relative to the initialised template, and the report.
+pub struct Registration {
+    pub positions: Vec<Vec3>,
+    pub initial: Vec<Vec3>,
+    pub affines: Vec<Affine>,
+    pub report: RegisterReport,
+}
+
+/// Landmarks present on both sides, matched by name: `(template vertex, scan point)`.
+pub fn match_landmarks(template: &Template, scan: &Scan) -> Result<Vec<(String, u32, Vec3)>> {
+    let pairs: Vec<(String, u32, Vec3)> = scan
+        .landmarks
+        .iter()
+        .filter_map(|(n, p)| {
+            let p = (*p)?;
+            let v = template.landmarks.iter().find(|(m, _)| m == n)?.1;
+            Some((n.clone(), v, p))
+        })
+        .collect();
+    if pairs.is_empty() {
+        return Err(Error::Invalid(format!(
+            "no landmark names in common between the scan ({} landmarks) and the template ({}); \
+             names are matched exactly (CAESAR names, e.g. \"Sellion\")",
+            scan.landmarks.len(),
+            template.landmarks.len()
+        )));
+    }
+    if pairs.len() < 4 {
+        return Err(Error::Invalid(format!(
+            "only {} landmark(s) in common between scan and template ({}); at least 4 are needed",
+            pairs.len(),
+            pairs
+                .iter()
+                .map(|p| p.0.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    Ok(pairs)
+}
+
+fn mean_landmark_error(pos: &[Vec3], pairs: &[(String, u32, Vec3)]) -> f64 {
+    pairs
+        .iter()
+        .map(|(_, v, p)| (pos[*v as usize] - p).norm())
+        .sum::<f64>()
+        / pairs.len() as f64
+}
+
+/// Keep at most `max` points, a seeded uniform subset in the original order.
+pub fn subsample(
+    points: &[Vec3],
+    normals: &[Vec3],
+    max: usize,
+    seed: u64,
+) -> (Vec<Vec3>, Vec<Vec3>) {
+    if points.len() <= max {
+        return (points.to_vec(), normals.to_vec());
+    }
+    let mut idx: Vec<usize> = (0..points.len()).collect();
+    let mut rng = Rng::new(seed);
+    for i in 0..max {
+        let j = i + rng.below(idx.len() - i);
+        idx.swap(i, j);
+    }
+    let mut keep = idx[..max].to_vec();
+    keep.sort_unstable();
+    (
+        keep.iter().map(|&i| points[i]).collect(),
+        keep.iter().map(|&i| normals[i]).collect(),
+    )
+}
+
+/// The weight settings of a schedule: one landmark-only pass, then data passes.
+pub fn schedule_weights(s: Schedule) -> Vec<NrdWeights> {
+    let mut out = vec![NrdWeights {
+        data: 0.0,
+        smooth: 1e6,
+        landmark: 1e-3,
+    }];
+    let (mut b, mut g) = (1e6, 1e-3);
+    let mut relaxed = Vec::new();
+    while b > 1e3 {
+        relaxed.push(NrdWeights {
+            data: 1.0,
+            smooth: b,
+            landmark: g,
+        });
+        b *= 0.25;
+        g *= 0.25;
+    }
+    match s {
+        Schedule::Relax => out.extend(relaxed),
+        Schedule::Constant => {
+            let last = *relaxed.last().expect("at least one pass");
+            out.extend(std::iter::repeat_n(last, relaxed.len()));
+        }
+    }
+    out
+}
+
+/// Data terms for the current deformed vertices: the nearest scan point of each, kept when it
+/// passes the distance and normal gates (head vertices: their own gates; hands only when
+/// `o.hands`).
+/// Returns the terms, the matched count and the mean matched distance (mm).
+fn correspondences(
+    template: &Template,
+    pos: &[Vec3],
+    index: &PointIndex,
+    scan_pts: &[Vec3],
+    scan_nrm: &[Vec3],
+    o: &RegisterOptions,
+) -> (Vec<(f64, Vec3)>, usize, f64) {
+    use rayon::prelude::*;
+    let normals = vertex_normals(pos, &template.mesh.faces);
+    let cos_body = o.gate_deg.to_radians().cos();
+    let cos_head = o.head_gate_deg.to_radians().cos();
+    let data: Vec<(f64, Vec3, f64)> = pos
+        .par_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let region = template.regions[i];
+            if region == Region::Hands && !o.hands {
+                return (0.0, *v, 0.0);
+            }
+            let (j, d) = index.nearest(v);
+            let (gate, cos) = if region == Region::Head {
+                (o.head_gate_mm, cos_head)
+            } else {
+                (o.gate_mm, cos_body)
+            };
+            if d < gate && normals[i].dot(&scan_nrm[j]) > cos {
+                (1.0, scan_pts[j], d)
+            } else {
+                (0.0, *v, 0.0)
+            }
+        })
+        .collect();
+    let matched = data.iter().filter(|d| d.0 > 0.0).count();
+    let mean = data.iter().map(|d| d.2).sum::<f64>() / matched.max(1) as f64;
+    (
+        data.into_iter().map(|(w, c, _)| (w, c)).collect(),
+        matched,
+        mean,
+    )
+}
+
+/// Register a template to a scan. The result is in the scan's frame (mm).
+pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result<Registration> {
+    let t_all = Instant::now();
+    template.validate("template")?;
+    if o.init == Init::Sscape && template.model.is_none() {
+        return Err(Error::Invalid(
+            "--init sscape needs a model template (.npz); this template is a plain mesh".into(),
+        ));
+    }
+    let pairs = match_landmarks(template, scan)?;
+    let (scan_pts, scan_nrm) = subsample(
+        &scan.points,
+        &scan.normals,
+        o.subsample_factor.max(1) * template.mesh.len(),
+        o.seed,
+    );
+    // 1. Similarity from the matched landmarks (Horn, with scale).
+    let t0 = Instant::now();
+    let src: Vec<Vec3> = pairs
+        .iter()
+        .map(|(_, v, _)| template.mesh.positions[*v as usize])
+        .collect();
+    let dst: Vec<Vec3> = pairs.iter().map(|(_, _, p)| *p).collect();
+    let sim = absolute_orientation(&src, &dst, None, true)?;
+    let aligned: Vec<Vec3> = template
+        .mesh
+        .positions
+        .iter()
+        .map(|p| sim.apply(p))
+        .collect();
+    let seconds_align = t0.elapsed().as_secs_f64();
+    let landmark_error_aligned_mm = mean_landmark_error(&aligned, &pairs);
+    // 2. Initialisation.
+    let t1 = Instant::now();
+    let (initial, init_shape, init_scale) = match (o.init, template.model) {
+        (Init::Sscape, Some(model)) => {
+            let mesh = Mesh {
+                positions: scan_pts.clone(),
+                normals: Some(scan_nrm.clone()),
+                faces: Vec::new(),
+                colors: None,
+            };
+            let (st, _) = fit_scan(model, &mesh, &scan.landmarks, o.components, o.hands)?;
+            (
+                posed_frame(model, &st, 0),
+                Some(st.shape.clone()),
+                Some(st.scale),
+            )
+        }
+        _ => (aligned, None, None),
+    };
+    let seconds_init = t1.elapsed().as_secs_f64();
+    let landmark_error_init_mm = mean_landmark_error(&initial, &pairs);
+    // 3. NRD.
+    let t2 = Instant::now();
+    let sys = AffineSystem::new(&initial, &edges(&template.mesh.faces))?;
+    let index = PointIndex::new(&scan_pts)?;
+    let landmarks: Vec<(u32, Vec3)> = pairs
+        .iter()
+        .filter(|(_, v, _)| o.hands || template.regions[*v as usize] != Region::Hands)
+        .map(|(_, v, p)| (*v, *p))
+        .collect();
+    let seconds_setup = t2.elapsed().as_secs_f64();
+    let t3 = Instant::now();
+    let mut affines = vec![IDENTITY; initial.len()];
+    let mut pos = initial.clone();
+    let mut passes = Vec::new();
+    for w in schedule_weights(o.schedule) {
+        let tp = Instant::now();
+        let mut rep = PassReport {
+            weights: w,
+            iterations: 0,
+            energy: 0.0,
+            mean_matched_mm: 0.0,
+            matched_fraction: 0.0,
+            seconds: 0.0,
+        };
+        let inner = if w.data == 0.0 {
+            1
+        } else {
+            o.inner_iterations.max(1)
+        };
+        let mut last_mean = f64::INFINITY;
+        for _ in 0..inner {
+            let (data, matched, mean) = if w.data > 0.0 {
+                correspondences(template, &pos, &index, &scan_pts, &scan_nrm, o)
+            } else {
+                (vec![(0.0, Vec3::zeros()); pos.len()], 0, 0.0)
+            };
+            let terms = NrdTerms {
+                data,
+                landmarks: landmarks.clone(),
+            };
+            affines = match o.solver {
+                Solver::Cholesky => sys.solve(&w, &terms)?,
+                Solver::Lbfgsb => sys.solve_lbfgsb(&w, &terms, &affines, o.lbfgsb_iterations)?,
+            };
+            pos = initial
+                .iter()
+                .zip(&affines)
+                .map(|(p, a)| apply(a, p))
+                .collect();
+            rep.iterations += 1;
+            rep.energy = sys.energy(&w, &terms, &affines);
+            rep.mean_matched_mm = mean;
+            rep.matched_fraction = matched as f64 / pos.len() as f64;
+            if (last_mean - mean).abs() < 1e-3 * mean.max(1e-9) {
+                break;
+            }
+            last_mean = mean;
+        }
+        rep.seconds = tp.elapsed().as_secs_f64();
+        passes.push(rep);
+    }
+    let seconds_nrd = t3.elapsed().as_secs_f64();
+    let registered = Mesh::new(pos.clone(), template.mesh.faces.clone());
+    let init_mesh = Mesh::new(initial.clone(), template.mesh.faces.clone());
+    let full_scan = Mesh {
+        positions: scan.points.clone(),
+        normals: Some(scan.normals.clone()),
+        faces: vec![],
+        colors: None,
+    };
+    let report = RegisterReport {
+        options: o.clone(),
+        landmarks_used: pairs.len(),
+        landmark_error_aligned_mm,
+        landmark_error_init_mm,
+        landmark_error_final_mm: mean_landmark_error(&pos, &pairs),
+        scan_points: scan.points.len(),
+        scan_points_used: scan_pts.len(),
+        quality_init: quality(&init_mesh, &full_scan)?,
+        quality: quality(&registered, &full_scan)?,
+        passes,
+        seconds_align,
+        seconds_init,
+        seconds_setup,
+        seconds_nrd,
+        seconds_total: t_all.elapsed().as_secs_f64(),
+        init_shape,
+        init_scale,
+    };
+    Ok(Registration {
+        positions: pos,
+        initial,
+        affines,
+        report,
+    })
+}
