@@ -91,6 +91,7 @@ pub fn run(quick: bool) -> BenchReport {
         Ok(g) => sensor_cases(&g, reps.min(20), &mut results),
         Err(e) => eprintln!("bench: sensor cases skipped ({e})"),
     }
+    registration_cases(if quick { 2 } else { 5 }, &mut results);
     BenchReport {
         cores: std::thread::available_parallelism()
             .map(|n| n.get())
@@ -230,6 +231,100 @@ fn solver_comparison(results: &mut Vec<BenchResult>) {
         3,
         || {
             std::hint::black_box(fit.solve_lbfgs(&x0, 500));
+        },
+    ));
+}
+
+/// One registration of the narrow model to `fixtures/scans/S01` (run from the repository
+/// root): the whole of it, the S-SCAPE initialisation, the NRD pattern and symbolic
+/// factorisation, and one exact NRD solve (numeric factorisation + 3 right-hand sides).
+fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
+    use crate::register::nrd::{AffineSystem, NrdTerms, NrdWeights};
+    use crate::register::{register, RegisterOptions, Scan, Template};
+    let dir = std::path::Path::new("fixtures/scans/S01");
+    let load = || -> crate::Result<(crate::model::SScape, crate::geometry::Mesh, crate::sensor::lnd::Landmarks)> {
+        Ok((
+            crate::model::read_model(std::path::Path::new("fixtures/models/narrow.npz"))?,
+            crate::io::read_mesh(&dir.join("scan.ply"))?,
+            crate::sensor::lnd::read_landmarks(&dir.join("scan.lnd"))?,
+        ))
+    };
+    let (model, mesh, lms) = match load() {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("bench: registration cases skipped ({e}; run from the repository root)");
+            return;
+        }
+    };
+    let t = Template::from_model(&model);
+    let Ok(scan) = Scan::new("S01", &mesh, lms.clone()) else {
+        return;
+    };
+    let o = RegisterOptions::default();
+    let label = format!(
+        "{}-vertex template, {} scan points",
+        t.mesh.len(),
+        scan.points.len()
+    );
+    results.push(measure(
+        &format!("registration, S-SCAPE + NRD, whole ({label})"),
+        reps,
+        || {
+            std::hint::black_box(register(&t, &scan, &o).ok());
+        },
+    ));
+    results.push(measure(
+        &format!("  S-SCAPE initialisation, 20 components ({label})"),
+        reps,
+        || {
+            std::hint::black_box(
+                crate::fit::evaluate::fit_scan(
+                    &model,
+                    &mesh,
+                    &lms,
+                    20,
+                    &crate::fit::evaluate::ScanFitOptions::clean_scan(),
+                )
+                .ok(),
+            );
+        },
+    ));
+    let edges = crate::geometry::mesh::edges(&t.mesh.faces);
+    results.push(measure(
+        &format!(
+            "  NRD pattern + symbolic Cholesky ({} unknowns)",
+            4 * t.mesh.len()
+        ),
+        reps,
+        || {
+            std::hint::black_box(AffineSystem::new(&t.mesh.positions, &edges).ok());
+        },
+    ));
+    let Ok(sys) = AffineSystem::new(&t.mesh.positions, &edges) else {
+        return;
+    };
+    let terms = NrdTerms {
+        data: t
+            .mesh
+            .positions
+            .iter()
+            .map(|p| (1.0, p + crate::geometry::Vec3::new(1.0, 2.0, 3.0)))
+            .collect(),
+        landmarks: Vec::new(),
+    };
+    let w = NrdWeights {
+        data: 1.0,
+        smooth: 1e4,
+        landmark: 0.0,
+    };
+    results.push(measure(
+        &format!(
+            "  NRD exact solve: numeric Cholesky + 3 solves ({} non-zeros)",
+            sys.nnz()
+        ),
+        reps,
+        || {
+            std::hint::black_box(sys.solve(&w, &terms).ok());
         },
     ));
 }

@@ -249,7 +249,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         Some(p) => bodyfit::sensor::lnd::read_landmarks(p)?,
         None => Vec::new(),
     };
-    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k, true)?;
+    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k, &Default::default())?;
     let t_gt = t0.elapsed().as_secs_f64();
     let gt_std = standard_posture(&model, &gt);
     let std_joint = standard_posture(&model, &joint);
@@ -257,15 +257,19 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
     let stats = error_stats(&errors);
     let ind_front = error_stats(&vertex_errors(&standard_posture(&model, &front), &gt_std));
     let ind_back = error_stats(&vertex_errors(&standard_posture(&model, &back), &gt_std));
-    let truth_stats: Option<ErrorStats> = match &inp.truth {
+    let (truth_stats, gt_vs_truth): (Option<ErrorStats>, Option<f64>) = match &inp.truth {
         Some(p) => {
             let t = read_mesh(p)?;
-            Some(error_stats(&errors_after_alignment(
-                &std_joint,
-                &t.positions,
-            )?))
+            let gt_err = error_stats(&errors_after_alignment(&gt_std, &t.positions)?).mean_mm;
+            (
+                Some(error_stats(&errors_after_alignment(
+                    &std_joint,
+                    &t.positions,
+                )?)),
+                Some(gt_err),
+            )
         }
-        None => None,
+        None => (None, None),
     };
     std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
     let mut mesh = model.mesh_from(&std_joint);
@@ -293,7 +297,8 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "independent_front": ind_front, "independent_back": ind_back,
         "truth": truth_stats,
         "ground_truth_fit": {"scan": inp.scan, "landmarks_used": lms.iter().filter(|l| l.1.is_some() && model.landmark(&l.0).is_some()).count(),
-            "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone())},
+            "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone()),
+            "truth_mean_mm": gt_vs_truth},
         "model": model_path, "components": k,
         "units": "mm, per-vertex Euclidean distance in the model's standard posture",
     });

@@ -43,7 +43,7 @@ fn run(id: &str, front: &DepthFrame, back: &DepthFrame, k: &Intrinsics) -> Outco
     .unwrap();
     let scan = bodyfit::io::read_mesh(&d.join("laser/scan.ply")).unwrap();
     let lms = bodyfit::sensor::lnd::read_landmarks(&d.join("laser/scan.lnd")).unwrap();
-    let (gt, _) = fit_scan(m, &scan, &lms, 20, true).unwrap();
+    let (gt, _) = fit_scan(m, &scan, &lms, 20, &Default::default()).unwrap();
     let g = standard_posture(m, &gt);
     let e = |st| error_stats(&vertex_errors(&standard_posture(m, st), &g)).mean_mm;
     let truth = bodyfit::io::read_mesh(&d.join("truth_rest.ply")).unwrap();
@@ -218,7 +218,7 @@ fn recorded_error(set: &bodyfit::sensor::capture::CaptureSettings, tag: &str) ->
     .unwrap();
     let scan = bodyfit::io::read_mesh(&d.join("laser/scan.ply")).unwrap();
     let lms = bodyfit::sensor::lnd::read_landmarks(&d.join("laser/scan.lnd")).unwrap();
-    let (gt, _) = fit_scan(m, &scan, &lms, 20, true).unwrap();
+    let (gt, _) = fit_scan(m, &scan, &lms, 20, &Default::default()).unwrap();
     error_stats(&vertex_errors(
         &standard_posture(m, &r.joint),
         &standard_posture(m, &gt),

@@ -88,19 +88,54 @@ pub fn errors_after_alignment(fit: &[Vec3], truth: &[Vec3]) -> Result<Vec<f64>> 
         .collect())
 }
 
+/// How [`fit_scan`] treats the scan.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ScanFitOptions {
+    /// Match the model's hands too (the paper's release excludes them: CAESAR hands are
+    /// poorly scanned).
+    pub hands: bool,
+    /// Shape prior s.d. as a multiple of each eigenvalue's.
+    pub shape_sd_factor: f64,
+    /// Weight of scan-to-model pairs (model-to-scan pairs have weight 1).
+    pub data_to_model: f64,
+}
+
+impl Default for ScanFitOptions {
+    /// The release's setting, used by `evaluate` for the ground-truth fit: hands excluded,
+    /// pairs both ways, the engine's usual shape prior.
+    fn default() -> Self {
+        ScanFitOptions {
+            hands: false,
+            shape_sd_factor: 0.5,
+            data_to_model: 1.0,
+        }
+    }
+}
+
+impl ScanFitOptions {
+    /// For clean, complete scans (the project's virtual laser scans), used by `register`:
+    /// hands matched, model-to-scan pairs only (a full scan covers the body; scan-to-model
+    /// pairs only pull at unmodelled detail), a weaker shape prior. On `fixtures/scans/S01`
+    /// with the narrow model this takes the fit's mean true correspondence error from 15.0
+    /// to 9.4 mm.
+    pub fn clean_scan() -> Self {
+        ScanFitOptions {
+            hands: true,
+            shape_sd_factor: 2.0,
+            data_to_model: 0.0,
+        }
+    }
+}
+
 /// Fit the model to a full scan (points with normals, mm): landmarks (>= 4 shared with the
 /// model) give the starting similarity; a pose-only fit with the landmark term follows, then
-/// pose, shape and scale on the surface (model-to-scan pairs only: a full scan covers the
-/// body, so the scan-to-model direction adds nothing but pulls at unmodelled detail).
-/// `hands`: match the model's hands too (the paper's release excludes them, as CAESAR hands
-/// are poorly scanned; on the project's clean scans including them takes the mean true
-/// correspondence error of the fit on `fixtures/scans/S01` from 15.0 to 9.4 mm).
+/// pose, shape and scale on the surface.
 pub fn fit_scan(
     model: &SScape,
     scan: &Mesh,
     landmarks: &Landmarks,
     components: usize,
-    hands: bool,
+    so: &ScanFitOptions,
 ) -> Result<(FitState, Vec<FitReport>)> {
     let normals = match &scan.normals {
         Some(n) => n.clone(),
@@ -138,9 +173,9 @@ pub fn fit_scan(
     let base = FitOptions {
         landmark_weight: 0.05,
         effective_pairs: 2000.0,
-        shape_sd_factor: 2.0,
-        data_to_model: 0.0,
-        include_hands: hands,
+        shape_sd_factor: so.shape_sd_factor,
+        data_to_model: so.data_to_model,
+        include_hands: so.hands,
         ..FitOptions::default()
     };
     let r1 = fit(

@@ -4,7 +4,7 @@
 use super::nrd::{apply, Affine, AffineSystem, NrdTerms, NrdWeights, IDENTITY};
 use super::quality::{quality, Quality};
 use crate::error::{Error, Result};
-use crate::fit::evaluate::fit_scan;
+use crate::fit::evaluate::{fit_scan, ScanFitOptions};
 use crate::fit::reconstruct::posed_frame;
 use crate::geometry::mesh::{check_edge_manifold, edges, vertex_normals, Mesh, Vec3};
 use crate::geometry::nearest::PointIndex;
@@ -66,9 +66,10 @@ pub struct RegisterOptions {
     pub seed: u64,
     /// L-BFGS-B iterations per step (`Solver::Lbfgsb`).
     pub lbfgsb_iterations: u64,
-    /// Use the template's hands in the initialisation and the data term. The paper gives
-    /// hands data and landmark weights 0 (CAESAR hands are poorly scanned); our synthetic
-    /// scans have clean hands, and using them is measurably better (README).
+    /// Use the template's hands in the initialisation and the data term, with the
+    /// clean-scan settings of [`ScanFitOptions::clean_scan`]. Off: the paper's setting
+    /// (hands data and landmark weights 0; CAESAR hands are poorly scanned). Our synthetic
+    /// scans have clean hands, and using them is measurably better (docs/registration.md).
     pub hands: bool,
 }
 
@@ -426,7 +427,17 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
                 faces: Vec::new(),
                 colors: None,
             };
-            let (st, _) = fit_scan(model, &mesh, &scan.landmarks, o.components, o.hands)?;
+            let (st, _) = fit_scan(
+                model,
+                &mesh,
+                &scan.landmarks,
+                o.components,
+                &if o.hands {
+                    ScanFitOptions::clean_scan()
+                } else {
+                    ScanFitOptions::default()
+                },
+            )?;
             (
                 posed_frame(model, &st, 0),
                 Some(st.shape.clone()),

@@ -1,0 +1,210 @@
+//! Scan registration on the committed fixture scans: accuracy against the known truth,
+//! robustness to rotation, holes, noise and few landmarks, and clear errors on bad input.
+
+use bodyfit::geometry::mesh::Vec3;
+use bodyfit::geometry::Mesh;
+use bodyfit::io::read_mesh;
+use bodyfit::model::read_model;
+use bodyfit::register::{register, RegisterOptions, Scan, Template};
+use bodyfit::rng::Rng;
+use bodyfit::sensor::lnd::read_landmarks;
+use nalgebra::Rotation3;
+use std::path::{Path, PathBuf};
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures")
+}
+
+fn load_scan(name: &str) -> (Scan, Mesh) {
+    let d = fixtures().join("scans").join(name);
+    let mesh = read_mesh(&d.join("scan.ply")).unwrap();
+    let lms = read_landmarks(&d.join("scan.lnd")).unwrap();
+    let truth = read_mesh(&d.join("truth.ply")).unwrap();
+    (Scan::new(name, &mesh, lms).unwrap(), truth)
+}
+
+fn truth_error(pos: &[Vec3], truth: &Mesh) -> f64 {
+    pos.iter()
+        .zip(&truth.positions)
+        .map(|(a, b)| (a - b).norm())
+        .sum::<f64>()
+        / pos.len() as f64
+}
+
+#[test]
+fn sscape_plus_nrd_registers_a_fixture_scan() {
+    let model = read_model(&fixtures().join("models/narrow.npz")).unwrap();
+    let t = Template::from_model(&model);
+    let (scan, truth) = load_scan("S01");
+    let r = register(&t, &scan, &RegisterOptions::default()).unwrap();
+    let q = &r.report.quality;
+    assert!(
+        q.fraction_below_mm["10"] >= 0.90,
+        "{:.3} below 10 mm",
+        q.fraction_below_mm["10"]
+    );
+    assert!(q.fraction_below_mm["10"] > r.report.quality_init.fraction_below_mm["10"] + 0.05);
+    let e = truth_error(&r.positions, &truth);
+    assert!(e < 12.0, "true correspondence error {e:.2} mm");
+    // The schedule ran: one landmark pass, then relaxing data passes with falling energy
+    // and falling matched distance.
+    let p = &r.report.passes;
+    assert_eq!(p.len(), 6);
+    assert_eq!(p[0].weights.data, 0.0);
+    assert!(p[1..]
+        .windows(2)
+        .all(|w| w[1].weights.smooth == 0.25 * w[0].weights.smooth));
+    assert!(p.last().unwrap().mean_matched_mm < p[1].mean_matched_mm);
+    assert!(r.report.seconds_nrd > 0.0 && r.report.seconds_init > 0.0);
+}
+
+/// Rotate about the vertical axis, cut holes, add noise, keep a few landmarks.
+fn perturb(scan: &Scan, yaw_deg: f64, holes: f64, noise_mm: f64, keep_landmarks: usize) -> Scan {
+    let rot = Rotation3::from_axis_angle(&Vec3::z_axis(), yaw_deg.to_radians());
+    let mut rng = Rng::new(99);
+    let n = scan.points.len();
+    let mut keep = vec![true; n];
+    let mut removed = 0;
+    while (removed as f64) < holes * n as f64 {
+        let c = scan.points[rng.below(n)];
+        for (i, p) in scan.points.iter().enumerate() {
+            if keep[i] && (p - c).norm() < 60.0 {
+                keep[i] = false;
+                removed += 1;
+            }
+        }
+    }
+    let mut points = Vec::new();
+    let mut normals = Vec::new();
+    for i in (0..n).filter(|&i| keep[i]) {
+        let noise = Vec3::new(rng.normal(), rng.normal(), rng.normal()) * noise_mm;
+        points.push(rot * (scan.points[i] + noise));
+        normals.push(rot * scan.normals[i]);
+    }
+    // With few landmarks, a spread set as a person would place: head, shoulders, wrists,
+    // ankles, crotch.
+    const EIGHT: [&str; 8] = [
+        "Sellion",
+        "Lt. Acromion",
+        "Rt. Acromion",
+        "Lt. Radial Styloid",
+        "Rt. Radial Styloid",
+        "Lt. Lateral Malleolus",
+        "Rt. Lateral Malleolus",
+        "Crotch",
+    ];
+    let landmarks = scan
+        .landmarks
+        .iter()
+        .filter(|(n, p)| p.is_some() && (keep_landmarks > 8 || EIGHT.contains(&n.as_str())))
+        .take(keep_landmarks)
+        .map(|(name, p)| (name.clone(), p.map(|p| rot * p)))
+        .collect();
+    Scan {
+        points,
+        normals,
+        landmarks,
+    }
+}
+
+#[test]
+fn registration_is_robust_to_rotation_holes_noise_and_few_landmarks() {
+    let model = read_model(&fixtures().join("models/narrow.npz")).unwrap();
+    let t = Template::from_model(&model);
+    let (scan, truth) = load_scan("S02");
+    let o = RegisterOptions::default();
+    let clean = register(&t, &scan, &o).unwrap();
+    let miss = |r: &bodyfit::register::Registration| 1.0 - r.report.quality.fraction_below_mm["10"];
+    let clean_miss = miss(&clean);
+    let clean_err = truth_error(&clean.positions, &truth);
+    let clean_scan = Mesh {
+        positions: scan.points.clone(),
+        normals: Some(scan.normals.clone()),
+        faces: vec![],
+        colors: None,
+    };
+    for (yaw, holes, noise, lms, what) in [
+        (170.0, 0.0, 0.0, 100, "rotated 170 degrees"),
+        (-120.0, 0.0, 0.0, 100, "rotated -120 degrees"),
+        (0.0, 0.2, 0.0, 100, "20% removed in blobs"),
+        (0.0, 0.0, 3.0, 100, "3 mm noise"),
+        (0.0, 0.0, 0.0, 8, "8 landmarks"),
+    ] {
+        let s = perturb(&scan, yaw, holes, noise, lms);
+        let r = register(&t, &s, &o).unwrap_or_else(|e| panic!("{what}: {e}"));
+        let rot = Rotation3::from_axis_angle(&Vec3::z_axis(), f64::to_radians(yaw));
+        let back: Vec<Vec3> = r.positions.iter().map(|p| rot.inverse() * p).collect();
+        let err = truth_error(&back, &truth);
+        // Quality against the clean scan (holes and noise would otherwise spoil the measure
+        // itself): the vertices not below 10 mm, and the true correspondence error, against
+        // the clean run.
+        let q = bodyfit::register::quality(&Mesh::new(back, t.mesh.faces.clone()), &clean_scan)
+            .unwrap();
+        let m = 1.0 - q.fraction_below_mm["10"];
+        assert!(
+            m <= 1.5 * clean_miss + 0.01,
+            "{what}: {m:.3} not below 10 mm vs {clean_miss:.3} clean"
+        );
+        assert!(
+            err <= 1.5 * clean_err,
+            "{what}: true error {err:.2} mm vs {clean_err:.2} clean"
+        );
+    }
+}
+
+#[test]
+fn bad_registration_input_is_a_clear_error() {
+    let model = read_model(&fixtures().join("models/narrow.npz")).unwrap();
+    let t = Template::from_model(&model);
+    let (scan, _) = load_scan("S03");
+    let o = RegisterOptions::default();
+    let msg = |s: &Scan, t: &Template| register(t, s, &o).err().expect("an error").to_string();
+    // No landmark names in common.
+    let renamed = Scan {
+        landmarks: scan
+            .landmarks
+            .iter()
+            .map(|(n, p)| (format!("x-{n}"), *p))
+            .collect(),
+        ..Scan {
+            points: scan.points.clone(),
+            normals: scan.normals.clone(),
+            landmarks: vec![],
+        }
+    };
+    assert!(msg(&renamed, &t).contains("no landmark names in common"));
+    // Fewer than 4.
+    let few = Scan {
+        landmarks: scan
+            .landmarks
+            .iter()
+            .filter(|l| l.1.is_some())
+            .take(3)
+            .cloned()
+            .collect(),
+        points: scan.points.clone(),
+        normals: scan.normals.clone(),
+    };
+    assert!(msg(&few, &t).contains("at least 4"));
+    // Non-finite points are refused when the scan is made.
+    let mut bad = Mesh {
+        positions: scan.points.clone(),
+        normals: None,
+        faces: vec![],
+        colors: None,
+    };
+    bad.positions[17].y = f64::NAN;
+    let e = Scan::new("bad.ply", &bad, scan.landmarks.clone())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("bad.ply") && e.contains("point 17"), "{e}");
+    // A template that is not a manifold: one triangle repeated.
+    let mut mesh = t.mesh.clone();
+    mesh.faces.push(mesh.faces[0]);
+    let broken = Template::from_mesh(mesh, t.landmarks.clone());
+    assert!(msg(&scan, &broken).contains("not a manifold"));
+    // S-SCAPE initialisation needs a model.
+    let plain = Template::from_mesh(t.mesh.clone(), t.landmarks.clone());
+    assert!(msg(&scan, &plain).contains("needs a model"));
+}

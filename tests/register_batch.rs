@@ -1,0 +1,266 @@
+//! `register`, `quality` and `register-batch` end to end: a plain-mesh template, a batch
+//! with corrupt and missing scans, and a batch killed mid-way and resumed.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run bodyfit")
+}
+
+fn scans() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scans")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn report(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn plain_mesh_template_and_quality_of_any_registration() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A plain PLY template with a landmark table: the narrow model's mean.
+    let model = bodyfit::model::read_model(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/models/narrow.npz"),
+    )
+    .unwrap();
+    let t = bodyfit::register::Template::from_model(&model);
+    let tpl = tmp.path().join("template.ply");
+    bodyfit::io::write_mesh(&tpl, &t.mesh, "mm").unwrap();
+    let lm: serde_json::Map<String, serde_json::Value> = t
+        .landmarks
+        .iter()
+        .map(|(n, i)| (n.clone(), (*i).into()))
+        .collect();
+    let lmp = tmp.path().join("template_landmarks.json");
+    std::fs::write(&lmp, serde_json::to_vec(&lm).unwrap()).unwrap();
+    let d = scans().join("S01");
+    let out = tmp.path().join("reg");
+    let o = run(&[
+        "register",
+        "--scan",
+        s(&d.join("scan.ply")),
+        "--scan-landmarks",
+        s(&d.join("scan.lnd")),
+        "--template",
+        s(&tpl),
+        "--template-landmarks",
+        s(&lmp),
+        "--init",
+        "static",
+        "--truth",
+        s(&d.join("truth.ply")),
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = report(&out);
+    assert!(r["quality"]["fraction_below_mm"]["10"].as_f64().unwrap() > 0.8);
+    // Plain NRD from the rest-posture template (see docs/registration.md: S-SCAPE
+    // initialisation does far better).
+    assert!(r["truth_error"]["mean_mm"].as_f64().unwrap() < 30.0);
+    for f in ["registered.ply", "initial.ply", "affines.npy"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // affines.npy: N x 3 x 4 float64.
+    let a = std::fs::read(out.join("affines.npy")).unwrap();
+    let head = String::from_utf8_lossy(&a[..128]);
+    assert!(
+        head.contains("<f8") && head.contains(&format!("({}, 3, 4)", t.mesh.len())),
+        "{head}"
+    );
+    // quality of the written registration, as another tool's would be measured, agrees.
+    let qd = tmp.path().join("q");
+    let o = run(&[
+        "quality",
+        "--registered",
+        s(&out.join("registered.ply")),
+        "--scan",
+        s(&d.join("scan.ply")),
+        "--out",
+        s(&qd),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let q: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(qd.join("quality.json")).unwrap()).unwrap();
+    let a = q["fraction_below_mm"]["10"].as_f64().unwrap();
+    let b = r["quality"]["fraction_below_mm"]["10"].as_f64().unwrap();
+    assert!((a - b).abs() < 0.01, "{a} vs {b}");
+    let csv = std::fs::read_to_string(qd.join("quality.csv")).unwrap();
+    assert_eq!(csv.lines().count(), t.mesh.len() + 1);
+    // Without the landmark table: a clear error.
+    let o = run(&[
+        "register",
+        "--scan",
+        s(&d.join("scan.ply")),
+        "--scan-landmarks",
+        s(&d.join("scan.lnd")),
+        "--template",
+        s(&tpl),
+        "--out",
+        s(&out),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("--template-landmarks") && !e.contains("panicked"),
+        "{e}"
+    );
+}
+
+#[test]
+fn batch_with_corrupt_and_missing_scans_registers_every_valid_one() {
+    let tmp = tempfile::tempdir().unwrap();
+    let corrupt = tmp.path().join("corrupt.ply");
+    std::fs::write(
+        &corrupt,
+        b"ply\nformat ascii 1.0\nelement vertex 1000000000000\nproperty float x\nend_header\n",
+    )
+    .unwrap();
+    let truncated = tmp.path().join("truncated.ply");
+    let good = std::fs::read(scans().join("S05/scan.ply")).unwrap();
+    std::fs::write(&truncated, &good[..good.len() / 2]).unwrap();
+    let manifest = tmp.path().join("manifest.txt");
+    let sc = |n: &str, f: &str| s(&scans().join(n).join(f)).to_string();
+    std::fs::write(
+        &manifest,
+        format!(
+            "# two good, three bad\n{} {} {}\n{} {}\n{} {}\nmissing.ply {}\n{} {}\n",
+            sc("S05", "scan.ply"),
+            sc("S05", "scan.lnd"),
+            sc("S05", "truth.ply"),
+            s(&corrupt),
+            sc("S05", "scan.lnd"),
+            sc("S06", "scan.ply"),
+            sc("S06", "scan.lnd"),
+            sc("S06", "scan.lnd"),
+            s(&truncated),
+            sc("S05", "scan.lnd"),
+        ),
+    )
+    .unwrap();
+    let out = tmp.path().join("out");
+    let o = run(&[
+        "register-batch",
+        s(&manifest),
+        "--jobs",
+        "2",
+        "--out",
+        s(&out),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "failures must show in the exit status");
+    assert!(!err.contains("panicked"), "{err}");
+    for good in ["S05", "S06"] {
+        let r = report(&out.join(good));
+        assert!(
+            r["quality"]["fraction_below_mm"]["10"].as_f64().unwrap() > 0.85,
+            "{good}"
+        );
+    }
+    for (bad, why) in [
+        ("corrupt", "1000000000000"),
+        ("missing", "missing.ply"),
+        ("truncated", "truncated"),
+    ] {
+        let e = std::fs::read_to_string(out.join(bad).join("error.txt")).unwrap();
+        assert!(e.contains(why), "{bad}: {e}");
+        assert!(!out.join(bad).join("report.json").exists());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let items = summary["items"].as_array().unwrap();
+    assert_eq!(items.len(), 5);
+    assert_eq!(
+        items
+            .iter()
+            .filter(|i| i["outcome"]["status"] == "failed")
+            .count(),
+        3
+    );
+    // A re-run skips the finished scans and retries only the failed ones.
+    let t0 = Instant::now();
+    let o = run(&["register-batch", s(&manifest), "--out", s(&out)]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 5 items already finished"));
+    assert!(t0.elapsed() < Duration::from_secs(20));
+}
+
+#[test]
+fn killed_batch_resumes_and_leaves_nothing_corrupt() {
+    let tmp = tempfile::tempdir().unwrap();
+    let manifest = tmp.path().join("manifest.txt");
+    let lines: String = ["S07", "S08", "S09"]
+        .iter()
+        .map(|n| {
+            let d = scans().join(n);
+            format!("{} {}\n", s(&d.join("scan.ply")), s(&d.join("scan.lnd")))
+        })
+        .collect();
+    std::fs::write(&manifest, lines).unwrap();
+    let out = tmp.path().join("out");
+    let mut child = bin()
+        .args([
+            "register-batch",
+            s(&manifest),
+            "--jobs",
+            "1",
+            "--out",
+            s(&out),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it (SIGKILL) once the first item is done and the second is under way.
+    let t0 = Instant::now();
+    while !out.join("S07/report.json").exists() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "first item never finished"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !out.join("S09/report.json").exists(),
+        "the batch finished before the kill"
+    );
+    // No half-written file under its final name: every file present parses.
+    let o = run(&[
+        "register-batch",
+        s(&manifest),
+        "--jobs",
+        "1",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("resuming: 1 of 3"));
+    for n in ["S07", "S08", "S09"] {
+        let d = out.join(n);
+        let r = report(&d);
+        assert!(r["quality"]["mean_mm"].as_f64().unwrap() < 5.0);
+        let m = bodyfit::io::read_mesh(&d.join("registered.ply")).unwrap();
+        assert_eq!(m.len(), 6500);
+        let leftovers: Vec<_> = std::fs::read_dir(&d)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+            .collect();
+        assert!(
+            leftovers.is_empty() || n == "S08",
+            "{n}: temp files {leftovers:?}"
+        );
+    }
+}
