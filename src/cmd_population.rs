@@ -10,7 +10,7 @@ use bodyfit::model::sscape::{ModelInfo, SScapeParts};
 use bodyfit::model::{self, SScape};
 use bodyfit::population::dataset::Generator;
 use bodyfit::population::sampler::{sample, solve_height, stature_stats, Population};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub fn body(
@@ -292,5 +292,187 @@ pub fn population(
         bodyfit::io::atomic::write_bytes_atomic(&dir.join("subjects.json"), &json)?;
         println!("wrote {} subjects to {}", subjects.len(), dir.display());
     }
+    Ok(())
+}
+
+/// `bodyfit evaluate-model`: compactness, leave-one-out generalization and specificity.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_model(
+    model_path: &Path,
+    data: Option<&Path>,
+    population: Option<Population>,
+    n: usize,
+    seed: u64,
+    max_k: usize,
+    samples: usize,
+    wheel: &Path,
+    out: &Path,
+) -> Result<()> {
+    use bodyfit::learn::procrustes::{absolute_orientation, generalized_procrustes};
+    use bodyfit::learn::statistics::{compactness, generalization, specificity};
+    let model = model::read_model(model_path)?;
+    let meshes: Vec<Vec<bodyfit::geometry::Vec3>> = match (data, population) {
+        (Some(dir), None) => {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+                .map_err(|e| Error::io(dir, e))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.extension().is_some_and(|e| {
+                        e.eq_ignore_ascii_case("ply") || e.eq_ignore_ascii_case("obj")
+                    })
+                })
+                .collect();
+            files.sort();
+            files
+                .iter()
+                .map(|p| {
+                    let m = read_mesh(p)?;
+                    if m.len() != model.n_vertices() {
+                        return Err(Error::parse(
+                            p,
+                            0,
+                            format!("{} vertices, the model has {}", m.len(), model.n_vertices()),
+                        ));
+                    }
+                    Ok(m.positions)
+                })
+                .collect::<Result<_>>()?
+        }
+        (None, Some(pop)) => {
+            let g = Generator::load(wheel)?;
+            let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
+            g.template_bodies(&subjects, false)?
+        }
+        _ => {
+            return Err(Error::invalid(
+                "give exactly one of --data DIR or --population",
+            ))
+        }
+    };
+    if meshes.len() < 3 {
+        return Err(Error::invalid(format!(
+            "{} meshes: at least 3 are needed",
+            meshes.len()
+        )));
+    }
+    let t0 = Instant::now();
+    let aligned = generalized_procrustes(&meshes, 10, 1e-6)?;
+    let gen = generalization(&aligned, max_k)?;
+    let t_gen = t0.elapsed().as_secs_f64();
+    let mean: Vec<bodyfit::geometry::Vec3> = model
+        .mean
+        .chunks_exact(3)
+        .map(|c| bodyfit::geometry::Vec3::new(c[0], c[1], c[2]))
+        .collect();
+    let to_mean: Vec<Vec<bodyfit::geometry::Vec3>> = meshes
+        .iter()
+        .map(|m| {
+            let t = absolute_orientation(m, &mean, None, false)?;
+            Ok(m.iter().map(|p| t.apply(p)).collect())
+        })
+        .collect::<Result<_>>()?;
+    let t1 = Instant::now();
+    let spec = specificity(&model, &to_mean, max_k, samples, seed)?;
+    let t_spec = t1.elapsed().as_secs_f64();
+    let comp = compactness(&model);
+    println!(
+        "{} meshes, model {} ({} components)",
+        meshes.len(),
+        model_path.display(),
+        model.n_components()
+    );
+    println!(
+        "{:>4} {:>14} {:>18} {:>16}",
+        "k", "compactness %", "generalization mm", "specificity mm"
+    );
+    for k in [1usize, 2, 3, 5, 10, 15, 20, 30, 40, 50] {
+        if k <= gen.len().saturating_sub(1) || k <= spec.len() {
+            println!(
+                "{k:>4} {:>14} {:>18} {:>16}",
+                comp.get(k - 1)
+                    .map(|c| format!("{:.1}", 100.0 * c))
+                    .unwrap_or("-".into()),
+                gen.get(k).map(|g| format!("{g:.3}")).unwrap_or("-".into()),
+                spec.get(k - 1)
+                    .map(|s| format!("{s:.3}"))
+                    .unwrap_or("-".into()),
+            );
+        }
+    }
+    println!(
+        "leave-one-out over {} meshes: {t_gen:.1} s; specificity, {samples} samples: {t_spec:.1} s",
+        meshes.len()
+    );
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    bodyfit::io::atomic::write_json_atomic(
+        &out.join("model_stats.json"),
+        &serde_json::json!({
+            "model": model_path, "meshes": meshes.len(), "samples": samples, "seed": seed,
+            "units": "mm, mean per-vertex Euclidean distance; compactness: fraction of variance",
+            "compactness": comp, "generalization_mm": gen, "specificity_mm": spec,
+            "generalization_index": "entry k = k components (0 = the mean)",
+            "specificity_index": "entry k-1 = k components",
+            "seconds": {"generalization": t_gen, "specificity": t_spec},
+        }),
+    )?;
+    use bodyfit::render::plot::{plot_curves, Series};
+    let norm = |v: &[f64], x0: usize| -> (Vec<(f64, f64)>, f64) {
+        let m = v.iter().cloned().fold(1e-9, f64::max);
+        (
+            v.iter()
+                .enumerate()
+                .map(|(k, y)| ((k + x0) as f64, y / m))
+                .collect(),
+            m,
+        )
+    };
+    let kx = max_k.max(1) as f64;
+    let (g, gm) = norm(&gen, 0);
+    plot_curves(
+        &[Series {
+            label: "generalization".into(),
+            color: [200, 40, 40],
+            points: g,
+        }],
+        kx,
+        "components",
+        &format!("error / {gm:.1} mm"),
+        640,
+        420,
+    )
+    .write_png(&out.join("generalization.png"))?;
+    let (s, sm) = norm(&spec, 1);
+    plot_curves(
+        &[Series {
+            label: "specificity".into(),
+            color: [40, 90, 200],
+            points: s,
+        }],
+        kx,
+        "components",
+        &format!("error / {sm:.1} mm"),
+        640,
+        420,
+    )
+    .write_png(&out.join("specificity.png"))?;
+    let c: Vec<(f64, f64)> = comp
+        .iter()
+        .enumerate()
+        .map(|(k, v)| ((k + 1) as f64, *v))
+        .collect();
+    plot_curves(
+        &[Series {
+            label: "compactness".into(),
+            color: [40, 150, 60],
+            points: c,
+        }],
+        kx,
+        "components",
+        "variance explained",
+        640,
+        420,
+    )
+    .write_png(&out.join("compactness.png"))?;
+    println!("wrote {}", out.display());
     Ok(())
 }

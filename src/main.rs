@@ -291,6 +291,30 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Shape-space statistics: compactness, leave-one-out generalization, specificity.
+    EvaluateModel {
+        model: PathBuf,
+        /// Meshes in the model's topology (PLY/OBJ files in this directory), mm.
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// Or a generated population (rest posture): broad or narrow.
+        #[arg(long)]
+        population: Option<bodyfit::population::sampler::Population>,
+        #[arg(long, default_value_t = 1000)]
+        n: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Largest number of components in the curves.
+        #[arg(long, default_value_t = 50)]
+        max_k: usize,
+        /// Random shapes for specificity.
+        #[arg(long, default_value_t = 10000)]
+        samples: usize,
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench {
         /// Fewer repetitions.
@@ -796,6 +820,27 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             opts.units,
             jobs,
             shard,
+            &out,
+        ),
+        Cmd::EvaluateModel {
+            model,
+            data,
+            population,
+            n,
+            seed,
+            max_k,
+            samples,
+            wheel,
+            out,
+        } => cmd_population::evaluate_model(
+            &model,
+            data.as_deref(),
+            population,
+            n,
+            seed,
+            max_k,
+            samples,
+            &wheel_path(wheel),
             &out,
         ),
         Cmd::Bench { quick, json } => {

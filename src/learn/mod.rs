@@ -5,6 +5,7 @@ pub mod evaluate;
 pub mod joints;
 pub mod pca;
 pub mod procrustes;
+pub mod statistics;
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
