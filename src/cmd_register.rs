@@ -54,26 +54,7 @@ impl LoadedTemplate {
 /// Read a template landmark table: JSON object of name -> 0-based vertex index.
 pub fn read_template_landmarks(path: &Path, n_vertices: usize) -> Result<Vec<(String, u32)>> {
     let bytes = bodyfit::io::atomic::read_limited(path, 16 << 20)?;
-    let v: serde_json::Value = serde_json::from_slice(&bytes)
-        .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
-    let obj = v
-        .as_object()
-        .ok_or_else(|| Error::parse(path, 0, "expected an object {\"name\": vertex index}"))?;
-    let mut out = Vec::new();
-    for (n, i) in obj {
-        let i = i
-            .as_u64()
-            .filter(|&i| (i as usize) < n_vertices)
-            .ok_or_else(|| {
-                Error::parse(
-                    path,
-                    0,
-                    format!("landmark {n:?}: expected a vertex index below {n_vertices}, got {i}"),
-                )
-            })?;
-        out.push((n.clone(), i as u32));
-    }
-    Ok(out)
+    bodyfit::register::pipeline::parse_template_landmarks(path, &bytes, n_vertices)
 }
 
 /// Read a scan (mm after `units`) and its landmarks (scaled with it).

@@ -544,3 +544,32 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
         report,
     })
 }
+
+/// Parse a template landmark table held in memory: JSON object of name -> 0-based vertex
+/// index below `n_vertices` (`path` names the input in errors).
+pub fn parse_template_landmarks(
+    path: &std::path::Path,
+    bytes: &[u8],
+    n_vertices: usize,
+) -> Result<Vec<(String, u32)>> {
+    let v: serde_json::Value = serde_json::from_slice(bytes)
+        .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
+    let obj = v
+        .as_object()
+        .ok_or_else(|| Error::parse(path, 0, "expected an object {\"name\": vertex index}"))?;
+    let mut out = Vec::new();
+    for (n, i) in obj {
+        let i = i
+            .as_u64()
+            .filter(|&i| (i as usize) < n_vertices)
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    0,
+                    format!("landmark {n:?}: expected a vertex index below {n_vertices}, got {i}"),
+                )
+            })?;
+        out.push((n.clone(), i as u32));
+    }
+    Ok(out)
+}

@@ -85,7 +85,12 @@ impl Intrinsics {
     /// Read Open3D intrinsics JSON.
     pub fn read(path: &Path) -> Result<Intrinsics> {
         let bytes = crate::io::atomic::read_limited(path, 1 << 20)?;
-        let v: serde_json::Value = serde_json::from_slice(&bytes)
+        Intrinsics::parse(path, &bytes)
+    }
+
+    /// Parse Open3D intrinsics JSON held in memory (`path` names it in errors).
+    pub fn parse(path: &Path, bytes: &[u8]) -> Result<Intrinsics> {
+        let v: serde_json::Value = serde_json::from_slice(bytes)
             .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
         let num = |k: &str| {
             v[k].as_u64()

@@ -71,7 +71,18 @@ impl DepthFrame {
                 "depth scale must be positive, got {scale}"
             )));
         }
-        let mut reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::io::atomic::read_limited(path, 1 << 30)?;
+        DepthFrame::decode_png(path, &bytes, scale)
+    }
+
+    /// Decode a 16-bit grayscale PNG held in memory (`path` names it in errors).
+    pub fn decode_png(path: &Path, bytes: &[u8], scale: f64) -> Result<DepthFrame> {
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(Error::invalid(format!(
+                "depth scale must be positive, got {scale}"
+            )));
+        }
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
         reader.set_format(image::ImageFormat::Png);
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(MAX_SIDE);
@@ -126,8 +137,14 @@ impl DepthFrame {
     /// Read a float EXR depth frame (metres): the channel named Z, depth, D, Y or R, else the
     /// only channel. NaN and negative values become 0 (no reading).
     pub fn read_exr(path: &Path) -> Result<DepthFrame> {
+        let bytes = crate::io::atomic::read_limited(path, 1 << 30)?;
+        DepthFrame::decode_exr(path, &bytes)
+    }
+
+    /// Decode a float EXR depth frame held in memory (`path` names it in errors).
+    pub fn decode_exr(path: &Path, bytes: &[u8]) -> Result<DepthFrame> {
         use exr::prelude::*;
-        let meta = exr::meta::MetaData::read_from_file(path, false)
+        let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
             .map_err(|e| crate::error::Error::parse(path, 0, format!("cannot read EXR: {e}")))?;
         let header = meta
             .headers
@@ -147,7 +164,7 @@ impl DepthFrame {
             .all_channels()
             .first_valid_layer()
             .all_attributes()
-            .from_file(path)
+            .from_buffered(std::io::Cursor::new(bytes))
             .map_err(|e| crate::error::Error::parse(path, 0, format!("cannot read EXR: {e}")))?;
         let layer = &img.layer_data;
         let chans = &layer.channel_data.list;

@@ -109,11 +109,17 @@ pub fn encode_json(lms: &Landmarks) -> String {
 /// Read landmarks from `.lnd` or `.json` (by extension).
 pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
     let bytes = crate::io::atomic::read_limited(path, 16 << 20)?;
-    let text = String::from_utf8_lossy(&bytes);
-    if path
+    let json = path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-    {
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    parse_landmarks(path, &bytes, json)
+}
+
+/// Parse landmarks held in memory: JSON `{"landmarks": {name: [x, y, z]}}` when `json`, else
+/// CAESAR `.lnd` (`path` names the input in errors).
+pub fn parse_landmarks(path: &Path, bytes: &[u8], json: bool) -> Result<Landmarks> {
+    let text = String::from_utf8_lossy(bytes);
+    if json {
         let v: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
         let obj = v["landmarks"]

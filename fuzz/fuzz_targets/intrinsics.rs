@@ -1,0 +1,9 @@
+#![no_main]
+//! Fuzz target: Open3D intrinsics JSON. Any input must give Ok or a clear Err, never a panic or a hang.
+use libfuzzer_sys::fuzz_target;
+use std::path::Path;
+
+fuzz_target!(|data: &[u8]| {
+    let path = Path::new("fuzz-input");
+    let _ = bodyfit::sensor::camera::Intrinsics::parse(path, data);
+});
