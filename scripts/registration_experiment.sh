@@ -6,6 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-target/registration_experiment}
+rm -rf "$out"   # a fresh run (register-batch would otherwise resume)
 cargo build --release --locked -q
 for v in "sscape relax" "static relax" "sscape constant" "static constant"; do
   set -- $v

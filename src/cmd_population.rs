@@ -41,8 +41,14 @@ pub fn body(
     Ok(())
 }
 
-pub fn template(wheel: &Path, out: &Path, report: Option<&Path>) -> Result<()> {
-    let g = Generator::load(wheel)?;
+pub fn template(wheel: &Path, out: &Path, report: Option<&Path>, vertices: Option<usize>) -> Result<()> {
+    let mut g = Generator::load(wheel)?;
+    if let Some(n) = vertices {
+        if !(500..=60_000).contains(&n) {
+            return Err(Error::invalid(format!("--vertices {n}: choose 500..=60000")));
+        }
+        g.template = bodyfit::population::template::Template::build(&g.assets, &g.rig, n)?;
+    }
     let b = generate(&g.assets, &g.rig, &Phenotype::default(), &[])?;
     let t = &g.template;
     let tpos = t.restrict(&b.positions);

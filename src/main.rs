@@ -91,6 +91,9 @@ enum Cmd {
         /// Also write the report (JSON) here.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Vertex count (default 6,500: the project's template; others for scaling studies).
+        #[arg(long)]
+        vertices: Option<usize>,
     },
     /// Sample a population and report its statures (histogram by sex); optionally write the
     /// subjects (phenotypes, modifiers, postures) and their template-topology meshes.
@@ -421,8 +424,8 @@ struct RegisterArgs {
     /// Shape components of the S-SCAPE initialisation.
     #[arg(long, default_value_t = 20)]
     components: usize,
-    /// Correspondence updates per NRD weight setting.
-    #[arg(long, default_value_t = 3)]
+    /// Correspondence updates per NRD weight setting (3: +0.2 points of quality, +40% time).
+    #[arg(long, default_value_t = 2)]
     inner: usize,
     /// Units of the scan (and its landmarks).
     #[arg(long, value_enum, default_value = "auto")]
@@ -430,6 +433,9 @@ struct RegisterArgs {
     /// Seed of the scan subsample (3x the template's vertex count).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Scan points used: at most this multiple of the template's vertex count.
+    #[arg(long, default_value_t = 3)]
+    subsample_factor: usize,
     /// Give the hands no data or landmark term (the paper's setting, for scans with poor
     /// hands); by default hands are fitted.
     #[arg(long)]
@@ -472,6 +478,7 @@ impl RegisterArgs {
             inner_iterations: self.inner,
             seed: self.seed,
             hands: !self.exclude_hands,
+            subsample_factor: self.subsample_factor,
             ..Default::default()
         }
     }
@@ -637,9 +644,12 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             wheel,
             out,
         } => cmd_population::population(kind, n, seed, &wheel_path(wheel), out.as_deref()),
-        Cmd::Template { wheel, out, report } => {
-            cmd_population::template(&wheel_path(wheel), &out, report.as_deref())
-        }
+        Cmd::Template {
+            wheel,
+            out,
+            report,
+            vertices,
+        } => cmd_population::template(&wheel_path(wheel), &out, report.as_deref(), vertices),
         Cmd::Learn {
             meshes,
             template_model,

@@ -80,7 +80,7 @@ impl Default for RegisterOptions {
             schedule: Schedule::Relax,
             solver: Solver::Cholesky,
             components: 20,
-            inner_iterations: 3,
+            inner_iterations: 2,
             gate_mm: 20.0,
             gate_deg: 60.0,
             head_gate_mm: 50.0,
