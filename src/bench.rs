@@ -362,53 +362,96 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
         Some(pool) => pool.install(f),
         None => f(),
     };
-    results.push(measure("segmentation of one 640x480 frame (F1 front, 1 thread)", reps, || {
-        run1(&mut || {
-            std::hint::black_box(segment_frame(&p, &f, &k).ok());
-        })
-    }));
-    let (Ok(sf), Ok(sb)) = (segment_frame(&p, &f, &k), segment_frame(&dir.join("back.png"), &b, &k)) else {
+    results.push(measure(
+        "segmentation of one 640x480 frame (F1 front, 1 thread)",
+        reps,
+        || {
+            run1(&mut || {
+                std::hint::black_box(segment_frame(&p, &f, &k).ok());
+            })
+        },
+    ));
+    let (Ok(sf), Ok(sb)) = (
+        segment_frame(&p, &f, &k),
+        segment_frame(&dir.join("back.png"), &b, &k),
+    ) else {
         return;
     };
     let o = ReconstructOptions::default();
-    results.push(measure("fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components, 1 thread)", reps, || {
-        run1(&mut || {
-            std::hint::black_box(reconstruct(&model, &sf, &sb, &o).ok());
-        })
-    }));
-    results.push(measure("whole Helten protocol: 2 segmentations + fits (F1, 1 thread)", reps, || {
-        run1(&mut || {
-            let a = segment_frame(&p, &f, &k).ok();
-            let c = segment_frame(&dir.join("back.png"), &b, &k).ok();
-            if let (Some(a), Some(c)) = (a, c) {
-                std::hint::black_box(reconstruct(&model, &a, &c, &o).ok());
-            }
-        })
-    }));
+    results.push(measure(
+        "fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components, 1 thread)",
+        reps,
+        || {
+            run1(&mut || {
+                std::hint::black_box(reconstruct(&model, &sf, &sb, &o).ok());
+            })
+        },
+    ));
+    results.push(measure(
+        "whole Helten protocol: 2 segmentations + fits (F1, 1 thread)",
+        reps,
+        || {
+            run1(&mut || {
+                let a = segment_frame(&p, &f, &k).ok();
+                let c = segment_frame(&dir.join("back.png"), &b, &k).ok();
+                if let (Some(a), Some(c)) = (a, c) {
+                    std::hint::black_box(reconstruct(&model, &a, &c, &o).ok());
+                }
+            })
+        },
+    ));
     let pts = &sf.points;
-    results.push(measure(&format!("k-d tree build over {} points", pts.len()), reps.max(5), || {
-        std::hint::black_box(crate::geometry::nearest::PointIndex::new(pts).ok());
-    }));
+    results.push(measure(
+        &format!("k-d tree build over {} points", pts.len()),
+        reps.max(5),
+        || {
+            std::hint::black_box(crate::geometry::nearest::PointIndex::new(pts).ok());
+        },
+    ));
     if let Ok(index) = crate::geometry::nearest::PointIndex::new(pts) {
-        let q: Vec<crate::geometry::Vec3> = model.mean.chunks_exact(3).map(|c| crate::geometry::Vec3::new(c[0], c[1], c[2])).collect();
-        results.push(measure(&format!("k-d tree, {} nearest-one queries", q.len()), reps.max(5), || {
-            for v in &q {
-                std::hint::black_box(index.nearest(v));
-            }
-        }));
+        let q: Vec<crate::geometry::Vec3> = model
+            .mean
+            .chunks_exact(3)
+            .map(|c| crate::geometry::Vec3::new(c[0], c[1], c[2]))
+            .collect();
+        results.push(measure(
+            &format!("k-d tree, {} nearest-one queries", q.len()),
+            reps.max(5),
+            || {
+                for v in &q {
+                    std::hint::black_box(index.nearest(v));
+                }
+            },
+        ));
     }
     // Statistics on N = 300 shapes drawn from the broad model (20 components).
     let mut rng = crate::rng::Rng::new(5);
     let shapes: Vec<Vec<crate::geometry::Vec3>> = (0..300)
         .map(|_| {
-            let c: Vec<f64> = (0..20).map(|q| rng.normal() * model.eigenvalues[q].sqrt()).collect();
-            model.shaped(&c).chunks_exact(3).map(|v| crate::geometry::Vec3::new(v[0], v[1], v[2])).collect()
+            let c: Vec<f64> = (0..20)
+                .map(|q| rng.normal() * model.eigenvalues[q].sqrt())
+                .collect();
+            model
+                .shaped(&c)
+                .chunks_exact(3)
+                .map(|v| crate::geometry::Vec3::new(v[0], v[1], v[2]))
+                .collect()
         })
         .collect();
-    results.push(measure("leave-one-out generalization, N = 300, 50 components (all threads)", 1, || {
-        std::hint::black_box(crate::learn::statistics::generalization(&shapes, 50).ok());
-    }));
-    results.push(measure("specificity, 1,000 samples against N = 300, 50 components (all threads)", 1, || {
-        std::hint::black_box(crate::learn::statistics::specificity(&model, &shapes, 50, 1000, 1).ok());
-    }));
+    results.push(measure(
+        "leave-one-out generalization, N = 300, 50 components (all threads)",
+        1,
+        || {
+            std::hint::black_box(crate::learn::statistics::generalization(&shapes, 50).ok());
+        },
+    ));
+    results.push(measure(
+        "specificity, 1,000 samples against N = 300, 50 components (all threads)",
+        1,
+        || {
+            std::hint::black_box(
+                crate::learn::statistics::specificity(&model, &shapes, 50, 1000, 1).ok(),
+            );
+        },
+    ));
 }

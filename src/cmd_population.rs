@@ -41,11 +41,18 @@ pub fn body(
     Ok(())
 }
 
-pub fn template(wheel: &Path, out: &Path, report: Option<&Path>, vertices: Option<usize>) -> Result<()> {
+pub fn template(
+    wheel: &Path,
+    out: &Path,
+    report: Option<&Path>,
+    vertices: Option<usize>,
+) -> Result<()> {
     let mut g = Generator::load(wheel)?;
     if let Some(n) = vertices {
         if !(500..=60_000).contains(&n) {
-            return Err(Error::invalid(format!("--vertices {n}: choose 500..=60000")));
+            return Err(Error::invalid(format!(
+                "--vertices {n}: choose 500..=60000"
+            )));
         }
         g.template = bodyfit::population::template::Template::build(&g.assets, &g.rig, n)?;
     }
@@ -480,5 +487,54 @@ pub fn evaluate_model(
     )
     .write_png(&out.join("compactness.png"))?;
     println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// `bodyfit normalize`: NH posture normalization of registered meshes.
+pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path) -> Result<()> {
+    use bodyfit::learn::normalize::{normalize_nh, NhOptions};
+    match method {
+        "nh" => {}
+        "wsx" => {
+            return Err(Error::invalid(
+                "--method wsx (Wuhrer et al. 2012, localized Laplacian coordinates) is not implemented yet; use --method nh",
+            ))
+        }
+        m => return Err(Error::invalid(format!("unknown --method {m:?}: nh or wsx"))),
+    }
+    if meshes.is_empty() {
+        return Err(Error::invalid("no meshes given"));
+    }
+    let model = model::read_model(model_path)?;
+    if !model.regressor_learned {
+        eprintln!(
+            "note: {} uses the min-weight joint rule; a model learned with `learn --learn-joints` places joints closer to the body's",
+            model_path.display()
+        );
+    }
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    for p in meshes {
+        let m = read_mesh(p)?;
+        if m.len() != model.n_vertices() {
+            return Err(Error::parse(
+                p,
+                0,
+                format!("{} vertices, the model has {}", m.len(), model.n_vertices()),
+            ));
+        }
+        let r = normalize_nh(&model, &m.positions, &NhOptions::default())?;
+        let name = p
+            .file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_else(|| "normalized.ply".into());
+        let dst = out.join(name);
+        write_mesh(&dst, &model.mesh_from(&r.rest), "mm")?;
+        println!(
+            "{} -> {} ({} joint-region vertices repaired)",
+            p.display(),
+            dst.display(),
+            r.repaired
+        );
+    }
     Ok(())
 }

@@ -318,6 +318,21 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Posture normalization of registered meshes to the model's rest posture (NH).
+    Normalize {
+        /// Registered meshes in the model's topology (PLY/OBJ, mm).
+        meshes: Vec<PathBuf>,
+        /// nh (skeleton fit, inverse skinning, Laplacian repair of the joint regions); wsx is
+        /// not implemented.
+        #[arg(long, default_value = "nh")]
+        method: String,
+        /// The model: its skeleton, weights, joint regressor and shape space.
+        #[arg(long, default_value = "fixtures/models/broad.npz")]
+        model: PathBuf,
+        /// Output directory: one normalized mesh per input, same file name.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench {
         /// Fewer repetitions.
@@ -853,6 +868,12 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             &wheel_path(wheel),
             &out,
         ),
+        Cmd::Normalize {
+            meshes,
+            method,
+            model,
+            out,
+        } => cmd_population::normalize(&meshes, &method, &model, &out),
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(

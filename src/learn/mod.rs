@@ -3,6 +3,7 @@
 
 pub mod evaluate;
 pub mod joints;
+pub mod normalize;
 pub mod pca;
 pub mod procrustes;
 pub mod statistics;
