@@ -61,8 +61,7 @@ fn huge_declared_sizes_are_refused_before_allocating() {
     let p = Path::new("huge.png");
     let e =
         bodyfit::sensor::depth::DepthFrame::decode_png(p, &png16(100_000, 100_000, b""), 1000.0)
-            .err()
-            .expect("a 100000 x 100000 PNG must be refused")
+            .expect_err("a 100000 x 100000 PNG must be refused")
             .to_string();
     assert!(e.contains("huge.png"), "{e}");
     let e = bodyfit::io::ply::parse_ply(
