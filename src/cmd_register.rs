@@ -272,3 +272,233 @@ pub fn run_batch(
     }
     Ok(())
 }
+
+/// `bodyfit bootstrap`: passes of registration, review, and learning (paper §3.3).
+///
+/// Each pass registers every scan of the manifest with the current model as S-SCAPE
+/// initialisation (`DIR/pass-K/NAME/`, the batch machinery: parallel, resumable), scores each
+/// registration (quality, per-region quality, landmark residual, matched fraction), decides
+/// accept/reject (`review` decisions first, else the automatic thresholds), normalizes the
+/// accepted registrations' posture (NH, with the current model) and learns the next model
+/// from them (`DIR/pass-K/model.npz`).
+#[allow(clippy::too_many_arguments)]
+pub fn run_bootstrap(
+    manifest: &Path,
+    init_model: &Path,
+    passes: usize,
+    review: Option<&Path>,
+    min_quality: f64,
+    max_landmark_mm: f64,
+    o: &RegisterOptions,
+    units: Units,
+    jobs: Option<usize>,
+    out: &Path,
+) -> Result<()> {
+    use bodyfit::learn::normalize::{normalize_nh, NhOptions};
+    let decisions: std::collections::BTreeMap<String, String> = match review {
+        Some(p) => {
+            let b = bodyfit::io::atomic::read_limited(p, 16 << 20)?;
+            let v: serde_json::Value = serde_json::from_slice(&b)
+                .map_err(|e| Error::parse(p, e.line(), format!("not JSON: {e}")))?;
+            let obj = v["decisions"]
+                .as_object()
+                .or(v.as_object())
+                .ok_or_else(|| {
+                    Error::parse(
+                        p,
+                        0,
+                        "expected {\"decisions\": {\"SCAN\": \"accept\"|\"reject\"}}",
+                    )
+                })?;
+            let mut m = std::collections::BTreeMap::new();
+            for (k, d) in obj {
+                match d.as_str() {
+                    Some(s @ ("accept" | "reject")) => {
+                        m.insert(k.clone(), s.to_string());
+                    }
+                    Some("skip") => {}
+                    _ if d.is_null() => {}
+                    _ => {
+                        return Err(Error::parse(
+                            p,
+                            0,
+                            format!("{k}: decision must be accept, reject or skip, got {d}"),
+                        ))
+                    }
+                }
+            }
+            m
+        }
+        None => Default::default(),
+    };
+    let threads =
+        jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let mut model_path = init_model.to_path_buf();
+    let mut pass_reports = Vec::new();
+    println!(
+        "{:>4} {:>9} {:>9} {:>9} {:>11} {:>11} {:>14}",
+        "pass", "scans", "accepted", "<10mm %", "quality mm", "truth mm", "model comps"
+    );
+    for pass in 1..=passes.max(1) {
+        let model = model::read_model(&model_path)?;
+        let used = model_path.display().to_string();
+        let t = Template::from_model(&model);
+        let dir = out.join(format!("pass-{pass}"));
+        let items = read_manifest(manifest, &dir)?;
+        let opts = RegisterOptions {
+            components: o.components.min(model.n_components()),
+            ..o.clone()
+        };
+        let outcomes = batch::run(&items, None, threads, |job| {
+            register_item(&t, job, units, &opts)
+        })?;
+        let mut rows = Vec::new();
+        let mut accepted_meshes = Vec::new();
+        for (job, oc) in &outcomes {
+            let (status, rep) = match oc {
+                Outcome::Done(_) | Outcome::Skipped(_) => ("registered", Some(report(&job.out)?)),
+                Outcome::Failed { .. } => ("failed", None),
+            };
+            let Some(rep) = rep else {
+                rows.push(serde_json::json!({"scan": job.name, "status": status, "decision": "reject", "why": "registration failed"}));
+                continue;
+            };
+            let q10 = rep["quality"]["fraction_below_mm"]["10"]
+                .as_f64()
+                .unwrap_or(0.0);
+            let lm = rep["landmark_error_final_mm"]
+                .as_f64()
+                .unwrap_or(f64::INFINITY);
+            let matched = rep["passes"]
+                .as_array()
+                .and_then(|p| p.last())
+                .and_then(|p| p["matched_fraction"].as_f64())
+                .unwrap_or(0.0);
+            let reg = read_mesh(&job.out.join("registered.ply"))?;
+            let q = quality(
+                &reg,
+                &read_scan(&job.scan, None, units).map(|s| Mesh {
+                    positions: s.points,
+                    normals: Some(s.normals),
+                    faces: vec![],
+                    colors: None,
+                })?,
+            )?;
+            let mut by_region = serde_json::Map::new();
+            for r in [
+                bodyfit::model::Region::Body,
+                bodyfit::model::Region::Head,
+                bodyfit::model::Region::Hands,
+                bodyfit::model::Region::Feet,
+            ] {
+                let d: Vec<f64> = q
+                    .per_vertex
+                    .iter()
+                    .zip(&model.regions)
+                    .filter(|(_, g)| **g == r)
+                    .map(|(d, _)| d.unwrap_or(50.0))
+                    .collect();
+                by_region.insert(
+                    r.name().to_string(),
+                    (d.iter().sum::<f64>() / d.len().max(1) as f64).into(),
+                );
+            }
+            let (decision, why) = match decisions.get(&job.name) {
+                Some(d) => (d.clone(), "review".to_string()),
+                None if q10 >= min_quality && lm <= max_landmark_mm => ("accept".into(), "automatic".into()),
+                None => ("reject".into(), format!("automatic: {:.1}% < 10 mm (min {:.0}%), landmarks {lm:.1} mm (max {max_landmark_mm})", 100.0 * q10, 100.0 * min_quality)),
+            };
+            if decision == "accept" {
+                accepted_meshes.push(reg.positions.clone());
+            }
+            rows.push(serde_json::json!({
+                "scan": job.name, "status": status, "decision": decision, "why": why,
+                "below_10mm": q10, "quality_mean_mm": rep["quality"]["mean_mm"], "landmark_error_mm": lm,
+                "matched_fraction": matched, "region_mean_mm": by_region,
+                "truth_mean_mm": rep["truth_error"]["mean_mm"], "curve": rep["quality"]["curve"],
+            }));
+        }
+        let acc: Vec<&serde_json::Value> =
+            rows.iter().filter(|r| r["decision"] == "accept").collect();
+        let mean = |k: &str| {
+            let v: Vec<f64> = rows.iter().filter_map(|r| r[k].as_f64()).collect();
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        // Learn the next model from the accepted registrations, posture-normalized.
+        let next = dir.join("model.npz");
+        let mut comps = 0;
+        if accepted_meshes.len() >= 3 {
+            let normalized: Vec<Vec<bodyfit::geometry::Vec3>> = {
+                use rayon::prelude::*;
+                accepted_meshes
+                    .par_iter()
+                    .map(|m| {
+                        normalize_nh(
+                            &model,
+                            m,
+                            &NhOptions {
+                                components: opts.components.max(1),
+                                ..NhOptions::default()
+                            },
+                        )
+                        .map(|r| r.rest)
+                    })
+                    .collect::<Result<_>>()?
+            };
+            let info = bodyfit::model::sscape::ModelInfo {
+                source: format!(
+                    "bodyfit bootstrap pass {pass}: {} accepted registrations of {}",
+                    normalized.len(),
+                    manifest.display()
+                ),
+                licence: model.info.licence.clone(),
+                notes: "posture-normalized (NH) registrations".into(),
+            };
+            let m2 = bodyfit::learn::learn(
+                &normalized,
+                &bodyfit::learn::TemplateRig::from_model(&model),
+                50,
+                info,
+            )?;
+            comps = m2.n_components();
+            model::write_model(&next, &m2)?;
+            model_path = next.clone();
+        } else {
+            eprintln!("pass {pass}: only {} accepted registrations (3 needed to learn); the model is kept", accepted_meshes.len());
+        }
+        println!(
+            "{pass:>4} {:>9} {:>9} {:>9.1} {:>11.2} {:>11.2} {:>14}",
+            rows.len(),
+            acc.len(),
+            100.0 * mean("below_10mm"),
+            mean("quality_mean_mm"),
+            mean("truth_mean_mm"),
+            comps
+        );
+        pass_reports.push(serde_json::json!({
+            "pass": pass, "model_used": used, "model_learned": (comps > 0).then(|| next.display().to_string()), "scans": rows.len(), "accepted": acc.len(),
+            "below_10mm_mean": mean("below_10mm"), "quality_mean_mm": mean("quality_mean_mm"),
+            "truth_mean_mm": mean("truth_mean_mm"), "items": rows,
+        }));
+        write_json_atomic(
+            &dir.join("pass.json"),
+            pass_reports.last().expect("just pushed"),
+        )?;
+    }
+    write_json_atomic(
+        &out.join("report.json"),
+        &serde_json::json!({"units": "mm; fractions of template vertices", "passes": pass_reports}),
+    )?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn report(dir: &Path) -> Result<serde_json::Value> {
+    let p = dir.join("report.json");
+    let b = bodyfit::io::atomic::read_limited(&p, 64 << 20)?;
+    serde_json::from_slice(&b).map_err(|e| Error::parse(&p, e.line(), format!("{e}")))
+}

@@ -333,6 +333,32 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Bootstrapping: passes of registration, review and learning a new space.
+    Bootstrap {
+        /// Manifest of the scans (SCAN [LANDMARKS] [TRUTH] per line).
+        manifest: PathBuf,
+        /// The model initialising the first pass.
+        #[arg(long, default_value = "fixtures/models/narrow.npz")]
+        init_model: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        passes: usize,
+        /// Review decisions ({"decisions": {"S01": "accept"|"reject"|"skip"}}); scans without
+        /// one are decided by the thresholds.
+        #[arg(long)]
+        review: Option<PathBuf>,
+        /// Automatic acceptance: fraction of vertices below 10 mm at least this.
+        #[arg(long, default_value_t = 0.85)]
+        min_quality: f64,
+        /// Automatic acceptance: mean landmark residual at most this (mm).
+        #[arg(long, default_value_t = 30.0)]
+        max_landmark_mm: f64,
+        #[command(flatten)]
+        opts: RegisterArgs,
+        #[arg(long)]
+        jobs: Option<usize>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench {
         /// Fewer repetitions.
@@ -874,6 +900,28 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             model,
             out,
         } => cmd_population::normalize(&meshes, &method, &model, &out),
+        Cmd::Bootstrap {
+            manifest,
+            init_model,
+            passes,
+            review,
+            min_quality,
+            max_landmark_mm,
+            opts,
+            jobs,
+            out,
+        } => cmd_register::run_bootstrap(
+            &manifest,
+            &init_model,
+            passes,
+            review.as_deref(),
+            min_quality,
+            max_landmark_mm,
+            &opts.options(),
+            opts.units,
+            jobs,
+            &out,
+        ),
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(

@@ -264,3 +264,84 @@ fn killed_batch_resumes_and_leaves_nothing_corrupt() {
         );
     }
 }
+
+#[test]
+fn bootstrap_passes_apply_review_decisions_and_learn_new_spaces() {
+    let tmp = tempfile::tempdir().unwrap();
+    let manifest = tmp.path().join("manifest.txt");
+    let lines: String = ["S10", "S11", "S12", "S13"]
+        .iter()
+        .map(|n| {
+            let d = scans().join(n);
+            format!(
+                "{} {} {}\n",
+                s(&d.join("scan.ply")),
+                s(&d.join("scan.lnd")),
+                s(&d.join("truth.ply"))
+            )
+        })
+        .collect();
+    std::fs::write(&manifest, lines).unwrap();
+    let review = tmp.path().join("review.json");
+    std::fs::write(
+        &review,
+        r#"{"decisions": {"S11": "reject", "S12": "skip"}}"#,
+    )
+    .unwrap();
+    let out = tmp.path().join("boot");
+    let o = run(&[
+        "bootstrap",
+        s(&manifest),
+        "--passes",
+        "2",
+        "--review",
+        s(&review),
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let passes = r["passes"].as_array().unwrap();
+    assert_eq!(passes.len(), 2);
+    for p in passes {
+        assert_eq!(p["scans"], 4);
+        assert_eq!(
+            p["accepted"], 3,
+            "S11 rejected by review, the others pass the thresholds"
+        );
+        let s11 = p["items"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|i| i["scan"] == "S11")
+            .unwrap();
+        assert_eq!(s11["decision"], "reject");
+        assert_eq!(s11["why"], "review");
+        assert!(p["truth_mean_mm"].as_f64().unwrap() < 20.0);
+    }
+    // Pass 1 learned a space from the 3 accepted registrations and pass 2 used it.
+    let m = bodyfit::model::read_model(&out.join("pass-1/model.npz")).unwrap();
+    assert_eq!(m.n_components(), 2);
+    assert!(passes[1]["model_used"]
+        .as_str()
+        .unwrap()
+        .ends_with("pass-1/model.npz"));
+    // A malformed review file is a clear error.
+    std::fs::write(&review, r#"{"decisions": {"S11": "maybe"}}"#).unwrap();
+    let o = run(&[
+        "bootstrap",
+        s(&manifest),
+        "--passes",
+        "1",
+        "--review",
+        s(&review),
+        "--out",
+        s(&out),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("review.json") && e.contains("S11"),
+        "{e}"
+    );
+}
