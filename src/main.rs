@@ -4,6 +4,7 @@ use bodyfit::io::{read_mesh, write_mesh};
 use bodyfit::model::{self, humanshape, Pose, SScape};
 use clap::{Parser, Subcommand};
 
+mod cmd_experiment;
 mod cmd_population;
 mod cmd_reconstruct;
 mod cmd_register;
@@ -356,6 +357,21 @@ enum Cmd {
         opts: RegisterArgs,
         #[arg(long)]
         jobs: Option<usize>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// The paper's experiments on the open population, with REPORT.md (findings 1-5).
+    Experiment {
+        /// Which experiment set: paper.
+        #[arg(value_parser = ["paper"])]
+        which: String,
+        /// small (a few minutes on 2 cores) or full.
+        #[arg(long, default_value = "small")]
+        scale: String,
+        #[arg(long, default_value = "fixtures")]
+        fixtures: PathBuf,
+        #[arg(long)]
+        wheel: Option<PathBuf>,
         #[arg(long)]
         out: PathBuf,
     },
@@ -922,6 +938,13 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             jobs,
             &out,
         ),
+        Cmd::Experiment {
+            which: _,
+            scale,
+            fixtures,
+            wheel,
+            out,
+        } => cmd_experiment::run(&scale, &fixtures, &wheel_path(wheel), &out),
         Cmd::Bench { quick, json } => {
             let r = bodyfit::bench::run(quick);
             println!(

@@ -1,0 +1,44 @@
+//! `bodyfit experiment paper --scale small` end to end (about a minute on 2 cores; needs the
+//! anny wheel, which `scripts/test.sh` fetches).
+
+use std::process::Command;
+
+#[test]
+fn small_paper_experiment_writes_a_report_with_the_five_findings() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("exp");
+    let o = Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "experiment",
+            "paper",
+            "--scale",
+            "small",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("REPORT.md")).unwrap();
+    for h in [
+        "## Registration",
+        "## Bootstrapping",
+        "## Posture normalization",
+        "## Depth reconstruction",
+        "## The paper's findings",
+    ] {
+        assert!(md.contains(h), "REPORT.md lacks {h}");
+    }
+    let f: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("findings.json")).unwrap()).unwrap();
+    let list = f["findings"].as_array().unwrap();
+    assert_eq!(list.len(), 5);
+    for x in list {
+        assert!(x["reproduced"].is_boolean() && !x["numbers"].as_str().unwrap().is_empty());
+    }
+    // The robust ones on this data: S-SCAPE initialisation, posture normalization.
+    assert_eq!(list[0]["reproduced"], true, "{}", list[0]["numbers"]);
+    assert_eq!(list[3]["reproduced"], true, "{}", list[3]["numbers"]);
+    assert!(f["seconds"].as_f64().unwrap() < 300.0);
+}
