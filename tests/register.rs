@@ -204,6 +204,30 @@ fn bad_registration_input_is_a_clear_error() {
     mesh.faces.push(mesh.faces[0]);
     let broken = Template::from_mesh(mesh, t.landmarks.clone());
     assert!(msg(&scan, &broken).contains("not a manifold"));
+    // Landmarks in another frame than the points (2 m away): a diagnosis, not a mesh.
+    let moved = Scan {
+        points: scan
+            .points
+            .iter()
+            .map(|p| p + Vec3::new(2000.0, 0.0, 0.0))
+            .collect(),
+        normals: scan.normals.clone(),
+        landmarks: scan.landmarks.clone(),
+    };
+    let e = msg(&moved, &t);
+    assert!(e.contains("does not overlap the model"), "{e}");
+    let plain = RegisterOptions {
+        init: bodyfit::register::Init::Static,
+        ..RegisterOptions::default()
+    };
+    let e = register(&t, &moved, &plain)
+        .err()
+        .expect("an error")
+        .to_string();
+    assert!(
+        e.contains("registration failed") && e.contains("same frame"),
+        "{e}"
+    );
     // S-SCAPE initialisation needs a model.
     let plain = Template::from_mesh(t.mesh.clone(), t.landmarks.clone());
     assert!(msg(&scan, &plain).contains("needs a model"));

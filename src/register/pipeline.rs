@@ -235,6 +235,8 @@ pub struct RegisterReport {
     /// S-SCAPE shape coefficients and scale of the initialisation, when used.
     pub init_shape: Option<Vec<f64>>,
     pub init_scale: Option<f64>,
+    /// Diagnoses of a doubtful result (empty when all is well).
+    pub warnings: Vec<String>,
 }
 
 /// A registration: the deformed template (template topology, scan frame, mm), the per-vertex
@@ -536,7 +538,39 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
         seconds_total: t_all.elapsed().as_secs_f64(),
         init_shape,
         init_scale,
+        warnings: Vec::new(),
     };
+    let mut report = report;
+    // Diagnosis: a registration that matched little of the template is not a result.
+    let matched = report.passes.last().map_or(0.0, |p| p.matched_fraction);
+    if matched < 0.2 {
+        return Err(Error::Invalid(format!(
+            "registration failed: only {:.0}% of the template found scan points within the gates              in the last pass (landmark residual {:.0} mm after the initialisation); check that              scan and landmarks are in the same frame and units",
+            100.0 * matched,
+            report.landmark_error_init_mm
+        )));
+    }
+    if matched < 0.6 {
+        report.warnings.push(format!(
+            "only {:.0}% of the template matched the scan in the last pass: a partial scan, or a              poor initialisation",
+            100.0 * matched
+        ));
+    }
+    if report.landmark_error_final_mm > 50.0 {
+        report.warnings.push(format!(
+            "landmarks end {:.0} mm from their scan positions on average: wrong names or units?",
+            report.landmark_error_final_mm
+        ));
+    }
+    if report.quality.counted_fraction < 0.5 {
+        report.warnings.push(format!(
+            "only {:.0}% of the registered vertices have a compatible scan point within 50 mm",
+            100.0 * report.quality.counted_fraction
+        ));
+    }
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
     Ok(Registration {
         positions: pos,
         initial,
