@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzz every parser with libFuzzer (cargo fuzz), seeded from the fixtures.
 #
-#   bash scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default: 600 s, all targets)
+#   [JOBS=2] bash scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]   (default: 600 s, all targets)
 #
 # Needs cargo-fuzz (`cargo install cargo-fuzz --locked`); the stable toolchain is used with
 # RUSTC_BOOTSTRAP=1 for the sanitizer flags. Crashes and timeouts are written to
@@ -56,20 +56,36 @@ for t in "${targets[@]}"; do
     *) echo "unknown target $t" >&2; exit 2 ;;
   esac
 done
-printf "%-20s %10s %10s %10s %8s\n" target runs exec/s corpus crashes
-status=0
-for t in "${targets[@]}"; do
-  log=target/fuzz-$t.log
+# Run the targets in $JOBS parallel lanes (default 1), each target single-threaded.
+jobs=${JOBS:-1}
+run_one() {
+  local t=$1 log=target/fuzz-$1.log rc
   set +e
   cargo fuzz run -O "$t" "fuzz/corpus/$t" -- -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
     -print_final_stats=1 > "$log" 2>&1
   rc=$?
   set -e
+  local runs eps corpus crashes
   runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   eps=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   corpus=$(ls "fuzz/corpus/$t" | wc -l)
   crashes=$(ls "fuzz/artifacts/$t" 2>/dev/null | wc -l)
-  printf "%-20s %10s %10s %10s %8s\n" "$t" "$runs" "$eps" "$corpus" "$crashes"
-  [ $rc -ne 0 ] && status=1
+  printf "%-20s %10s %10s %10s %8s %6s\n" "$t" "$runs" "$eps" "$corpus" "$crashes" "$rc" > "target/fuzz-$t.summary"
+}
+for lane in $(seq 0 $((jobs - 1))); do
+  (
+    k=0
+    for t in "${targets[@]}"; do
+      if [ $((k % jobs)) -eq "$lane" ]; then run_one "$t"; fi
+      k=$((k + 1))
+    done
+  ) &
+done
+wait
+printf "%-20s %10s %10s %10s %8s %6s\n" target runs exec/s corpus crashes exit
+status=0
+for t in "${targets[@]}"; do
+  cat "target/fuzz-$t.summary"
+  [ "$(awk '{print $6}' "target/fuzz-$t.summary")" = "0" ] || status=1
 done
 exit $status

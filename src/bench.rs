@@ -387,6 +387,68 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
             })
         },
     ));
+    if let Ok(tf) = crate::fit::reconstruct::target(&sf, true) {
+        let init = crate::fit::reconstruct::initial_pose(
+            &model,
+            &sf,
+            crate::fit::reconstruct::Side::Front,
+        );
+        results.push(measure(
+            "per-frame fit: rigid, pose, shape (F1 front, 1 thread)",
+            reps,
+            || {
+                run1(&mut || {
+                    std::hint::black_box(
+                        crate::fit::reconstruct::fit_frame(&model, &tf, init.clone(), &o).ok(),
+                    );
+                })
+            },
+        ));
+    }
+    if let Ok(r) = reconstruct(&model, &sf, &sb, &o) {
+        if let (Ok(tf), Ok(tb)) = (
+            crate::fit::reconstruct::target(&sf, true),
+            crate::fit::reconstruct::target(&sb, true),
+        ) {
+            let frames = [tf, tb];
+            let jo = crate::fit::engine::FitOptions {
+                iterations: o.joint_iterations,
+                gate_start_mm: 60.0,
+                gate_end_mm: o.fit.gate_end_mm,
+                ..o.fit.clone()
+            };
+            let start = crate::fit::engine::FitState {
+                shape: r
+                    .front
+                    .shape
+                    .iter()
+                    .zip(&r.back.shape)
+                    .map(|(a, b)| 0.5 * (a + b))
+                    .collect(),
+                scale: 1.0,
+                poses: vec![r.front.poses[0].clone(), r.back.poses[0].clone()],
+            };
+            results.push(measure(
+                "joint fit: shared shape, a pose per frame (F1, 1 thread)",
+                reps,
+                || {
+                    run1(&mut || {
+                        let mut st = start.clone();
+                        std::hint::black_box(
+                            crate::fit::engine::fit(
+                                &model,
+                                &frames,
+                                &mut st,
+                                &jo,
+                                crate::fit::engine::Free::All,
+                            )
+                            .ok(),
+                        );
+                    })
+                },
+            ));
+        }
+    }
     results.push(measure(
         "whole Helten protocol: 2 segmentations + fits (F1, 1 thread)",
         reps,
