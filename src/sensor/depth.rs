@@ -164,6 +164,9 @@ impl DepthFrame {
             .all_channels()
             .first_valid_layer()
             .all_attributes()
+            // One depth channel decodes fast on one thread; no worker threads keep exr's
+            // reused buffers alive after the call (the fuzzer's leak check flagged that).
+            .non_parallel()
             .from_buffered(std::io::Cursor::new(bytes))
             .map_err(|e| crate::error::Error::parse(path, 0, format!("cannot read EXR: {e}")))?;
         let layer = &img.layer_data;
