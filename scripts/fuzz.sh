@@ -66,8 +66,8 @@ run_one() {
   rc=$?
   set -e
   local runs eps corpus crashes
-  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
-  eps=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1 || echo 0)
+  eps=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -1 || echo 0)
   corpus=$(ls "fuzz/corpus/$t" | wc -l)
   crashes=$(ls "fuzz/artifacts/$t" 2>/dev/null | wc -l)
   printf "%-20s %10s %10s %10s %8s %6s\n" "$t" "$runs" "$eps" "$corpus" "$crashes" "$rc" > "target/fuzz-$t.summary"
