@@ -2,7 +2,7 @@
 //! `REPORT.md` that says for each of the paper's five findings whether it is reproduced.
 
 use crate::cmd_reconstruct::{run_demo, Units};
-use crate::cmd_register::{register_item, run_bootstrap};
+use crate::cmd_register::{register_item, report, run_bootstrap};
 use bodyfit::error::{Error, Result};
 use bodyfit::geometry::Vec3;
 use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
@@ -127,10 +127,7 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
             if matches!(oc, Outcome::Failed { .. }) {
                 continue;
             }
-            let r: serde_json::Value = serde_json::from_slice(
-                &std::fs::read(job.out.join("report.json")).map_err(|e| Error::io(&job.out, e))?,
-            )
-            .map_err(|e| Error::invalid(e.to_string()))?;
+            let r = report(&job.out)?;
             let c: Vec<f64> = r["quality"]["curve"]
                 .as_array()
                 .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
@@ -202,10 +199,7 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         None,
         &bdir,
     )?;
-    let br: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(bdir.join("report.json")).map_err(|e| Error::io(&bdir, e))?,
-    )
-    .map_err(|e| Error::invalid(e.to_string()))?;
+    let br = report(&bdir)?;
     md += "\n## Bootstrapping (finding 3)\n\n| pass | scans | accepted | < 10 mm | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|\n";
     let passes = br["passes"].as_array().cloned().unwrap_or_default();
     for p in &passes {

@@ -165,21 +165,7 @@ pub fn learn(
             let tmodel = model::read_model(tm)?;
             let data = meshes
                 .iter()
-                .map(|p| {
-                    let m = read_mesh(p)?;
-                    if m.len() != tmodel.n_vertices() {
-                        return Err(Error::parse(
-                            p,
-                            0,
-                            format!(
-                                "{} vertices, the template has {}",
-                                m.len(),
-                                tmodel.n_vertices()
-                            ),
-                        ));
-                    }
-                    Ok(m.positions)
-                })
+                .map(|p| read_in_topology(p, tmodel.n_vertices(), "template"))
                 .collect::<Result<Vec<_>>>()?;
             (
                 data,
@@ -338,17 +324,7 @@ pub fn evaluate_model(
             files.sort();
             files
                 .iter()
-                .map(|p| {
-                    let m = read_mesh(p)?;
-                    if m.len() != model.n_vertices() {
-                        return Err(Error::parse(
-                            p,
-                            0,
-                            format!("{} vertices, the model has {}", m.len(), model.n_vertices()),
-                        ));
-                    }
-                    Ok(m.positions)
-                })
+                .map(|p| read_in_topology(p, model.n_vertices(), "model"))
                 .collect::<Result<_>>()?
         }
         (None, Some(pop)) => {
@@ -514,15 +490,8 @@ pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     for p in meshes {
-        let m = read_mesh(p)?;
-        if m.len() != model.n_vertices() {
-            return Err(Error::parse(
-                p,
-                0,
-                format!("{} vertices, the model has {}", m.len(), model.n_vertices()),
-            ));
-        }
-        let r = normalize_nh(&model, &m.positions, &NhOptions::default())?;
+        let m = read_in_topology(p, model.n_vertices(), "model")?;
+        let r = normalize_nh(&model, &m, &NhOptions::default())?;
         let name = p
             .file_name()
             .map(|n| n.to_os_string())
@@ -537,4 +506,18 @@ pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path
         );
     }
     Ok(())
+}
+
+/// Read a mesh that must have the `n` vertices of the `what` (template or model) it is
+/// used with; returns its vertex positions (mm).
+fn read_in_topology(p: &Path, n: usize, what: &str) -> Result<Vec<bodyfit::geometry::Vec3>> {
+    let m = read_mesh(p)?;
+    if m.len() != n {
+        return Err(Error::parse(
+            p,
+            0,
+            format!("{} vertices, the {what} has {n}", m.len()),
+        ));
+    }
+    Ok(m.positions)
 }

@@ -497,7 +497,8 @@ pub fn run_bootstrap(
     Ok(())
 }
 
-fn report(dir: &Path) -> Result<serde_json::Value> {
+/// The `report.json` of a registration directory.
+pub fn report(dir: &Path) -> Result<serde_json::Value> {
     let p = dir.join("report.json");
     let b = bodyfit::io::atomic::read_limited(&p, 64 << 20)?;
     serde_json::from_slice(&b).map_err(|e| Error::parse(&p, e.line(), format!("{e}")))
