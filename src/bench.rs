@@ -45,9 +45,57 @@ pub fn measure<F: FnMut()>(name: &str, reps: usize, mut f: F) -> BenchResult {
 }
 
 /// Run every benchmark; `quick` uses fewer repetitions.
-pub fn run(quick: bool) -> BenchReport {
+///
+/// `only`: run only the groups whose name contains it (model, solvers, sensors, registration,
+/// protocol, viewer).
+pub fn run(quick: bool, only: Option<&str>) -> BenchReport {
     let reps = if quick { 10 } else { 100 };
     let mut results = Vec::new();
+    let want = |group: &str| only.is_none_or(|o| group.contains(o));
+    if want("model") {
+        model_cases(reps, &mut results);
+    }
+    if want("solvers") {
+        solver_comparison(&mut results);
+    }
+    // Sensors on a real body, when the MakeHuman wheel is at hand.
+    if want("sensors") {
+        match crate::population::dataset::Generator::load(
+            &crate::makehuman::wheel::default_wheel_path(),
+        ) {
+            Ok(g) => sensor_cases(&g, reps.min(20), &mut results),
+            Err(e) => eprintln!("bench: sensor cases skipped ({e})"),
+        }
+    }
+    // One core for the registration and the protocol (the targets are per core).
+    if want("registration") {
+        let n = if quick { 2 } else { 5 };
+        match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+            Ok(one) => one.install(|| registration_cases(n, &mut results)),
+            Err(_) => registration_cases(n, &mut results),
+        }
+    }
+    if want("protocol") {
+        protocol_and_statistics_cases(if quick { 2 } else { 5 }, &mut results);
+    }
+    if want("viewer") {
+        viewer_render_cases(if quick { 5 } else { 30 }, &mut results);
+    }
+    BenchReport {
+        cores: std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1),
+        profile: if cfg!(debug_assertions) {
+            "debug".into()
+        } else {
+            "release".into()
+        },
+        threads_used: 1,
+        results,
+    }
+}
+
+fn model_cases(reps: usize, results: &mut Vec<BenchResult>) {
     let model = synthetic_model(50, 1);
     let shape: Vec<f64> = (0..50)
         .map(|k| 0.5 * model.eigenvalues[k].sqrt() * if k % 2 == 0 { 1.0 } else { -1.0 })
@@ -84,31 +132,6 @@ pub fn run(quick: bool) -> BenchReport {
             std::hint::black_box(model.posed_with_jacobian_into(&shape, &pose, &mut jac));
         },
     ));
-    solver_comparison(&mut results);
-    // Sensors on a real body, when the MakeHuman wheel is at hand.
-    match crate::population::dataset::Generator::load(&crate::makehuman::wheel::default_wheel_path())
-    {
-        Ok(g) => sensor_cases(&g, reps.min(20), &mut results),
-        Err(e) => eprintln!("bench: sensor cases skipped ({e})"),
-    }
-    // One core for the registration and the protocol (the targets are per core).
-    match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
-        Ok(one) => one.install(|| registration_cases(if quick { 2 } else { 5 }, &mut results)),
-        Err(_) => registration_cases(if quick { 2 } else { 5 }, &mut results),
-    }
-    protocol_and_statistics_cases(if quick { 2 } else { 5 }, &mut results);
-    BenchReport {
-        cores: std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-        profile: if cfg!(debug_assertions) {
-            "debug".into()
-        } else {
-            "release".into()
-        },
-        threads_used: 1,
-        results,
-    }
 }
 
 fn sensor_cases(
@@ -514,6 +537,87 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
             std::hint::black_box(
                 crate::learn::statistics::specificity(&model, &shapes, 50, 1000, 1).ok(),
             );
+        },
+    ));
+}
+
+/// The viewer's 3D view: the software renderer drawing the broad model's 6,500-vertex mesh
+/// and a 200,000-point cloud at 1280 x 800 pixels, on one thread and on all cores.
+fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
+    use crate::render::scene::{OrbitCamera, RenderTarget, View};
+    use crate::view::content::{benchmark_scene, LayerKind};
+    let model = match crate::model::read_model(std::path::Path::new("fixtures/models/broad.npz")) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("bench: viewer cases skipped ({e}; run from the repository root)");
+            return;
+        }
+    };
+    let mut scene = benchmark_scene(&model, 200_000, 1);
+    scene.order_for_drawing(); // as the viewer does
+    let (w, h) = (1280, 800);
+    let pts: Vec<_> = scene
+        .layers
+        .iter()
+        .flat_map(|l| l.positions.iter().copied())
+        .collect();
+    let mut cam = OrbitCamera::fit(View::Front, &pts, w, h);
+    let mut target = RenderTarget::new(w, h, [0, 0, 0]);
+    let draw = |target: &mut RenderTarget, cam: &mut OrbitCamera| {
+        cam.orbit(0.03, 0.0);
+        target.clear([0, 0, 0]);
+        for l in &scene.layers {
+            let colors = l.colors.clone().unwrap_or_else(|| vec![l.base_color]);
+            match &l.kind {
+                LayerKind::Mesh(f) => {
+                    let c = vec![l.base_color; l.positions.len()];
+                    target.draw_mesh(cam, &l.positions, f, &c)
+                }
+                LayerKind::Points => target.draw_points(cam, &l.positions, &colors, 2),
+            }
+        }
+    };
+    let name = "viewer 3D view: 6.5k-vertex mesh + 200k points, 1280x800";
+    if let Ok(one) = rayon::ThreadPoolBuilder::new().num_threads(1).build() {
+        results.push(one.install(|| {
+            measure(&format!("{name}, 1 thread"), reps, || {
+                draw(&mut target, &mut cam)
+            })
+        }));
+    }
+    let n = rayon::current_num_threads();
+    results.push(measure(&format!("{name}, {n} threads"), reps, || {
+        draw(&mut target, &mut cam)
+    }));
+    for l in &scene.layers {
+        let what = match &l.kind {
+            LayerKind::Mesh(_) => "mesh",
+            LayerKind::Points => "points",
+        };
+        results.push(measure(
+            &format!("  of which the {what} only, {n} threads"),
+            reps,
+            || {
+                cam.orbit(0.03, 0.0);
+                target.clear([0, 0, 0]);
+                match &l.kind {
+                    LayerKind::Mesh(f) => {
+                        let c = vec![l.base_color; l.positions.len()];
+                        target.draw_mesh(&cam, &l.positions, f, &c)
+                    }
+                    LayerKind::Points => {
+                        let c = l.colors.clone().unwrap_or_else(|| vec![l.base_color]);
+                        target.draw_points(&cam, &l.positions, &c, 2)
+                    }
+                }
+            },
+        ));
+    }
+    results.push(measure(
+        "  of which clearing the buffers",
+        reps,
+        || {
+            target.clear([0, 0, 0]);
         },
     ));
 }

@@ -43,22 +43,7 @@ pub struct Loaded {
 }
 
 fn intrinsics_for(path: &Path, f: &DepthFrame, given: Option<&Path>) -> Result<Intrinsics> {
-    if let Some(p) = given {
-        return Intrinsics::read(p);
-    }
-    let beside = path.with_file_name("intrinsics.json");
-    if beside.exists() {
-        return Intrinsics::read(&beside);
-    }
-    match (f.width, f.height) {
-        (640, 480) => Ok(Intrinsics::kinect_v1()),
-        (512, 424) => Ok(Intrinsics::kinect_v2()),
-        (w, h) => Err(Error::parse(
-            path,
-            0,
-            format!("{w}x{h} frame and no intrinsics: pass --intrinsics (Open3D JSON)"),
-        )),
-    }
+    Intrinsics::for_frame(path, f.width, f.height, given)
 }
 
 /// Load and segment one input (16-bit PNG, EXR, or a segmented PLY/OBJ point cloud).

@@ -78,6 +78,7 @@ pub fn write_registration(
     out: &Path,
     template: &Template,
     reg: &Registration,
+    scan: &Path,
     truth: Option<&Path>,
 ) -> Result<serde_json::Value> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
@@ -99,6 +100,13 @@ pub fn write_registration(
     )?;
     let mut report =
         serde_json::to_value(&reg.report).map_err(|e| Error::Invalid(e.to_string()))?;
+    // The scan's path (absolute where it resolves), so a viewer can show the registration
+    // over its scan.
+    report["scan"] = std::fs::canonicalize(scan)
+        .unwrap_or_else(|_| scan.to_path_buf())
+        .display()
+        .to_string()
+        .into();
     report["units"] =
         "mm; affines.npy: N x 3 x 4, v = A [p; 1] with p the initial.ply vertex".into();
     if let Some(t) = truth {
@@ -136,7 +144,7 @@ pub fn run_register(
     let t = lt.template();
     let s = read_scan(scan, scan_landmarks, units)?;
     let reg = register(&t, &s, o)?;
-    let rep = write_registration(out, &t, &reg, truth)?;
+    let rep = write_registration(out, &t, &reg, scan, truth)?;
     print_summary(&rep);
     println!("wrote {}", out.display());
     Ok(())
@@ -216,7 +224,7 @@ pub fn register_item(
 ) -> Result<ItemResult> {
     let s = read_scan(&job.scan, job.landmarks.as_deref(), units)?;
     let reg = register(template, &s, o)?;
-    let rep = write_registration(&job.out, template, &reg, job.truth.as_deref())?;
+    let rep = write_registration(&job.out, template, &reg, &job.scan, job.truth.as_deref())?;
     Ok(ItemResult::from_report(&rep))
 }
 

@@ -20,5 +20,6 @@ pub mod register;
 pub mod render;
 pub mod rng;
 pub mod sensor;
+pub mod view;
 
 pub use error::{Error, Result};

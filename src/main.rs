@@ -229,6 +229,35 @@ enum Cmd {
         #[arg(long)]
         wheel: Option<PathBuf>,
     },
+    /// Open the viewer on a result directory (reconstruct, evaluate, demo subject, register,
+    /// bootstrap), a model .npz, a PLY/OBJ mesh or point cloud, or a PNG/EXR depth frame.
+    View {
+        path: PathBuf,
+        /// Review a bootstrap directory's last pass: A accept, R reject, S skip (saved to
+        /// DIR/review.json after every key; reopening resumes).
+        #[arg(long)]
+        review: bool,
+        /// Start on this tab.
+        #[arg(long, value_enum)]
+        tab: Option<ViewTab>,
+        /// Window size in points, WxH.
+        #[arg(long, default_value = "1280x800")]
+        size: String,
+        /// Save a PNG screenshot of the window after the first frames, then exit.
+        #[arg(long)]
+        screenshot: Option<PathBuf>,
+        /// Orbit the camera for this many seconds and print the frame rate, then exit.
+        #[arg(long)]
+        orbit_seconds: Option<f64>,
+        /// Keep full resolution while the camera moves (default: half resolution until it
+        /// stops).
+        #[arg(long)]
+        full_resolution: bool,
+        /// Instead of PATH's content, the benchmark scene: the model PATH's mean mesh plus
+        /// this many points sampled on it.
+        #[arg(long)]
+        bench_points: Option<usize>,
+    },
     /// Write a colour preview PNG of a depth frame (16-bit PNG or EXR).
     Preview {
         frame: PathBuf,
@@ -380,6 +409,10 @@ enum Cmd {
         /// Fewer repetitions.
         #[arg(long)]
         quick: bool,
+        /// Only the groups whose name contains this: model, solvers, sensors, registration,
+        /// protocol, viewer.
+        #[arg(long)]
+        only: Option<String>,
         /// Also write the results as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
@@ -830,6 +863,24 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             );
             Ok(())
         }
+        Cmd::View {
+            path,
+            review,
+            tab,
+            size,
+            screenshot,
+            orbit_seconds,
+            full_resolution,
+            bench_points,
+        } => run_view(
+            &path,
+            review,
+            tab,
+            &size,
+            screenshot,
+            (orbit_seconds, full_resolution),
+            bench_points,
+        ),
         Cmd::Preview {
             frame,
             depth_scale,
@@ -945,8 +996,8 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             wheel,
             out,
         } => cmd_experiment::run(&scale, &fixtures, &wheel_path(wheel), &out),
-        Cmd::Bench { quick, json } => {
-            let r = bodyfit::bench::run(quick);
+        Cmd::Bench { quick, only, json } => {
+            let r = bodyfit::bench::run(quick, only.as_deref());
             println!(
                 "bodyfit bench: {} profile, {} cores on the machine, {} thread used",
                 r.profile, r.cores, r.threads_used
@@ -1096,4 +1147,72 @@ fn model_pose(
         SScape::stature(&mesh.positions)
     );
     Ok(())
+}
+
+/// A tab of `bodyfit view`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum ViewTab {
+    #[value(name = "3d")]
+    View3d,
+    Depth,
+    Curve,
+}
+
+#[cfg(feature = "viewer")]
+fn run_view(
+    path: &std::path::Path,
+    review: bool,
+    tab: Option<ViewTab>,
+    size: &str,
+    screenshot: Option<PathBuf>,
+    (orbit_seconds, full_resolution): (Option<f64>, bool),
+    bench_points: Option<usize>,
+) -> bodyfit::Result<()> {
+    use bodyfit::view::app::{Tab, Viewer};
+    let parse_size = || -> Option<[f32; 2]> {
+        let (w, h) = size.split_once('x')?;
+        let (w, h) = (w.parse().ok()?, h.parse().ok()?);
+        (w >= 100.0 && h >= 100.0 && w <= 10000.0 && h <= 10000.0).then_some([w, h])
+    };
+    let size = parse_size().ok_or_else(|| {
+        bodyfit::Error::invalid(format!("--size {size:?}: expected WxH, e.g. 1280x800"))
+    })?;
+    let content = match bench_points {
+        Some(n) => {
+            let m = bodyfit::model::file::read_model(path)?;
+            bodyfit::view::content::benchmark_scene(&m, n, 1)
+        }
+        None => bodyfit::view::content::open(path)?,
+    };
+    let viewer = Viewer::new(content, review)?;
+    let opts = bodyfit::view::RunOptions {
+        size: Some(size),
+        tab: tab.map(|t| match t {
+            ViewTab::View3d => Tab::View3d,
+            ViewTab::Depth => Tab::Depth,
+            ViewTab::Curve => Tab::Curve,
+        }),
+        screenshot,
+        orbit_seconds,
+        full_resolution,
+    };
+    if let Some(msg) = bodyfit::view::run(viewer, opts)? {
+        println!("{msg}");
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "viewer"))]
+fn run_view(
+    _path: &std::path::Path,
+    _review: bool,
+    _tab: Option<ViewTab>,
+    _size: &str,
+    _screenshot: Option<PathBuf>,
+    _orbit: (Option<f64>, bool),
+    _bench_points: Option<usize>,
+) -> bodyfit::Result<()> {
+    Err(bodyfit::Error::invalid(
+        "this bodyfit was built without the viewer (cargo build --features viewer)",
+    ))
 }

@@ -82,6 +82,33 @@ impl Intrinsics {
         })
     }
 
+    /// The intrinsics of the depth frame at `frame` (`width` x `height` pixels): `given` when
+    /// set, else `intrinsics.json` beside the frame, else Kinect v1 (640 x 480) or v2
+    /// (512 x 424) by size; another size with no file is an error naming the frame.
+    pub fn for_frame(
+        frame: &Path,
+        width: usize,
+        height: usize,
+        given: Option<&Path>,
+    ) -> Result<Intrinsics> {
+        if let Some(p) = given {
+            return Intrinsics::read(p);
+        }
+        let beside = frame.with_file_name("intrinsics.json");
+        if beside.exists() {
+            return Intrinsics::read(&beside);
+        }
+        match (width, height) {
+            (640, 480) => Ok(Intrinsics::kinect_v1()),
+            (512, 424) => Ok(Intrinsics::kinect_v2()),
+            (w, h) => Err(Error::parse(
+                frame,
+                0,
+                format!("{w}x{h} frame and no intrinsics: pass --intrinsics (Open3D JSON)"),
+            )),
+        }
+    }
+
     /// Read Open3D intrinsics JSON.
     pub fn read(path: &Path) -> Result<Intrinsics> {
         let bytes = crate::io::atomic::read_limited(path, 1 << 20)?;

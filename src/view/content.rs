@@ -1,0 +1,657 @@
+//! What the viewer shows, read from a path: a result directory of `reconstruct`, `evaluate`,
+//! `demo` (one subject), `register` or `bootstrap`, a model `.npz`, a mesh or point cloud
+//! (PLY/OBJ) or a depth frame (PNG/EXR). No GUI code here: [`open`] turns a path into
+//! [`Content`] (layers, depth images, curves, a model, review items), tested on its own.
+//!
+//! Frames: layers are in a display frame with z up (mm). The model's frame is already z up;
+//! camera-frame results (x right, y down, z forward) are turned with `(x, y, z) -> (x, z, -y)`,
+//! so the "front" preset looks from the sensor.
+
+use crate::error::{Error, Result};
+use crate::geometry::{Mesh, Vec3};
+use crate::io::read_mesh;
+use crate::model::SScape;
+use std::path::{Path, PathBuf};
+
+/// A mesh or a point cloud.
+#[derive(Clone, Debug)]
+pub enum LayerKind {
+    /// Triangles (F) over the layer's positions.
+    Mesh(Vec<[u32; 3]>),
+    /// Points only.
+    Points,
+}
+
+/// One toggleable thing in the 3D view.
+#[derive(Clone, Debug)]
+pub struct Layer {
+    pub name: String,
+    /// Which coordinate frame it lives in ("front camera", "back camera", "standard
+    /// posture", "scan"): layers of different groups do not overlay.
+    pub group: String,
+    pub kind: LayerKind,
+    /// Positions (N, display frame, mm).
+    pub positions: Vec<Vec3>,
+    /// Colours from the file (N), used when there are no errors.
+    pub colors: Option<Vec<[u8; 3]>>,
+    /// Per-vertex error (N, mm); None where not measured.
+    pub errors: Option<Vec<Option<f64>>>,
+    /// Colour when there are neither errors nor file colours.
+    pub base_color: [u8; 3],
+    pub visible: bool,
+}
+
+/// A depth frame as a colour image with the segmentation over it.
+#[derive(Clone, Debug)]
+pub struct DepthImage {
+    pub name: String,
+    pub width: usize,
+    pub height: usize,
+    /// RGB, row-major (near red, far blue, no reading black, outside the person dimmed).
+    pub rgb: Vec<u8>,
+    /// Pixels with a reading and pixels kept as the person (0 when segmentation failed).
+    pub valid: usize,
+    pub kept: usize,
+    /// Why segmentation failed, if it did.
+    pub segmentation_error: Option<String>,
+}
+
+/// A cumulative error curve: (threshold mm, fraction of vertices below).
+#[derive(Clone, Debug)]
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One registration of a bootstrap pass, for review.
+#[derive(Clone, Debug)]
+pub struct ReviewItem {
+    /// The scan's name (the key of `review.json`).
+    pub name: String,
+    /// The automatic score: fraction of vertices within 10 mm of the scan (quality measure).
+    pub score: f64,
+    /// The registration's directory (`registered.ply`, `report.json`).
+    pub dir: PathBuf,
+    /// The automatic decision of the pass ("accept"/"reject") and why.
+    pub auto_decision: String,
+}
+
+/// Everything the viewer can show of one path.
+#[derive(Default)]
+pub struct Content {
+    pub title: String,
+    /// "reconstruct", "evaluate", "register", "bootstrap", "model", "mesh" or "depth".
+    pub kind: String,
+    pub layers: Vec<Layer>,
+    pub depth: Vec<DepthImage>,
+    pub curves: Vec<Curve>,
+    pub model: Option<SScape>,
+    /// Registrations of the last bootstrap pass.
+    pub review: Vec<ReviewItem>,
+    /// The bootstrap directory (where `review.json` goes).
+    pub review_dir: Option<PathBuf>,
+    /// Things that could not be shown, and why.
+    pub notes: Vec<String>,
+}
+
+impl Layer {
+    /// Put a point layer's points (with their colours and errors) in
+    /// [`crate::render::scene::coherent_order`], which draws several times faster; meshes
+    /// are left as they are.
+    pub fn order_for_drawing(&mut self) {
+        if !matches!(self.kind, LayerKind::Points) {
+            return;
+        }
+        let order = crate::render::scene::coherent_order(&self.positions);
+        self.positions = order.iter().map(|&i| self.positions[i]).collect();
+        if let Some(c) = &self.colors {
+            if c.len() == order.len() {
+                self.colors = Some(order.iter().map(|&i| c[i]).collect());
+            }
+        }
+        if let Some(e) = &self.errors {
+            if e.len() == order.len() {
+                self.errors = Some(order.iter().map(|&i| e[i]).collect());
+            }
+        }
+    }
+}
+
+impl Content {
+    /// [`Layer::order_for_drawing`] on every layer.
+    pub fn order_for_drawing(&mut self) {
+        self.layers.iter_mut().for_each(Layer::order_for_drawing);
+    }
+}
+
+/// Camera frame (x right, y down, z forward) to the display frame (z up).
+pub fn camera_to_display(p: &Vec3) -> Vec3 {
+    Vec3::new(p.x, p.z, -p.y)
+}
+
+fn read_json(path: &Path) -> Result<serde_json::Value> {
+    let b = crate::io::atomic::read_limited(path, 64 << 20)?;
+    serde_json::from_slice(&b).map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))
+}
+
+/// Millimetres from a guess on the extent (under 10 units is metres), as `reconstruct --units
+/// auto` does.
+fn to_mm(mut m: Mesh) -> Mesh {
+    if let Some((lo, hi)) = m.bounds() {
+        if (hi - lo).max() < 10.0 {
+            m.positions.iter_mut().for_each(|p| *p *= 1000.0);
+        }
+    }
+    m
+}
+
+fn mesh_layer(name: &str, group: &str, m: Mesh, visible: bool, color: [u8; 3]) -> Layer {
+    let kind = if m.faces.is_empty() {
+        LayerKind::Points
+    } else {
+        LayerKind::Mesh(m.faces)
+    };
+    Layer {
+        name: name.into(),
+        group: group.into(),
+        kind,
+        positions: m.positions,
+        colors: m.colors,
+        errors: None,
+        base_color: color,
+        visible,
+    }
+}
+
+/// Resolve a path recorded in a report: as written (relative to the working directory of the
+/// run), else relative to `dir` and its ancestors.
+fn resolve(recorded: &str, dir: &Path) -> Option<PathBuf> {
+    let p = PathBuf::from(recorded);
+    if p.exists() {
+        return Some(p);
+    }
+    dir.ancestors().map(|a| a.join(&p)).find(|c| c.exists())
+}
+
+/// Open `path` for viewing.
+pub fn open(path: &Path) -> Result<Content> {
+    if !path.exists() {
+        return Err(Error::invalid(format!(
+            "{}: no such file or directory",
+            path.display()
+        )));
+    }
+    let mut c = if path.is_dir() {
+        open_dir(path)?
+    } else {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        match ext.as_str() {
+            "npz" => open_model(path)?,
+            "ply" | "obj" => open_mesh_file(path)?,
+            "png" | "exr" => open_depth_file(path)?,
+            _ => {
+                return Err(Error::parse(
+                    path,
+                    0,
+                    "cannot view this file: expected a result directory, a model .npz, a \
+                     .ply/.obj mesh or point cloud, or a .png/.exr depth frame",
+                ))
+            }
+        }
+    };
+    if c.title.is_empty() {
+        c.title = path.display().to_string();
+    }
+    Ok(c)
+}
+
+fn open_dir(dir: &Path) -> Result<Content> {
+    let has = |f: &str| dir.join(f).exists();
+    if has("pass-1") {
+        return open_bootstrap(dir);
+    }
+    if has("fit") || has("eval") {
+        // One subject of `demo`: fit/ (reconstruct) and eval/ (evaluate).
+        let mut c = Content {
+            kind: "reconstruct".into(),
+            ..Default::default()
+        };
+        if has("fit") {
+            c = open_reconstruct(&dir.join("fit"))?;
+        }
+        if has("eval") {
+            let e = open_evaluate(&dir.join("eval"))?;
+            c.kind = "evaluate".into();
+            c.layers.extend(e.layers);
+            c.curves.extend(e.curves);
+            c.notes.extend(e.notes);
+        }
+        c.title = dir.display().to_string();
+        return Ok(c);
+    }
+    if has("fit_front.ply") {
+        return open_reconstruct(dir);
+    }
+    if has("errors.csv") {
+        // Alone, show the errors.
+        let mut c = open_evaluate(dir)?;
+        c.layers[0].visible = true;
+        return Ok(c);
+    }
+    if has("registered.ply") {
+        return open_registration(dir);
+    }
+    Err(Error::parse(
+        dir,
+        0,
+        "not a result directory: expected fit_front.ply (reconstruct), errors.csv (evaluate), \
+         registered.ply (register), fit/ and eval/ (demo) or pass-1/ (bootstrap)",
+    ))
+}
+
+/// A depth frame colour-mapped, with the segmentation's person mask over it; also returns
+/// the segmented points (camera frame, mm).
+pub fn depth_image(path: &Path, depth_scale: f64) -> Result<(DepthImage, Vec<Vec3>)> {
+    use crate::sensor::camera::Intrinsics;
+    use crate::sensor::depth::DepthFrame;
+    let f = DepthFrame::read(path, depth_scale)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let seg = Intrinsics::for_frame(path, f.width, f.height, None)
+        .and_then(|k| crate::fit::segment::segment_frame(path, &f, &k));
+    let (mask, kept, points, err) = match seg {
+        Ok(s) => {
+            let mut m = vec![false; f.width * f.height];
+            for &i in &s.pixels {
+                m[i] = true;
+            }
+            (Some(m), s.kept, s.points, None)
+        }
+        Err(e) => (None, 0, Vec::new(), Some(e.to_string())),
+    };
+    let rgb = crate::sensor::preview::depth_rgb(&f, None, mask.as_deref());
+    Ok((
+        DepthImage {
+            name,
+            width: f.width,
+            height: f.height,
+            rgb,
+            valid: f.valid_count(),
+            kept,
+            segmentation_error: err,
+        },
+        points,
+    ))
+}
+
+fn open_depth_file(path: &Path) -> Result<Content> {
+    let (img, pts) = depth_image(path, 1000.0)?;
+    let mut c = Content {
+        kind: "depth".into(),
+        ..Default::default()
+    };
+    if let Some(e) = &img.segmentation_error {
+        c.notes.push(format!("segmentation: {e}"));
+    }
+    c.layers.push(Layer {
+        name: "person points".into(),
+        group: "camera".into(),
+        kind: LayerKind::Points,
+        positions: pts.iter().map(camera_to_display).collect(),
+        colors: None,
+        errors: None,
+        base_color: [90, 160, 230],
+        visible: true,
+    });
+    c.depth.push(img);
+    Ok(c)
+}
+
+fn open_mesh_file(path: &Path) -> Result<Content> {
+    let m = to_mm(read_mesh(path)?);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(Content {
+        kind: "mesh".into(),
+        layers: vec![mesh_layer(&name, "file", m, true, [200, 200, 200])],
+        ..Default::default()
+    })
+}
+
+fn open_model(path: &Path) -> Result<Content> {
+    let model = crate::model::file::read_model(path)?;
+    let positions = model.posed(&[], &model.zero_pose());
+    Ok(Content {
+        kind: "model".into(),
+        layers: vec![Layer {
+            name: "model".into(),
+            group: "standard posture".into(),
+            kind: LayerKind::Mesh(model.faces.clone()),
+            positions,
+            colors: None,
+            errors: None,
+            base_color: [205, 190, 175],
+            visible: true,
+        }],
+        model: Some(model),
+        ..Default::default()
+    })
+}
+
+fn open_reconstruct(dir: &Path) -> Result<Content> {
+    let mut c = Content {
+        kind: "reconstruct".into(),
+        title: dir.display().to_string(),
+        ..Default::default()
+    };
+    let report = read_json(&dir.join("report.json")).ok();
+    for (side, color) in [("front", [230, 150, 60]), ("back", [90, 160, 230])] {
+        let group = format!("{side} camera");
+        let visible = side == "front";
+        if let Some(rec) = report.as_ref().and_then(|r| r[side].as_str()) {
+            match resolve(rec, dir) {
+                Some(p) => {
+                    let is_cloud = matches!(
+                        p.extension().and_then(|e| e.to_str()),
+                        Some("ply" | "obj" | "PLY" | "OBJ")
+                    );
+                    if is_cloud {
+                        let mut m = to_mm(read_mesh(&p)?);
+                        m.faces.clear();
+                        m.positions = m.positions.iter().map(camera_to_display).collect();
+                        c.layers.push(mesh_layer(
+                            &format!("{side} points"),
+                            &group,
+                            m,
+                            visible,
+                            color,
+                        ));
+                    } else {
+                        let (img, pts) = depth_image(&p, 1000.0)?;
+                        c.layers.push(Layer {
+                            name: format!("{side} points"),
+                            group: group.clone(),
+                            kind: LayerKind::Points,
+                            positions: pts.iter().map(camera_to_display).collect(),
+                            colors: None,
+                            errors: None,
+                            base_color: color,
+                            visible,
+                        });
+                        c.depth.push(img);
+                    }
+                }
+                None => c
+                    .notes
+                    .push(format!("{side} frame {rec} not found: points not shown")),
+            }
+        }
+        let fit = dir.join(format!("fit_{side}.ply"));
+        let mut m = read_mesh(&fit)?;
+        m.positions = m.positions.iter().map(camera_to_display).collect();
+        c.layers.push(mesh_layer(
+            &format!("fit {side}"),
+            &group,
+            m,
+            visible,
+            [205, 190, 175],
+        ));
+    }
+    if dir.join("shape.ply").exists() {
+        c.layers.push(mesh_layer(
+            "shape",
+            "standard posture",
+            read_mesh(&dir.join("shape.ply"))?,
+            false,
+            [205, 190, 175],
+        ));
+    }
+    Ok(c)
+}
+
+/// Read `errors.csv` (`vertex,error_mm`) into per-vertex errors for `n` vertices.
+pub fn read_errors_csv(path: &Path, n: usize) -> Result<Vec<Option<f64>>> {
+    let b = crate::io::atomic::read_limited(path, 256 << 20)?;
+    let text = String::from_utf8_lossy(&b);
+    let mut e = vec![None; n];
+    for (ln, line) in text.lines().enumerate().skip(1) {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let bad = || {
+            Error::parse(
+                path,
+                ln + 1,
+                format!("expected VERTEX,ERROR_MM, got {line:?}"),
+            )
+        };
+        let (i, v) = line.split_once(',').ok_or_else(bad)?;
+        let i: usize = i.trim().parse().map_err(|_| bad())?;
+        let v: f64 = v.trim().parse().map_err(|_| bad())?;
+        if i >= n || !v.is_finite() {
+            return Err(Error::parse(
+                path,
+                ln + 1,
+                format!("vertex {i} with error {v}: the mesh has {n} vertices"),
+            ));
+        }
+        e[i] = Some(v);
+    }
+    Ok(e)
+}
+
+fn open_evaluate(dir: &Path) -> Result<Content> {
+    let mut m = read_mesh(&dir.join("errors.ply"))?;
+    m.colors = None;
+    let errors = read_errors_csv(&dir.join("errors.csv"), m.len())?;
+    let flat: Vec<f64> = errors.iter().flatten().copied().collect();
+    let mut fit = mesh_layer("fit errors", "standard posture", m, false, [205, 190, 175]);
+    fit.errors = Some(errors);
+    let mut c = Content {
+        kind: "evaluate".into(),
+        title: dir.display().to_string(),
+        layers: vec![fit],
+        curves: vec![Curve {
+            label: "depth fit vs laser-scan fit".into(),
+            points: crate::fit::evaluate::cumulative_curve(&flat, 50),
+        }],
+        ..Default::default()
+    };
+    if dir.join("ground_truth_fit.ply").exists() {
+        c.layers.push(mesh_layer(
+            "laser-scan fit",
+            "standard posture",
+            read_mesh(&dir.join("ground_truth_fit.ply"))?,
+            false,
+            [150, 200, 150],
+        ));
+    }
+    Ok(c)
+}
+
+/// A registration directory: the registered mesh coloured by the quality measure against its
+/// scan (when the report names a scan that is found), the scan's points, the initial mesh.
+pub fn open_registration(dir: &Path) -> Result<Content> {
+    let reg = read_mesh(&dir.join("registered.ply"))?;
+    let report = read_json(&dir.join("report.json")).ok();
+    let mut c = Content {
+        kind: "register".into(),
+        title: dir.display().to_string(),
+        ..Default::default()
+    };
+    let scan = report
+        .as_ref()
+        .and_then(|r| r["scan"].as_str().map(String::from));
+    let mut layer = mesh_layer("registered", "scan", reg.clone(), true, [205, 190, 175]);
+    layer.colors = None;
+    match scan.as_deref().map(|s| (s, resolve(s, dir))) {
+        Some((_, Some(p))) => {
+            let s = to_mm(read_mesh(&p)?);
+            let q = crate::register::quality(&reg, &s)?;
+            let curve: Vec<(f64, f64)> = q
+                .curve
+                .iter()
+                .enumerate()
+                .map(|(t, &f)| (t as f64, f))
+                .collect();
+            c.curves.push(Curve {
+                label: "registered (quality measure)".into(),
+                points: curve,
+            });
+            layer.errors = Some(q.per_vertex);
+            c.layers.push(layer);
+            let mut pts = s;
+            pts.faces.clear();
+            pts.colors = None;
+            c.layers
+                .push(mesh_layer("scan points", "scan", pts, true, [90, 160, 230]));
+        }
+        Some((s, None)) => {
+            c.notes
+                .push(format!("scan {s} not found: no quality colours"));
+            c.layers.push(layer);
+        }
+        None => {
+            c.notes
+                .push("the report names no scan: no quality colours".into());
+            c.layers.push(layer);
+        }
+    }
+    if dir.join("initial.ply").exists() {
+        c.layers.push(mesh_layer(
+            "initial (S-SCAPE)",
+            "scan",
+            read_mesh(&dir.join("initial.ply"))?,
+            false,
+            [150, 200, 150],
+        ));
+    }
+    Ok(c)
+}
+
+/// The last pass of a bootstrap directory (`pass-K/pass.json`).
+fn last_pass(dir: &Path) -> Option<PathBuf> {
+    (1..1000)
+        .map(|k| dir.join(format!("pass-{k}")))
+        .take_while(|p| p.exists())
+        .filter(|p| p.join("pass.json").exists())
+        .last()
+}
+
+fn open_bootstrap(dir: &Path) -> Result<Content> {
+    let pass = last_pass(dir).ok_or_else(|| {
+        Error::parse(
+            dir,
+            0,
+            "a bootstrap directory with no finished pass (pass-K/pass.json)",
+        )
+    })?;
+    let pj = pass.join("pass.json");
+    let v = read_json(&pj)?;
+    let items = v["items"]
+        .as_array()
+        .ok_or_else(|| Error::parse(&pj, 0, "no \"items\" list"))?;
+    let mut review = Vec::new();
+    for it in items {
+        let name = it["scan"].as_str().unwrap_or_default().to_string();
+        let rdir = pass.join(&name);
+        if name.is_empty() || !rdir.join("registered.ply").exists() {
+            continue;
+        }
+        review.push(ReviewItem {
+            name,
+            score: it["below_10mm"].as_f64().unwrap_or(0.0),
+            dir: rdir,
+            auto_decision: format!(
+                "{} ({})",
+                it["decision"].as_str().unwrap_or("?"),
+                it["why"].as_str().unwrap_or("")
+            ),
+        });
+    }
+    if review.is_empty() {
+        return Err(Error::parse(&pj, 0, "no registered scans to show"));
+    }
+    // Worst first.
+    review.sort_by(|a, b| a.score.total_cmp(&b.score).then(a.name.cmp(&b.name)));
+    let mut c = open_registration(&review[0].dir)?;
+    c.kind = "bootstrap".into();
+    c.title = format!("{} ({})", dir.display(), pass.display());
+    c.review = review;
+    c.review_dir = Some(dir.to_path_buf());
+    Ok(c)
+}
+
+/// The benchmark scene: a model's mean mesh and `n_points` points sampled uniformly on its
+/// surface (seeded), coloured by height, the way a dense laser scan overlays a fit.
+pub fn benchmark_scene(model: &SScape, n_points: usize, seed: u64) -> Content {
+    let mesh = model.posed(&[], &model.zero_pose());
+    let faces = &model.faces;
+    let area: Vec<f64> = faces
+        .iter()
+        .map(|f| crate::geometry::mesh::face_cross(&mesh, f).norm())
+        .collect();
+    let total: f64 = area.iter().sum();
+    let mut cdf = Vec::with_capacity(area.len());
+    let mut acc = 0.0;
+    for a in &area {
+        acc += a / total;
+        cdf.push(acc);
+    }
+    let mut rng = crate::rng::Rng::new(seed);
+    let (lo, hi) = crate::geometry::mesh::bounds(&mesh).unwrap_or_default();
+    let mut pts = Vec::with_capacity(n_points);
+    let mut cols = Vec::with_capacity(n_points);
+    for _ in 0..n_points {
+        let u = rng.uniform();
+        let fi = cdf.partition_point(|&c| c < u).min(faces.len() - 1);
+        let [a, b, c] = faces[fi].map(|i| mesh[i as usize]);
+        let (mut s, mut t) = (rng.uniform(), rng.uniform());
+        if s + t > 1.0 {
+            s = 1.0 - s;
+            t = 1.0 - t;
+        }
+        let p = a + (b - a) * s + (c - a) * t;
+        cols.push(colormap_height((p.z - lo.z) / (hi.z - lo.z).max(1e-9)));
+        pts.push(p);
+    }
+    Content {
+        kind: "benchmark".into(),
+        title: format!("benchmark: {}-vertex mesh + {n_points} points", mesh.len()),
+        layers: vec![
+            Layer {
+                name: "mesh".into(),
+                group: "standard posture".into(),
+                kind: LayerKind::Mesh(faces.clone()),
+                positions: mesh,
+                colors: None,
+                errors: None,
+                base_color: [205, 190, 175],
+                visible: true,
+            },
+            Layer {
+                name: "points".into(),
+                group: "standard posture".into(),
+                kind: LayerKind::Points,
+                positions: pts,
+                colors: Some(cols),
+                errors: None,
+                base_color: [90, 160, 230],
+                visible: true,
+            },
+        ],
+        ..Default::default()
+    }
+}
+
+fn colormap_height(t: f64) -> [u8; 3] {
+    crate::sensor::preview::colormap(t)
+}
