@@ -41,8 +41,8 @@ shot register "$S/reg/S01"
 shot model_explorer fixtures/models/broad.npz
 shot review "$S/bootstrap" --review
 # The frame rate while orbiting: the 6.5k-vertex mesh + 200k points, at two window sizes, with
-# and without the half-resolution rendering while the camera moves; and the empty-scene
-# ceiling of the window system (egui + glow on Mesa llvmpipe under Xvfb).
+# and without the half-resolution rendering while the camera moves; and the mesh alone, close
+# to the ceiling of the window system (egui + glow on Mesa llvmpipe under Xvfb).
 orbit() { # LABEL ARGS...
   local label=$1
   shift
@@ -53,6 +53,6 @@ orbit() { # LABEL ARGS...
   orbit "1280x800, 200k points, half resolution moving" --bench-points 200000 --size 1280x800
   orbit "1280x800, 200k points, full resolution" --bench-points 200000 --size 1280x800 --full-resolution
   orbit "800x600, 200k points, half resolution moving" --bench-points 200000 --size 800x600
-  orbit "1280x800, empty scene (window system ceiling)" --bench-points 1 --size 1280x800
-  orbit "800x600, empty scene (window system ceiling)" --bench-points 1 --size 800x600
+  orbit "1280x800, 6.5k mesh only (near the window ceiling)" --bench-points 1 --size 1280x800
+  orbit "800x600, 6.5k mesh only (near the window ceiling)" --bench-points 1 --size 800x600
 } | tee "$S/orbit.txt"

@@ -554,6 +554,7 @@ fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
         }
     };
     let mut scene = benchmark_scene(&model, 200_000, 1);
+    let unordered = scene.layers[1].clone();
     scene.order_for_drawing(); // as the viewer does
     let (w, h) = (1280, 800);
     let pts: Vec<_> = scene
@@ -613,11 +614,17 @@ fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
             },
         ));
     }
+    let c = unordered.colors.clone().unwrap_or_default();
     results.push(measure(
-        "  of which clearing the buffers",
+        &format!("  the points in sampling (random) order instead, {n} threads"),
         reps,
         || {
+            cam.orbit(0.03, 0.0);
             target.clear([0, 0, 0]);
+            target.draw_points(&cam, &unordered.positions, &c, 2)
         },
     ));
+    results.push(measure("  of which clearing the buffers", reps, || {
+        target.clear([0, 0, 0]);
+    }));
 }

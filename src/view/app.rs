@@ -123,6 +123,12 @@ impl Viewer {
                 stature_mm: stature,
             }
         });
+        // Registrations sit within a few mm of their scans; depth fits within tens.
+        let color_max_mm = if matches!(content.kind.as_str(), "register" | "bootstrap") {
+            10.0
+        } else {
+            crate::render::pictures::HEAT_MAX_MM
+        };
         let tab = if content.layers.is_empty() && !content.depth.is_empty() {
             Tab::Depth
         } else {
@@ -132,7 +138,8 @@ impl Viewer {
             content,
             tab,
             camera: OrbitCamera::fit(View::Front, &[], 10, 10),
-            color_max_mm: crate::render::pictures::HEAT_MAX_MM,
+            // Registrations sit within a few mm of their scans; depth fits within tens.
+            color_max_mm,
             threshold_mm: 0.0,
             point_size: 2,
             explorer,

@@ -511,8 +511,13 @@ pub fn open_registration(dir: &Path) -> Result<Content> {
             let mut pts = s;
             pts.faces.clear();
             pts.colors = None;
-            c.layers
-                .push(mesh_layer("scan points", "scan", pts, true, [90, 160, 230]));
+            c.layers.push(mesh_layer(
+                "scan points",
+                "scan",
+                pts,
+                true,
+                [175, 175, 175],
+            ));
         }
         Some((s, None)) => {
             c.notes
