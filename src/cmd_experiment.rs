@@ -247,11 +247,21 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
             .map(|m| normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest))
             .collect::<Result<_>>()?
     };
+    let mean_mesh = reference.posed(&[], &reference.zero_pose());
+    let wsx_normalized: Vec<Vec<Vec3>> = {
+        use bodyfit::learn::wsx::{normalize_wsx, WsxOptions};
+        use rayon::prelude::*;
+        posed
+            .par_iter()
+            .map(|m| normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default()))
+            .collect::<Result<_>>()?
+    };
     let kmax = 30.min(sc.bodies - 2);
     let mut curves = Vec::new();
     for (name, data) in [
         ("unnormalized (posed)", &posed),
         ("NH-normalized", &normalized),
+        ("WSX-normalized", &wsx_normalized),
     ] {
         let aligned = generalized_procrustes(data, 10, 1e-6)?;
         let gen = generalization(&aligned, kmax)?;
@@ -261,7 +271,8 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
     }
     md += &format!(
         "\n## Posture normalization (finding 4)\n\n{} generated bodies in sampled postures; each space learned from them as they are, or after NH \
-         normalization (pose fit, inverse skinning with a learned joint regressor, Laplacian repair). WSX is not implemented. \
+         normalization (pose fit, inverse skinning with a learned joint regressor, Laplacian repair), or after WSX normalization \
+         (the reference space's mean given each body's per-triangle stretches, `src/learn/wsx.rs`). \
          Generalization: leave-one-out, mean vertex error; specificity: {} random shapes vs the nearest training mesh.\n\n\
          | space | generalization k=5 | k=10 | k=20 | specificity k=5 | k=10 | k=20 |\n|---|---|---|---|---|---|---|\n",
         sc.bodies, sc.samples
@@ -286,8 +297,11 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         "4. Posture normalization improves generalization and specificity".into(),
         better,
         format!(
-            "generalization at 10 components {:.2} vs {:.2} mm, specificity {:.2} vs {:.2} mm (NH vs unnormalized)",
-            curves[1].1[10.min(kmax)], curves[0].1[10.min(kmax)], curves[1].2[9.min(kmax - 1)], curves[0].2[9.min(kmax - 1)]
+            "generalization at 10 components {:.2} vs {:.2} mm, specificity {:.2} vs {:.2} mm (NH vs unnormalized); \
+             WSX {:.2} / {:.2} mm (the paper finds WSX best{})",
+            curves[1].1[10.min(kmax)], curves[0].1[10.min(kmax)], curves[1].2[9.min(kmax - 1)], curves[0].2[9.min(kmax - 1)],
+            curves[2].1[10.min(kmax)], curves[2].2[9.min(kmax - 1)],
+            if curves[2].1[10.min(kmax)] < curves[1].1[10.min(kmax)] { "; here too" } else { "; here NH is better" }
         ),
     ));
 

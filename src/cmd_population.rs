@@ -469,41 +469,51 @@ pub fn evaluate_model(
 /// `bodyfit normalize`: NH posture normalization of registered meshes.
 pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path) -> Result<()> {
     use bodyfit::learn::normalize::{normalize_nh, NhOptions};
-    match method {
-        "nh" => {}
-        "wsx" => {
-            return Err(Error::invalid(
-                "--method wsx (Wuhrer et al. 2012, localized Laplacian coordinates) is not implemented yet; use --method nh",
-            ))
-        }
-        m => return Err(Error::invalid(format!("unknown --method {m:?}: nh or wsx"))),
+    use bodyfit::learn::wsx::{normalize_wsx, normalize_wsx_laplacian, WsxOptions};
+    if !matches!(method, "nh" | "wsx" | "wsx-laplacian") {
+        return Err(Error::invalid(format!(
+            "unknown --method {method:?}: nh, wsx or wsx-laplacian"
+        )));
     }
     if meshes.is_empty() {
         return Err(Error::invalid("no meshes given"));
     }
     let model = model::read_model(model_path)?;
-    if !model.regressor_learned {
+    if method == "nh" && !model.regressor_learned {
         eprintln!(
             "note: {} uses the min-weight joint rule; a model learned with `learn --learn-joints` places joints closer to the body's",
             model_path.display()
         );
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    // WSX: the model's mean mesh gives the common posture.
+    let mean_mesh = model.posed(&[], &model.zero_pose());
     for p in meshes {
         let m = read_in_topology(p, model.n_vertices(), "model")?;
-        let r = normalize_nh(&model, &m, &NhOptions::default())?;
+        let (rest, what) = match method {
+            "wsx" => (
+                normalize_wsx(&mean_mesh, &model.faces, &m, &WsxOptions::default())?,
+                "per-triangle stretches on the mean".to_string(),
+            ),
+            "wsx-laplacian" => (
+                normalize_wsx_laplacian(&mean_mesh, &model.faces, &m, &WsxOptions::default())?,
+                "localized Laplacian coordinates on the mean".to_string(),
+            ),
+            _ => {
+                let r = normalize_nh(&model, &m, &NhOptions::default())?;
+                (
+                    r.rest,
+                    format!("{} joint-region vertices repaired", r.repaired),
+                )
+            }
+        };
         let name = p
             .file_name()
             .map(|n| n.to_os_string())
             .unwrap_or_else(|| "normalized.ply".into());
         let dst = out.join(name);
-        write_mesh(&dst, &model.mesh_from(&r.rest), "mm")?;
-        println!(
-            "{} -> {} ({} joint-region vertices repaired)",
-            p.display(),
-            dst.display(),
-            r.repaired
-        );
+        write_mesh(&dst, &model.mesh_from(&rest), "mm")?;
+        println!("{} -> {} ({what})", p.display(), dst.display());
     }
     Ok(())
 }

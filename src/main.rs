@@ -352,8 +352,9 @@ enum Cmd {
     Normalize {
         /// Registered meshes in the model's topology (PLY/OBJ, mm).
         meshes: Vec<PathBuf>,
-        /// nh (skeleton fit, inverse skinning, Laplacian repair of the joint regions); wsx is
-        /// not implemented.
+        /// nh (skeleton fit, inverse skinning, Laplacian repair of the joint regions); wsx (the
+        /// model's mean takes each mesh's per-triangle stretches, i.e. its shape in the mean's
+        /// posture); wsx-laplacian (the same with localized Laplacian coordinates).
         #[arg(long, default_value = "nh")]
         method: String,
         /// The model: its skeleton, weights, joint regressor and shape space.

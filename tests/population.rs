@@ -390,4 +390,31 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
         "NH mean vertex error {:.2} mm",
         mean(&after)
     );
+    // WSX on the same body: the model's mean mesh (the common rest posture) takes the body's
+    // localized coordinates.
+    use bodyfit::learn::wsx::{normalize_wsx, normalize_wsx_laplacian, WsxOptions};
+    let mean_mesh = model.posed(&[], &model.zero_pose());
+    let o = WsxOptions::default();
+    let wsx = mean(
+        &errors_after_alignment(
+            &normalize_wsx(&mean_mesh, &model.faces, &posed.template, &o).unwrap(),
+            &rest,
+        )
+        .unwrap(),
+    );
+    let wsx_lap = mean(
+        &errors_after_alignment(
+            &normalize_wsx_laplacian(&mean_mesh, &model.faces, &posed.template, &o).unwrap(),
+            &rest,
+        )
+        .unwrap(),
+    );
+    let m0 = mean(&errors_after_alignment(&mean_mesh, &rest).unwrap());
+    eprintln!(
+        "WSX (per-triangle stretches): {wsx:.2} mm; WSX with localized Laplacian coordinates: \
+         {wsx_lap:.2} mm; the mean mesh itself: {m0:.2} mm"
+    );
+    // Measured 13.2 mm (NH 7.0 mm); the Laplacian form stays near the mean (35.0 vs 35.8 mm).
+    assert!(wsx <= 15.0, "WSX mean vertex error {wsx:.2} mm");
+    assert!(wsx_lap < m0, "the Laplacian form moves towards the body");
 }

@@ -7,6 +7,7 @@ pub mod normalize;
 pub mod pca;
 pub mod procrustes;
 pub mod statistics;
+pub mod wsx;
 
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
