@@ -568,14 +568,7 @@ fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
         cam.orbit(0.03, 0.0);
         target.clear([0, 0, 0]);
         for l in &scene.layers {
-            let colors = l.colors.clone().unwrap_or_else(|| vec![l.base_color]);
-            match &l.kind {
-                LayerKind::Mesh(f) => {
-                    let c = vec![l.base_color; l.positions.len()];
-                    target.draw_mesh(cam, &l.positions, f, &c)
-                }
-                LayerKind::Points => target.draw_points(cam, &l.positions, &colors, 2),
-            }
+            l.draw(target, cam, 2, |_| [255, 255, 255]);
         }
     };
     let name = "viewer 3D view: 6.5k-vertex mesh + 200k points, 1280x800";
@@ -601,16 +594,7 @@ fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
             || {
                 cam.orbit(0.03, 0.0);
                 target.clear([0, 0, 0]);
-                match &l.kind {
-                    LayerKind::Mesh(f) => {
-                        let c = vec![l.base_color; l.positions.len()];
-                        target.draw_mesh(&cam, &l.positions, f, &c)
-                    }
-                    LayerKind::Points => {
-                        let c = l.colors.clone().unwrap_or_else(|| vec![l.base_color]);
-                        target.draw_points(&cam, &l.positions, &c, 2)
-                    }
-                }
+                l.draw(&mut target, &cam, 2, |_| [255, 255, 255]);
             },
         ));
     }

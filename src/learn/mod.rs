@@ -6,6 +6,7 @@ pub mod joints;
 pub mod normalize;
 pub mod pca;
 pub mod procrustes;
+pub mod sparse;
 pub mod statistics;
 pub mod wsx;
 

@@ -17,6 +17,7 @@ use crate::error::{Error, Result};
 use crate::fit::solvers::DenseFit;
 use crate::geometry::mesh::{Adjacency, Vec3};
 use crate::learn::procrustes::absolute_orientation;
+use crate::learn::sparse::{check_same_topology, solve_spd3, uniform_laplacian_at};
 use crate::model::skeleton::world_transforms;
 use crate::model::{Pose, SScape};
 use nalgebra::{Matrix3, Rotation3};
@@ -56,17 +57,7 @@ pub struct NhResult {
 /// Normalize the posture of `mesh` (N vertices in the model's topology, mm).
 pub fn normalize_nh(model: &SScape, mesh: &[Vec3], o: &NhOptions) -> Result<NhResult> {
     let n = model.n_vertices();
-    if mesh.len() != n {
-        return Err(Error::invalid(format!(
-            "posture normalization: the mesh has {} vertices, the model {n}",
-            mesh.len()
-        )));
-    }
-    if mesh.iter().any(|p| !crate::geometry::mesh::all_finite(p)) {
-        return Err(Error::invalid(
-            "posture normalization: the mesh has non-finite vertices",
-        ));
-    }
+    check_same_topology(n, mesh, "posture normalization")?;
     let k = o.components.min(model.n_components());
     // 1. Pose fit from a rigid start.
     let mean = model.posed(&[], &model.zero_pose());
@@ -149,9 +140,6 @@ pub fn laplacian_repair(
     reference: &[Vec3],
     free: &[bool],
 ) -> Result<Vec<Vec3>> {
-    use faer::linalg::solvers::Solve;
-    use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-    use faer::sparse::{SparseColMat, Triplet};
     let n = fixed.len();
     let adj = Adjacency::from_faces(n, faces);
     let mut col = vec![usize::MAX; n];
@@ -166,13 +154,6 @@ pub fn laplacian_repair(
         return Ok(fixed.to_vec());
     }
     // Rows of L: (Lx)_i = x_i - mean of neighbours. A = L restricted to free columns.
-    let lap = |p: &[Vec3], i: usize| -> Vec3 {
-        let nb = adj.of(i);
-        if nb.is_empty() {
-            return Vec3::zeros();
-        }
-        p[i] - nb.iter().fold(Vec3::zeros(), |a, &j| a + p[j as usize]) / nb.len() as f64
-    };
     // Only rows touching a free vertex matter.
     let mut trip = Vec::new();
     let mut rhs: Vec<[f64; 3]> = Vec::new();
@@ -183,12 +164,12 @@ pub fn laplacian_repair(
         if !touches || nb.is_empty() {
             continue;
         }
-        let target = lap(reference, i);
+        let target = uniform_laplacian_at(reference, &adj, i);
         let mut r = target;
         let inv = 1.0 / nb.len() as f64;
         let mut add = |v: usize, c: f64, r: &mut Vec3| {
             if free[v] {
-                trip.push(Triplet::new(row, col[v], c));
+                trip.push((row, col[v], c));
             } else {
                 *r -= fixed[v] * c;
             }
@@ -202,8 +183,8 @@ pub fn laplacian_repair(
     }
     // Normal equations A^T A x = A^T r, assembled row by row (duplicates summed).
     let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); row];
-    for t in &trip {
-        rows[t.row].push((t.col, t.val));
+    for &(r, c, v) in &trip {
+        rows[r].push((c, v));
     }
     let mut ntrip = Vec::new();
     let mut b = vec![0.0; 3 * m];
@@ -213,17 +194,11 @@ pub fn laplacian_repair(
                 b[d * m + c1] += v1 * rhs[r][d];
             }
             for &(c2, v2) in entries {
-                ntrip.push(Triplet::new(c1, c2, v1 * v2));
+                ntrip.push((c1, c2, v1 * v2));
             }
         }
     }
-    let ata = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &ntrip)
-        .map_err(|e| Error::invalid(format!("Laplacian repair: {e:?}")))?;
-    let sym = SymbolicLlt::try_new(ata.symbolic(), faer::Side::Lower)
-        .map_err(|e| Error::invalid(format!("Laplacian repair: {e:?}")))?;
-    let llt = Llt::try_new_with_symbolic(sym, ata.as_ref(), faer::Side::Lower)
-        .map_err(|e| Error::invalid(format!("Laplacian repair: not solvable ({e:?})")))?;
-    llt.solve_in_place(faer::MatMut::from_column_major_slice_mut(&mut b, m, 3));
+    solve_spd3(m, &ntrip, &mut b, "Laplacian repair")?;
     let mut out = fixed.to_vec();
     for i in 0..n {
         if free[i] {

@@ -26,6 +26,18 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::mesh::{vertex_normals, Adjacency, Vec3};
+use crate::learn::sparse::{
+    check_same_topology, columns_to_points, solve_spd3, uniform_laplacian_at,
+};
+
+/// The checks both methods make: same vertex count, finite, a positive anchor weight.
+fn check_inputs(mean: &[Vec3], mesh: &[Vec3], o: &WsxOptions) -> Result<()> {
+    check_same_topology(mean.len(), mesh, "posture normalization (wsx)")?;
+    if !(o.anchor_weight > 0.0 && o.anchor_weight.is_finite()) {
+        return Err(Error::invalid("wsx: the anchor weight must be positive"));
+    }
+    Ok(())
+}
 
 /// Options of [`normalize_wsx`] and [`normalize_wsx_laplacian`].
 #[derive(Clone, Debug)]
@@ -71,18 +83,6 @@ pub fn local_frames(
         .collect()
 }
 
-fn uniform_laplacian(x: &[Vec3], adj: &Adjacency) -> Vec<Vec3> {
-    (0..x.len())
-        .map(|i| {
-            let nb = adj.of(i);
-            if nb.is_empty() {
-                return Vec3::zeros();
-            }
-            x[i] - nb.iter().fold(Vec3::zeros(), |a, &j| a + x[j as usize]) / nb.len() as f64
-        })
-        .collect()
-}
-
 /// The body of `mesh` (N vertices, template topology, mm, any posture) in the posture of
 /// `mean` (N, mm) with `faces` (F), by localized Laplacian coordinates (module docs).
 pub fn normalize_wsx_laplacian(
@@ -91,28 +91,14 @@ pub fn normalize_wsx_laplacian(
     mesh: &[Vec3],
     o: &WsxOptions,
 ) -> Result<Vec<Vec3>> {
-    use faer::linalg::solvers::Solve;
-    use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-    use faer::sparse::{SparseColMat, Triplet};
     let n = mean.len();
-    if mesh.len() != n {
-        return Err(Error::invalid(format!(
-            "posture normalization (wsx): the mesh has {} vertices, the mean {n}",
-            mesh.len()
-        )));
-    }
-    if mesh.iter().any(|p| !crate::geometry::mesh::all_finite(p)) {
-        return Err(Error::invalid(
-            "posture normalization (wsx): the mesh has non-finite vertices",
-        ));
-    }
-    if !(o.anchor_weight > 0.0 && o.anchor_weight.is_finite()) {
-        return Err(Error::invalid("wsx: the anchor weight must be positive"));
-    }
+    check_inputs(mean, mesh, o)?;
     let adj = Adjacency::from_faces(n, faces);
     let fb = local_frames(mesh, faces, &adj);
     let fm = local_frames(mean, faces, &adj);
-    let lb = uniform_laplacian(mesh, &adj);
+    let lb: Vec<Vec3> = (0..n)
+        .map(|i| uniform_laplacian_at(mesh, &adj, i))
+        .collect();
     // Targets: the body's localized coordinates in the mean's frames.
     let target: Vec<Vec3> = (0..n)
         .map(|i| fm[i] * (fb[i].transpose() * lb[i]))
@@ -133,24 +119,16 @@ pub fn normalize_wsx_laplacian(
                 b[d * n + c1] += v1 * target[i][d];
             }
             for &(c2, v2) in &row {
-                trip.push(Triplet::new(c1, c2, v1 * v2));
+                trip.push((c1, c2, v1 * v2));
             }
         }
-        trip.push(Triplet::new(i, i, lam));
+        trip.push((i, i, lam));
         for d in 0..3 {
             b[d * n + i] += lam * mean[i][d];
         }
     }
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
-        .map_err(|e| Error::invalid(format!("wsx: {e:?}")))?;
-    let sym = SymbolicLlt::try_new(a.symbolic(), faer::Side::Lower)
-        .map_err(|e| Error::invalid(format!("wsx: {e:?}")))?;
-    let llt = Llt::try_new_with_symbolic(sym, a.as_ref(), faer::Side::Lower)
-        .map_err(|e| Error::invalid(format!("wsx: not solvable ({e:?})")))?;
-    llt.solve_in_place(faer::MatMut::from_column_major_slice_mut(&mut b, n, 3));
-    Ok((0..n)
-        .map(|i| Vec3::new(b[i], b[n + i], b[2 * n + i]))
-        .collect())
+    solve_spd3(n, &trip, &mut b, "posture normalization (wsx)")?;
+    Ok(columns_to_points(&b))
 }
 
 /// The body of `mesh` (N vertices, template topology, mm, any posture) in the posture of
@@ -161,26 +139,9 @@ pub fn normalize_wsx(
     mesh: &[Vec3],
     o: &WsxOptions,
 ) -> Result<Vec<Vec3>> {
-    let anchor_weight = o.anchor_weight;
-    if !(anchor_weight > 0.0 && anchor_weight.is_finite()) {
-        return Err(Error::invalid("wsx: the anchor weight must be positive"));
-    }
-    use faer::linalg::solvers::Solve;
-    use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-    use faer::sparse::{SparseColMat, Triplet};
     use nalgebra::Matrix3;
+    check_inputs(mean, mesh, o)?;
     let n = mean.len();
-    if mesh.len() != n {
-        return Err(Error::invalid(format!(
-            "posture normalization: the mesh has {} vertices, the mean {n}",
-            mesh.len()
-        )));
-    }
-    if mesh.iter().any(|p| !crate::geometry::mesh::all_finite(p)) {
-        return Err(Error::invalid(
-            "posture normalization: the mesh has non-finite vertices",
-        ));
-    }
     let frame = |p: &[Vec3], f: &[u32; 3]| -> Option<Matrix3<f64>> {
         let (a, b, c) = (p[f[0] as usize], p[f[1] as usize], p[f[2] as usize]);
         let (e1, e2) = (b - a, c - a);
@@ -190,7 +151,6 @@ pub fn normalize_wsx(
     };
     let mut trip = Vec::new();
     let mut b = vec![0.0; 3 * n];
-    let wk = 1.0;
     for f in faces {
         let (Some(vm), Some(vb)) = (frame(mean, f), frame(mesh, f)) else {
             continue;
@@ -212,32 +172,21 @@ pub fn normalize_wsx(
             let (i, j) = (i as usize, j as usize);
             let tgt = s * (mean[j] - mean[i]);
             // (x_j - x_i - tgt)^2
-            trip.push(Triplet::new(i, i, wk));
-            trip.push(Triplet::new(j, j, wk));
-            trip.push(Triplet::new(i, j, -wk));
-            trip.push(Triplet::new(j, i, -wk));
+            trip.extend([(i, i, 1.0), (j, j, 1.0), (i, j, -1.0), (j, i, -1.0)]);
             for d in 0..3 {
-                b[d * n + j] += wk * tgt[d];
-                b[d * n + i] -= wk * tgt[d];
+                b[d * n + j] += tgt[d];
+                b[d * n + i] -= tgt[d];
             }
         }
     }
     for (i, m) in mean.iter().enumerate() {
-        trip.push(Triplet::new(i, i, anchor_weight));
+        trip.push((i, i, o.anchor_weight));
         for d in 0..3 {
-            b[d * n + i] += anchor_weight * m[d];
+            b[d * n + i] += o.anchor_weight * m[d];
         }
     }
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
-        .map_err(|e| Error::invalid(format!("posture normalization: {e:?}")))?;
-    let sym = SymbolicLlt::try_new(a.symbolic(), faer::Side::Lower)
-        .map_err(|e| Error::invalid(format!("posture normalization: {e:?}")))?;
-    let llt = Llt::try_new_with_symbolic(sym, a.as_ref(), faer::Side::Lower)
-        .map_err(|e| Error::invalid(format!("posture normalization: not solvable ({e:?})")))?;
-    llt.solve_in_place(faer::MatMut::from_column_major_slice_mut(&mut b, n, 3));
-    Ok((0..n)
-        .map(|i| Vec3::new(b[i], b[n + i], b[2 * n + i]))
-        .collect())
+    solve_spd3(n, &trip, &mut b, "posture normalization (wsx)")?;
+    Ok(columns_to_points(&b))
 }
 
 #[cfg(test)]

@@ -155,10 +155,26 @@ impl RenderTarget {
         self.depth.fill(f32::INFINITY);
     }
 
-    /// Rows per band of parallel drawing, so that each core gets a few bands.
-    fn band_rows(&self) -> usize {
+    /// Run `draw(y_lo, y_hi, rgb, depth)` on bands of rows in parallel, a few bands per
+    /// core: rows `y_lo..y_hi` (exclusive), their RGB bytes (`(y_hi - y_lo) * width * 3`)
+    /// and depths (`(y_hi - y_lo) * width`), row-major from row `y_lo`.
+    fn par_bands<F>(&mut self, draw: F)
+    where
+        F: Fn(usize, usize, &mut [u8], &mut [f32]) + Sync + Send,
+    {
+        use rayon::prelude::*;
+        let w = self.canvas.width;
         let bands = 4 * rayon::current_num_threads().max(1);
-        self.canvas.height.div_ceil(bands).max(8)
+        let rows = self.canvas.height.div_ceil(bands).max(8);
+        self.canvas
+            .rgb
+            .par_chunks_mut(rows * w * 3)
+            .zip(self.depth.par_chunks_mut(rows * w))
+            .enumerate()
+            .for_each(|(band, (rgb, depth))| {
+                let y_lo = band * rows;
+                draw(y_lo, y_lo + depth.len() / w, rgb, depth)
+            });
     }
 
     /// Draw a triangle mesh: `positions` (N, world mm), `faces` (F), `colors` (N, RGB),
@@ -218,67 +234,59 @@ impl RenderTarget {
                 })
             })
             .collect();
-        let rows = self.band_rows();
-        self.canvas
-            .rgb
-            .par_chunks_mut(rows * w * 3)
-            .zip(self.depth.par_chunks_mut(rows * w))
-            .enumerate()
-            .for_each(|(band, (rgb, depth))| {
-                let y_lo = band * rows;
-                let y_hi = y_lo + depth.len() / w; // exclusive
-                for t in &tris {
-                    let (y0, y1) = (t.by.0 as usize, t.by.1 as usize);
-                    if y1 < y_lo || y0 >= y_hi {
+        self.par_bands(|y_lo, y_hi, rgb, depth| {
+            for t in &tris {
+                let (y0, y1) = (t.by.0 as usize, t.by.1 as usize);
+                if y1 < y_lo || y0 >= y_hi {
+                    continue;
+                }
+                let [a, b, c] = t.p;
+                // Barycentric weights are affine in px along a row:
+                // w_k = o_k + s_k px; the row's span is where all three are >= 0.
+                let s0 = (b[1] - c[1]) * t.inv;
+                let s1 = (c[1] - a[1]) * t.inv;
+                for y in y0.max(y_lo)..=y1.min(y_hi - 1) {
+                    let py = y as f32 + 0.5;
+                    let o0 = (b[0] * (c[1] - py) - c[0] * (b[1] - py)) * t.inv;
+                    let o1 = (c[0] * (a[1] - py) - a[0] * (c[1] - py)) * t.inv;
+                    let (o2, s2) = (1.0 - o0 - o1, -s0 - s1);
+                    let (mut lo, mut hi) = (t.bx.0 + 0.5, t.bx.1 + 0.5);
+                    for (o, s) in [(o0, s0), (o1, s1), (o2, s2)] {
+                        if s > 0.0 {
+                            lo = lo.max(-o / s);
+                        } else if s < 0.0 {
+                            hi = hi.min(-o / s);
+                        } else if o < 0.0 {
+                            hi = f32::NEG_INFINITY;
+                        }
+                    }
+                    if lo > hi {
                         continue;
                     }
-                    let [a, b, c] = t.p;
-                    // Barycentric weights are affine in px along a row:
-                    // w_k = o_k + s_k px; the row's span is where all three are >= 0.
-                    let s0 = (b[1] - c[1]) * t.inv;
-                    let s1 = (c[1] - a[1]) * t.inv;
-                    for y in y0.max(y_lo)..=y1.min(y_hi - 1) {
-                        let py = y as f32 + 0.5;
-                        let o0 = (b[0] * (c[1] - py) - c[0] * (b[1] - py)) * t.inv;
-                        let o1 = (c[0] * (a[1] - py) - a[0] * (c[1] - py)) * t.inv;
-                        let (o2, s2) = (1.0 - o0 - o1, -s0 - s1);
-                        let (mut lo, mut hi) = (t.bx.0 + 0.5, t.bx.1 + 0.5);
-                        for (o, s) in [(o0, s0), (o1, s1), (o2, s2)] {
-                            if s > 0.0 {
-                                lo = lo.max(-o / s);
-                            } else if s < 0.0 {
-                                hi = hi.min(-o / s);
-                            } else if o < 0.0 {
-                                hi = f32::NEG_INFINITY;
-                            }
-                        }
-                        if lo > hi {
-                            continue;
-                        }
-                        let xs = ((lo - 0.5).ceil().max(t.bx.0)) as usize;
-                        let xe = ((hi - 0.5).floor().min(t.bx.1)) as usize;
-                        let row = (y - y_lo) * w;
-                        for x in xs..=xe {
-                            let px = x as f32 + 0.5;
-                            let (w0, w1) = (o0 + s0 * px, o1 + s1 * px);
-                            let w2 = 1.0 - w0 - w1;
-                            let z = w0 * a[2] + w1 * b[2] + w2 * c[2];
-                            let zi = row + x;
-                            if z < depth[zi] {
-                                depth[zi] = z;
-                                let px = &mut rgb[zi * 3..zi * 3 + 3];
-                                for (k, out) in px.iter_mut().enumerate() {
-                                    let v = (w0 * t.colors[0][k]
-                                        + w1 * t.colors[1][k]
-                                        + w2 * t.colors[2][k])
-                                        * t.shade;
-                                    *out = v.clamp(0.0, 255.0) as u8;
-                                }
+                    let xs = ((lo - 0.5).ceil().max(t.bx.0)) as usize;
+                    let xe = ((hi - 0.5).floor().min(t.bx.1)) as usize;
+                    let row = (y - y_lo) * w;
+                    for x in xs..=xe {
+                        let px = x as f32 + 0.5;
+                        let (w0, w1) = (o0 + s0 * px, o1 + s1 * px);
+                        let w2 = 1.0 - w0 - w1;
+                        let z = w0 * a[2] + w1 * b[2] + w2 * c[2];
+                        let zi = row + x;
+                        if z < depth[zi] {
+                            depth[zi] = z;
+                            let px = &mut rgb[zi * 3..zi * 3 + 3];
+                            for (k, out) in px.iter_mut().enumerate() {
+                                let v = (w0 * t.colors[0][k]
+                                    + w1 * t.colors[1][k]
+                                    + w2 * t.colors[2][k])
+                                    * t.shade;
+                                *out = v.clamp(0.0, 255.0) as u8;
                             }
                         }
                     }
                 }
-            });
+            }
+        });
     }
 
     /// Draw a point cloud: `points` (M, world mm) as `size` x `size` pixel squares with
@@ -319,37 +327,29 @@ impl RenderTarget {
                 (x0, y0, d.dot(&f) as f32)
             })
             .collect();
-        let rows = self.band_rows();
-        let wu = w as usize;
-        self.canvas
-            .rgb
-            .par_chunks_mut(rows * wu * 3)
-            .zip(self.depth.par_chunks_mut(rows * wu))
-            .enumerate()
-            .for_each(|(band, (rgb, depth))| {
-                let y_lo = (band * rows) as i32;
-                let y_hi = y_lo + (depth.len() / wu) as i32;
-                for (i, &(x0, y0, z)) in squares.iter().enumerate() {
-                    if y0 >= y_hi || y0 + size <= y_lo {
-                        continue;
-                    }
-                    let c = if colors.len() == 1 {
-                        colors[0]
-                    } else {
-                        colors[i]
-                    };
-                    for y in y0.max(y_lo)..(y0 + size).min(y_hi) {
-                        let row = ((y - y_lo) * w) as usize;
-                        for x in x0.max(0)..(x0 + size).min(w) {
-                            let zi = row + x as usize;
-                            if z < depth[zi] {
-                                depth[zi] = z;
-                                rgb[zi * 3..zi * 3 + 3].copy_from_slice(&c);
-                            }
+        self.par_bands(|y_lo, y_hi, rgb, depth| {
+            let (y_lo, y_hi) = (y_lo as i32, y_hi as i32);
+            for (i, &(x0, y0, z)) in squares.iter().enumerate() {
+                if y0 >= y_hi || y0 + size <= y_lo {
+                    continue;
+                }
+                let c = if colors.len() == 1 {
+                    colors[0]
+                } else {
+                    colors[i]
+                };
+                for y in y0.max(y_lo)..(y0 + size).min(y_hi) {
+                    let row = ((y - y_lo) * w) as usize;
+                    for x in x0.max(0)..(x0 + size).min(w) {
+                        let zi = row + x as usize;
+                        if z < depth[zi] {
+                            depth[zi] = z;
+                            rgb[zi * 3..zi * 3 + 3].copy_from_slice(&c);
                         }
                     }
                 }
-            });
+            }
+        });
     }
 
     /// Copy the drawn pixels (finite depth) into `canvas` with this target's top-left corner

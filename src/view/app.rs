@@ -210,19 +210,9 @@ impl Viewer {
         }
         let mut target = std::mem::replace(&mut self.target, RenderTarget::new(1, 1, BACKGROUND));
         for l in self.content.layers.iter().filter(|l| l.visible) {
-            let colors: Vec<[u8; 3]> = match (&l.errors, &l.colors) {
-                (Some(e), _) => e.iter().map(|&e| self.error_color(e)).collect(),
-                (None, Some(c)) if c.len() == l.positions.len() => c.clone(),
-                _ => vec![l.base_color; l.positions.len()],
-            };
-            match &l.kind {
-                LayerKind::Mesh(faces) => {
-                    target.draw_mesh(&self.camera, &l.positions, faces, &colors)
-                }
-                LayerKind::Points => {
-                    target.draw_points(&self.camera, &l.positions, &colors, point_size)
-                }
-            }
+            l.draw(&mut target, &self.camera, point_size, |e| {
+                self.error_color(e)
+            });
         }
         self.target = target;
         let dt = t0.elapsed().as_secs_f64();

@@ -11,6 +11,8 @@ use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Vec3};
 use crate::io::read_mesh;
 use crate::model::SScape;
+use crate::render::scene::{OrbitCamera, RenderTarget};
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// A mesh or a point cloud.
@@ -95,6 +97,36 @@ pub struct Content {
 }
 
 impl Layer {
+    /// The colours this layer is drawn with: `error_color` of each vertex's error when it
+    /// has errors, else the file's colours (one per vertex), else its base colour (one
+    /// entry for points, which [`RenderTarget::draw_points`] takes for all; N for a mesh).
+    pub fn draw_colors(&self, error_color: impl Fn(Option<f64>) -> [u8; 3]) -> Cow<'_, [[u8; 3]]> {
+        match (&self.errors, &self.colors, &self.kind) {
+            (Some(e), _, _) => Cow::Owned(e.iter().map(|&e| error_color(e)).collect()),
+            (None, Some(c), _) if c.len() == self.positions.len() => Cow::Borrowed(c),
+            (None, _, LayerKind::Points) => Cow::Owned(vec![self.base_color]),
+            (None, _, LayerKind::Mesh(_)) => {
+                Cow::Owned(vec![self.base_color; self.positions.len()])
+            }
+        }
+    }
+
+    /// Draw this layer into `target` seen by `camera`: a mesh flat-shaded, points as
+    /// `point_size`-pixel squares, coloured by [`Self::draw_colors`].
+    pub fn draw(
+        &self,
+        target: &mut RenderTarget,
+        camera: &OrbitCamera,
+        point_size: usize,
+        error_color: impl Fn(Option<f64>) -> [u8; 3],
+    ) {
+        let colors = self.draw_colors(error_color);
+        match &self.kind {
+            LayerKind::Mesh(faces) => target.draw_mesh(camera, &self.positions, faces, &colors),
+            LayerKind::Points => target.draw_points(camera, &self.positions, &colors, point_size),
+        }
+    }
+
     /// Put a point layer's points (with their colours and errors) in
     /// [`crate::render::scene::coherent_order`], which draws several times faster; meshes
     /// are left as they are.
