@@ -15,9 +15,13 @@ use bodyfit::population::dataset::Generator;
 use bodyfit::population::sampler::{sample, Population};
 use bodyfit::register::batch::{self, read_manifest, Outcome};
 use bodyfit::register::{Init, RegisterOptions, Schedule, Template};
+use bodyfit::sensor::capture::record_scan;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// Generated scans of the full scale's bootstrapping database.
+const BOOTSTRAP_SCANS: usize = 120;
 
 /// Sizes of the two scales.
 struct Scale {
@@ -26,6 +30,42 @@ struct Scale {
     passes: usize,
     samples: usize,
     demo_components: Vec<usize>,
+    /// Scans of the bootstrapping database: the first `scans` fixture scans when None,
+    /// else this many generated broad-population laser scans (with truth).
+    bootstrap_scans: Option<usize>,
+    /// Also bootstrap from the narrow fixture space (the control start).
+    bootstrap_control: bool,
+    /// Training-set sizes of the broad spaces learned here (the 1000-sample space is the
+    /// fixture model); the largest is "all" when it exceeds 1000.
+    sizes: Vec<usize>,
+}
+
+/// Generate `n` broad-population laser scans (seed 9090, as `bodyfit record`: points and
+/// normals, landmarks, truth) under `dir` and return their manifest; scans already there
+/// (a previous run's `scan.ply` and `truth.ply`) are kept.
+fn generated_scans(g: &Generator, n: usize, dir: &Path) -> Result<PathBuf> {
+    use rayon::prelude::*;
+    let subjects = sample(Population::Broad, n, 9090, &g.assets, &g.rig)?;
+    subjects
+        .par_iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let d = dir.join(format!("G{:04}", k + 1));
+            if d.join("truth.ply").exists() && d.join("scan.ply").exists() {
+                return Ok(());
+            }
+            record_scan(g, s, &d, 9090 + k as u64, 3 * g.template.len())
+        })
+        .collect::<Result<Vec<()>>>()?;
+    // Manifest paths are relative to the manifest's folder.
+    let mut text = String::new();
+    for k in 0..n {
+        let id = format!("G{:04}", k + 1);
+        let _ = writeln!(text, "{id}/scan.ply {id}/scan.lnd {id}/truth.ply");
+    }
+    let manifest = dir.join("manifest.txt");
+    write_bytes_atomic(&manifest, text.as_bytes())?;
+    Ok(manifest)
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -41,6 +81,9 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
             passes: 2,
             samples: 1000,
             demo_components: vec![20],
+            bootstrap_scans: None,
+            bootstrap_control: false,
+            sizes: vec![50, 100],
         },
         "full" => Scale {
             scans: usize::MAX,
@@ -48,6 +91,9 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
             passes: 5,
             samples: 10000,
             demo_components: vec![20, 30, 40, 50],
+            bootstrap_scans: Some(BOOTSTRAP_SCANS),
+            bootstrap_control: true,
+            sizes: vec![50, 100, 2000],
         },
         s => {
             return Err(Error::invalid(format!(
@@ -56,6 +102,12 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         }
     };
     let t0 = Instant::now();
+    let mut times: Vec<(&str, f64)> = Vec::new();
+    let mut last = Instant::now();
+    let mut section = |name: &'static str| {
+        times.push((name, last.elapsed().as_secs_f64()));
+        last = Instant::now();
+    };
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut md = format!(
         "# bodyfit: the paper's experiments on the open population ({scale} scale)\n\n\
@@ -184,56 +236,103 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         ),
     ));
 
-    // 3. Bootstrapping.
-    let bdir = out.join("bootstrap");
-    let _ = std::fs::remove_dir_all(&bdir);
-    run_bootstrap(
-        &manifest,
-        &fixtures.join("models/narrow.npz"),
-        sc.passes,
-        None,
-        0.85,
-        30.0,
-        &RegisterOptions::default(),
-        Units::Auto,
-        None,
-        &bdir,
-    )?;
-    let br = report(&bdir)?;
-    md += "\n## Bootstrapping (finding 3)\n\n| pass | scans | accepted | < 10 mm | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|\n";
-    let passes = br["passes"].as_array().cloned().unwrap_or_default();
-    for p in &passes {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {:.1}% | {:.2} | {:.2} |",
-            p["pass"],
-            p["scans"],
-            p["accepted"],
-            100.0 * p["below_10mm_mean"].as_f64().unwrap_or(f64::NAN),
-            p["quality_mean_mm"].as_f64().unwrap_or(f64::NAN),
-            p["truth_mean_mm"].as_f64().unwrap_or(f64::NAN)
-        );
+    section("registration variants");
+
+    // 3. Bootstrapping, from two starts: the narrow fixture space (111 bodies) and a weak
+    // space learned from 10 narrow bodies (bootstrapping's use: a small hand-checked start).
+    let g = Generator::load(wheel)?;
+    let weak = out.join("narrow10.npz");
+    {
+        let subj = sample(Population::Narrow, 10, 1, &g.assets, &g.rig)?;
+        let data = g.template_bodies(&subj, false)?;
+        model::write_model(
+            &weak,
+            &learn(&data, &g.template_rig(), 9, ModelInfo::default())?,
+        )?;
     }
-    let (first, last) = (passes.first(), passes.last());
+    md += "\n## Bootstrapping (finding 3)\n\nEach pass registers every scan with the current space (S-SCAPE + NRD), accepts it \
+           when at least 85% of vertices are within 10 mm and the landmark residual is at most 30 mm (the automatic review), \
+           and learns the next space from the accepted registrations after NH normalization. Starting spaces: a weak one \
+           learned from 10 narrow bodies (bootstrapping's use: a small start) on the database (at full scale 120 generated \
+           broad-population laser scans, else the registration scans), and, at full scale, the narrow fixture space \
+           (111 bodies) on the 20 fixture scans as a control. The 10-30 mm band is the mean of the \
+           cumulative quality curve over 10..30 mm, averaged over the registered scans.\n\n\
+           | start | pass | scans | accepted | < 10 mm | 10-30 mm band | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|---|---|\n";
+    // The database: the registration scans, or generated ones (full scale).
+    let bootstrap_manifest = match sc.bootstrap_scans {
+        None => manifest.clone(),
+        Some(n) => generated_scans(&g, n, &out.join("bootstrap-scans"))?,
+    };
+    let mut starts = Vec::new();
+    let mut start_list = vec![("narrow-10", weak.clone(), &bootstrap_manifest)];
+    if sc.bootstrap_control {
+        start_list.push(("narrow-111", fixtures.join("models/narrow.npz"), &manifest));
+    }
+    for (start, init, database) in start_list {
+        let bdir = out.join("bootstrap").join(start);
+        let _ = std::fs::remove_dir_all(&bdir);
+        run_bootstrap(
+            database,
+            &init,
+            sc.passes,
+            None,
+            0.85,
+            30.0,
+            &RegisterOptions::default(),
+            Units::Auto,
+            None,
+            &bdir,
+        )?;
+        let br = report(&bdir)?;
+        let passes = br["passes"].as_array().cloned().unwrap_or_default();
+        for p in &passes {
+            let _ = writeln!(
+                md,
+                "| {start} | {} | {} | {} | {:.1}% | {:.1}% | {:.2} | {:.2} |",
+                p["pass"],
+                p["scans"],
+                p["accepted"],
+                100.0 * p["below_10mm_mean"].as_f64().unwrap_or(f64::NAN),
+                100.0 * p["band_10_30_mean"].as_f64().unwrap_or(f64::NAN),
+                p["quality_mean_mm"].as_f64().unwrap_or(f64::NAN),
+                p["truth_mean_mm"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
+        starts.push((start, passes));
+    }
     let acc = |p: Option<&serde_json::Value>| p.and_then(|p| p["accepted"].as_u64()).unwrap_or(0);
-    let q = |p: Option<&serde_json::Value>| {
-        p.and_then(|p| p["below_10mm_mean"].as_f64())
+    let band = |p: Option<&serde_json::Value>| {
+        p.and_then(|p| p["band_10_30_mean"].as_f64())
             .unwrap_or(f64::NAN)
     };
-    findings.push((
-        "3. Bootstrapping registers more scans and slightly improves the 10-30 mm range".into(),
-        acc(last) > acc(first) || (acc(last) == acc(first) && q(last) > q(first)),
+    let summary = |(start, passes): &(&str, Vec<serde_json::Value>)| {
+        let (first, last) = (passes.first(), passes.last());
         format!(
-            "accepted {} -> {}, < 10 mm {:.1}% -> {:.1}%",
+            "from {start}: accepted {} -> {}, 10-30 mm band {:.1}% -> {:.1}%",
             acc(first),
             acc(last),
-            100.0 * q(first),
-            100.0 * q(last)
+            100.0 * band(first),
+            100.0 * band(last)
+        )
+    };
+    // Judged on the weak start, where the first pass leaves scans to gain.
+    let (first, last) = (starts[0].1.first(), starts[0].1.last());
+    findings.push((
+        "3. Bootstrapping registers more scans and slightly improves the 10-30 mm range".into(),
+        acc(last) > acc(first) && band(last) > band(first),
+        format!(
+            "{} scans; {}",
+            starts[0]
+                .1
+                .first()
+                .and_then(|p| p["scans"].as_u64())
+                .unwrap_or(0),
+            starts.iter().map(summary).collect::<Vec<_>>().join("; ")
         ),
     ));
+    section("bootstrapping");
 
     // 4. Posture normalization: spaces from posed bodies, unnormalized vs NH-normalized.
-    let g = Generator::load(wheel)?;
     let ref_subjects = sample(Population::Broad, 200, 31, &g.assets, &g.rig)?;
     let (rm, rj) = g.template_bodies_with_joints(&ref_subjects)?;
     let (reference, _) =
@@ -305,21 +404,76 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         ),
     ));
 
-    // 5. Depth reconstruction: broad (1000), broad at the narrow set's size (111), narrow (111).
-    let b111 = out.join("broad111.npz");
-    {
-        let subj = sample(Population::Broad, 111, 1, &g.assets, &g.rig)?;
-        let data = g.template_bodies(&subj, false)?;
+    section("posture normalization");
+
+    // 5. Depth reconstruction and training-set size. Broad spaces from the first n bodies
+    // of the fixture model's population (broad, seed 1: the sampler is prefix-stable, so
+    // each smaller set is a subset of the larger and the 1000-body set is the fixture's),
+    // and the narrow fixture space (111 bodies).
+    let largest = sc.sizes.iter().copied().max().unwrap_or(0).max(111);
+    let population = sample(Population::Broad, largest, 1, &g.assets, &g.rig)?;
+    let broad_bodies = g.template_bodies(&population, false)?;
+    let mut sizes: Vec<usize> = sc.sizes.iter().copied().chain([111, 1000]).collect();
+    sizes.sort_unstable();
+    sizes.dedup();
+    let name_of = |n: usize| {
+        if n > 1000 && n == largest {
+            format!("broad-all ({n})")
+        } else {
+            format!("broad-{n}")
+        }
+    };
+    let mut models = Vec::new();
+    for &n in &sizes {
+        if n == 1000 {
+            models.push((name_of(n), fixtures.join("models/broad.npz")));
+            continue;
+        }
+        let path = out.join(format!("broad{n}.npz"));
+        let k = 50.min(n - 1);
         model::write_model(
-            &b111,
-            &learn(&data, &g.template_rig(), 50, ModelInfo::default())?,
+            &path,
+            &learn(
+                &broad_bodies[..n],
+                &g.template_rig(),
+                k,
+                ModelInfo::default(),
+            )?,
         )?;
+        models.push((name_of(n), path));
     }
-    let models = vec![
-        ("broad-1000".to_string(), fixtures.join("models/broad.npz")),
-        ("broad-111".to_string(), b111.clone()),
-        ("narrow-111".to_string(), fixtures.join("models/narrow.npz")),
-    ];
+    models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
+    // Held-out bodies (broad, seed 777, as `bodyfit model holdout`): how well each space
+    // represents people it was not learned from.
+    let held_out_subjects = sample(Population::Broad, 100, 777, &g.assets, &g.rig)?;
+    let held_out = g.template_bodies(&held_out_subjects, false)?;
+    md += "\n## Training-set size (paper §4)\n\nBroad spaces learned from the first n bodies of one broad population \
+           (each set contains the smaller ones; the 1000-body space is `fixtures/models/broad.npz`), and the narrow fixture \
+           space. Held-out error: the space fitted to 100 other broad bodies (known correspondences, rest posture), mean \
+           vertex error in mm.\n\n| space | training bodies | held-out k=5 | k=10 | k=20 | k=50 |\n|---|---|---|---|---|---|\n";
+    let mut held_out_of = Vec::new();
+    let training = sizes.iter().copied().chain([111]);
+    for ((name, path), n_training) in models.iter().zip(training) {
+        let m = model::read_model(path)?;
+        let curve = bodyfit::learn::evaluate::reconstruction_curve(&m, &held_out, 50)?;
+        let at = |k: usize| {
+            curve
+                .get(k.min(curve.len().saturating_sub(1)))
+                .copied()
+                .unwrap_or(f64::NAN)
+        };
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            n_training,
+            at(5),
+            at(10),
+            at(20),
+            at(50)
+        );
+        held_out_of.push((name.clone(), at(20)));
+    }
+    section("training-set size (learning, held-out error)");
     let rows = run_demo(fixtures, &models, &sc.demo_components, &out.join("depth"))?;
     md += "\n## Depth reconstruction (finding 5)\n\nThe Helten protocol on the recorded subjects; mean per-vertex error in the standard posture \
            against the same space fitted to the laser scan (the paper's protocol) and against the true body.\n\n\
@@ -338,16 +492,36 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         }
     }
     let k0 = sc.demo_components[0];
-    let (b, b1, n) = (
-        truth_of[&("broad-1000".to_string(), k0)],
-        truth_of[&("broad-111".to_string(), k0)],
-        truth_of[&("narrow-111".to_string(), k0)],
-    );
+    let truth = |n: &str| truth_of[&(n.to_string(), k0)];
+    let (b, b1, n) = (truth("broad-1000"), truth("broad-111"), truth("narrow-111"));
+    // "1000 samples already give a good space": within 5% of the largest space, on depth
+    // reconstruction against the true body.
+    let big_name = name_of(largest.max(1000));
+    let big = truth(&big_name);
+    let size_text = sizes
+        .iter()
+        .map(|&s| format!("{} {:.2}", name_of(s), truth(&name_of(s))))
+        .collect::<Vec<_>>()
+        .join(", ");
     findings.push((
-        "5. A broad space beats a narrow one on depth reconstruction, even at equal training-set size".into(),
-        b < n && b1 < n,
-        format!("vs the true body at {k0} components: broad-1000 {b:.2}, broad-111 {b1:.2}, narrow-111 {n:.2} mm"),
+        "5. A broad space beats a narrow one on depth reconstruction, even at equal training-set size; 1000 samples already give a good space".into(),
+        b < n && b1 < n && b <= 1.05 * big,
+        format!(
+            "vs the true body at {k0} components: {size_text}, narrow-111 {n:.2} mm; {}; held-out error at 20 components: {}",
+            if largest > 1000 {
+                format!("broad-1000 vs {big_name}: {:+.1}%", 100.0 * (b / big - 1.0))
+            } else {
+                "no space above 1000 bodies at this scale".to_string()
+            },
+            held_out_of
+                .iter()
+                .map(|(m, e)| format!("{m} {e:.2}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     ));
+
+    section("depth reconstruction");
 
     md += "\n## The paper's findings\n\n| finding | here | numbers |\n|---|---|---|\n";
     for (f, ok, why) in &findings {
@@ -359,8 +533,13 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
     }
     let _ = writeln!(
         md,
-        "\nRun time: {:.0} s on {threads} threads.",
-        t0.elapsed().as_secs_f64()
+        "\nRun time: {:.0} s on {threads} threads ({}).",
+        t0.elapsed().as_secs_f64(),
+        times
+            .iter()
+            .map(|(n, t)| format!("{n} {t:.0} s"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     write_bytes_atomic(&out.join("REPORT.md"), md.as_bytes())?;
     write_json_atomic(

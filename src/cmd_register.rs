@@ -360,6 +360,19 @@ pub fn run_bootstrap(
         let outcomes = batch::run(&items, None, threads, |job| {
             register_item(&t, job, units, &opts)
         })?;
+        // One bad scan is recorded and skipped; a pass where none registers is an error.
+        if let Some((job, Outcome::Failed { error })) = outcomes.first().filter(|_| {
+            outcomes
+                .iter()
+                .all(|(_, o)| matches!(o, Outcome::Failed { .. }))
+        }) {
+            return Err(Error::invalid(format!(
+                "bootstrap pass {pass}: none of the {} scans of {} registered (first, {}: {error})",
+                outcomes.len(),
+                manifest.display(),
+                job.name
+            )));
+        }
         let mut rows = Vec::new();
         let mut accepted_meshes = Vec::new();
         for (job, oc) in &outcomes {
@@ -487,10 +500,16 @@ pub fn run_bootstrap(
             mean("truth_mean_mm"),
             comps
         );
+        let curve = mean_curve(&rows);
+        let band = if curve.len() > 30 {
+            curve[10..=30].iter().sum::<f64>() / 21.0
+        } else {
+            f64::NAN
+        };
         pass_reports.push(serde_json::json!({
             "pass": pass, "model_used": used, "model_learned": (comps > 0).then(|| next.display().to_string()), "scans": rows.len(), "accepted": acc.len(),
             "below_10mm_mean": mean("below_10mm"), "quality_mean_mm": mean("quality_mean_mm"),
-            "truth_mean_mm": mean("truth_mean_mm"), "items": rows,
+            "truth_mean_mm": mean("truth_mean_mm"), "curve_mean": curve, "band_10_30_mean": band, "items": rows,
         }));
         write_json_atomic(
             &dir.join("pass.json"),
@@ -503,6 +522,21 @@ pub fn run_bootstrap(
     )?;
     println!("wrote {}", out.display());
     Ok(())
+}
+
+/// The mean over `rows` (bootstrap items with a `"curve"`: the quality measure's cumulative
+/// fraction below 0, 1, .., 50 mm) of their curves; empty when no row has one.
+fn mean_curve(rows: &[serde_json::Value]) -> Vec<f64> {
+    let curves: Vec<Vec<f64>> = rows
+        .iter()
+        .filter_map(|r| r["curve"].as_array())
+        .map(|c| c.iter().filter_map(|x| x.as_f64()).collect::<Vec<f64>>())
+        .filter(|c| !c.is_empty())
+        .collect();
+    let len = curves.iter().map(Vec::len).min().unwrap_or(0);
+    (0..len)
+        .map(|k| curves.iter().map(|c| c[k]).sum::<f64>() / curves.len() as f64)
+        .collect()
 }
 
 /// The `report.json` of a registration directory.

@@ -25,7 +25,10 @@ fn small_paper_experiment_writes_a_report_with_the_five_findings() {
         "## Registration",
         "## Bootstrapping",
         "## Posture normalization",
+        "## Training-set size",
         "## Depth reconstruction",
+        "| broad-50 | 50 |",
+        "| broad-100 | 100 |",
         "## The paper's findings",
     ] {
         assert!(md.contains(h), "REPORT.md lacks {h}");

@@ -319,6 +319,18 @@ fn bootstrap_passes_apply_review_decisions_and_learn_new_spaces() {
         assert_eq!(s11["decision"], "reject");
         assert_eq!(s11["why"], "review");
         assert!(p["truth_mean_mm"].as_f64().unwrap() < 20.0);
+        // The pass's mean quality curve (0..50 mm, rising) and its 10-30 mm band.
+        let c: Vec<f64> = p["curve_mean"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert_eq!(c.len(), 51);
+        assert!(c.windows(2).all(|w| w[1] >= w[0] - 1e-12) && c[50] <= 1.0);
+        let band = p["band_10_30_mean"].as_f64().unwrap();
+        assert!((band - c[10..=30].iter().sum::<f64>() / 21.0).abs() < 1e-9);
+        assert!(band > 0.8, "{band}");
     }
     // Pass 1 learned a space from the 3 accepted registrations and pass 2 used it.
     let m = bodyfit::model::read_model(&out.join("pass-1/model.npz")).unwrap();
@@ -327,6 +339,22 @@ fn bootstrap_passes_apply_review_decisions_and_learn_new_spaces() {
         .as_str()
         .unwrap()
         .ends_with("pass-1/model.npz"));
+    // A pass where no scan registers (here: none exists) is an error, not a report of NaNs.
+    let missing = tmp.path().join("missing.txt");
+    std::fs::write(&missing, "nowhere/A.ply\nnowhere/B.ply\n").unwrap();
+    let o = run(&[
+        "bootstrap",
+        s(&missing),
+        "--passes",
+        "1",
+        "--out",
+        s(&tmp.path().join("none")),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("none of the 2 scans") && e.contains("A.ply"),
+        "{e}"
+    );
     // A malformed review file is a clear error.
     std::fs::write(&review, r#"{"decisions": {"S11": "maybe"}}"#).unwrap();
     let o = run(&[
