@@ -237,26 +237,22 @@ mod tests {
 
     fn check(normalize_wsx: Method) {
         let (mean, faces) = tube();
+        let weak_anchor = WsxOptions {
+            anchor_weight: 1e-6,
+        };
+        let run =
+            |mean: &[Vec3], mesh: &[Vec3]| normalize_wsx(mean, &faces, mesh, &weak_anchor).unwrap();
+        let distances = |a: &[Vec3], b: &[Vec3]| -> Vec<f64> {
+            a.iter().zip(b).map(|(p, q)| (p - q).norm()).collect()
+        };
+        let max = |d: Vec<f64>| d.into_iter().fold(0.0, f64::max);
         // A "body": the mean widened, in the same posture.
         let body: Vec<Vec3> = mean
             .iter()
             .map(|p| Vec3::new(p.x * 1.1, p.y * 0.95, p.z))
             .collect();
-        let x = normalize_wsx(
-            &mean,
-            &faces,
-            &body,
-            &WsxOptions {
-                anchor_weight: 1e-6,
-            },
-        )
-        .unwrap();
-        let err: f64 = x
-            .iter()
-            .zip(&body)
-            .map(|(a, b)| (a - b).norm())
-            .sum::<f64>()
-            / x.len() as f64;
+        let x = run(&mean, &body);
+        let err = distances(&x, &body).iter().sum::<f64>() / x.len() as f64;
         // Not exact: the anisotropic widening itself turns the frames a little.
         assert!(err < 3.0, "same posture: {err} mm");
         // The same body rotated and moved: localized coordinates do not change, so the
@@ -266,39 +262,13 @@ mod tests {
             .iter()
             .map(|p| r * p + Vec3::new(300.0, -50.0, 20.0))
             .collect();
-        let y = normalize_wsx(
-            &mean,
-            &faces,
-            &moved,
-            &WsxOptions {
-                anchor_weight: 1e-6,
-            },
-        )
-        .unwrap();
-        let diff: f64 = y
-            .iter()
-            .zip(&x)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
+        let diff = max(distances(&run(&mean, &moved), &x));
         assert!(
             diff < 1e-6,
             "a rigid motion of the body changes the result by {diff} mm"
         );
         // The body itself as the mean: returned unchanged.
-        let z = normalize_wsx(
-            &body,
-            &faces,
-            &moved,
-            &WsxOptions {
-                anchor_weight: 1e-6,
-            },
-        )
-        .unwrap();
-        let err: f64 = z
-            .iter()
-            .zip(&body)
-            .map(|(a, b)| (a - b).norm())
-            .fold(0.0, f64::max);
+        let err = max(distances(&run(&body, &moved), &body));
         assert!(err < 1e-6, "own posture: {err} mm");
         // Wrong sizes and non-finite input are errors.
         assert!(normalize_wsx(&mean, &faces, &body[1..], &WsxOptions::default()).is_err());
