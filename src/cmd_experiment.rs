@@ -474,7 +474,13 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         held_out_of.push((name.clone(), at(20)));
     }
     section("training-set size (learning, held-out error)");
-    let rows = run_demo(fixtures, &models, &sc.demo_components, &out.join("depth"))?;
+    let rows = run_demo(
+        fixtures,
+        &models,
+        &sc.demo_components,
+        false,
+        &out.join("depth"),
+    )?;
     md += "\n## Depth reconstruction (finding 5)\n\nThe Helten protocol on the recorded subjects; mean per-vertex error in the standard posture \
            against the same space fitted to the laser scan (the paper's protocol) and against the true body.\n\n\
            | space | components | vs laser-scan fit mm | vs true body mm |\n|---|---|---|---|\n";

@@ -4,7 +4,9 @@ use bodyfit::error::{Error, Result};
 use bodyfit::fit::evaluate::{
     error_stats, errors_after_alignment, fit_scan, vertex_errors, ErrorStats,
 };
-use bodyfit::fit::reconstruct::{posed_frame, reconstruct, standard_posture, ReconstructOptions};
+use bodyfit::fit::reconstruct::{
+    landmark_pairs, posed_frame, reconstruct_with_landmarks, standard_posture, ReconstructOptions,
+};
 use bodyfit::fit::segment::{from_cloud, segment_frame, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
 use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
@@ -33,6 +35,8 @@ pub struct Inputs {
     pub units: Units,
     pub model: PathBuf,
     pub components: usize,
+    /// Landmark files placed on the front and the back frame (mm, camera frame), if any.
+    pub landmarks: [Option<PathBuf>; 2],
     pub out: PathBuf,
 }
 
@@ -109,6 +113,57 @@ pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
     Ok(if metres { 1000.0 } else { 1.0 })
 }
 
+/// Read the landmarks placed on a frame (none without a file) and check them against the
+/// frame: names the model does not know are reported, and landmarks that do not lie on the
+/// segmented person (median distance to its points over 150 mm) are an error: wrong units
+/// or another frame's coordinates.
+fn read_frame_landmarks(
+    model: &SScape,
+    path: Option<&Path>,
+    seg: &Segmented,
+) -> Result<bodyfit::sensor::lnd::Landmarks> {
+    let Some(path) = path else {
+        return Ok(Vec::new());
+    };
+    let lms = bodyfit::sensor::lnd::read_landmarks(path)?;
+    let unknown: Vec<&str> = lms
+        .iter()
+        .filter(|(n, _)| model.landmark(n).is_none())
+        .map(|(n, _)| n.as_str())
+        .collect();
+    if !unknown.is_empty() {
+        eprintln!(
+            "note: {}: {} landmark(s) the model does not know, ignored: {}",
+            path.display(),
+            unknown.len(),
+            unknown.join(", ")
+        );
+    }
+    let pairs = landmark_pairs(model, &lms);
+    if pairs.len() < 4 {
+        return Err(Error::parse(
+            path,
+            0,
+            format!(
+                "{} landmark(s) with a position that the model knows; at least 4 are needed",
+                pairs.len()
+            ),
+        ));
+    }
+    let index = bodyfit::geometry::nearest::PointIndex::new(&seg.points)?;
+    let mut d: Vec<f64> = pairs.iter().map(|(_, p)| index.nearest(p).1).collect();
+    d.sort_by(f64::total_cmp);
+    let median = d[d.len() / 2];
+    if median > 150.0 {
+        return Err(Error::parse(
+            path,
+            0,
+            format!("the landmarks do not lie on the segmented person (median distance {median:.0} mm): they must be in mm, in this frame's camera coordinates"),
+        ));
+    }
+    Ok(lms)
+}
+
 fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
     model.mesh_from(&pos)
 }
@@ -144,8 +199,10 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         components: inp.components,
         ..Default::default()
     };
+    let lf = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
+    let lb = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
     let t2 = Instant::now();
-    let r = reconstruct(&model, &front.seg, &back.seg, &opts)?;
+    let r = reconstruct_with_landmarks(&model, &front.seg, &back.seg, [&lf, &lb], &opts)?;
     let t_fit = t2.elapsed().as_secs_f64();
     std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
     write_mesh(
@@ -183,6 +240,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
             "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
         },
+        "landmarks_used": {"front": landmark_pairs(&model, &lf).len(), "back": landmark_pairs(&model, &lb).len()},
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
         "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
     });
@@ -305,11 +363,13 @@ pub struct DemoRow {
     pub seconds: f64,
 }
 
-/// reconstruct + evaluate on every subject of `fixtures/kinect`.
+/// reconstruct + evaluate on every subject of `fixtures/kinect`; with `landmarks`, each
+/// frame's `front_landmarks.json` / `back_landmarks.json` are used.
 pub fn run_demo(
     fixtures: &Path,
     models: &[(String, PathBuf)],
     components: &[usize],
+    landmarks: bool,
     out: &Path,
 ) -> Result<Vec<DemoRow>> {
     let kinect = fixtures.join("kinect");
@@ -342,6 +402,14 @@ pub fn run_demo(
                         units: Units::Auto,
                         model: mpath.clone(),
                         components: k,
+                        landmarks: if landmarks {
+                            [
+                                Some(d.join("front_landmarks.json")),
+                                Some(d.join("back_landmarks.json")),
+                            ]
+                        } else {
+                            [None, None]
+                        },
                         out: run.join("fit"),
                     })?;
                     let secs = rep["timings_s"]["protocol_total"]

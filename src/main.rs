@@ -172,6 +172,14 @@ enum Cmd {
         /// Shape components fitted.
         #[arg(long, default_value_t = 20)]
         components: usize,
+        /// Landmarks placed on the front frame (CAESAR .lnd or JSON `{"landmarks": {name:
+        /// [x, y, z]}}`; mm, the frame's camera coordinates; e.g. the 14 of a fixture's
+        /// front_landmarks.json): they give the starting pose and a landmark term.
+        #[arg(long)]
+        landmarks_front: Option<PathBuf>,
+        /// Landmarks placed on the back frame (as --landmarks-front).
+        #[arg(long)]
+        landmarks_back: Option<PathBuf>,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -207,6 +215,10 @@ enum Cmd {
         /// Also the paper's grid: broad and narrow models, 20/30/40/50 components.
         #[arg(long)]
         sweep: bool,
+        /// Use the 14 landmarks placed on each depth frame (front_landmarks.json,
+        /// back_landmarks.json: the paper's protocol) instead of the automatic start.
+        #[arg(long)]
+        landmarks: bool,
     },
     /// Regenerate the recorded fixtures: Kinect front/back frames and laser scans of
     /// kinect/{F1,F2,F3,M1,M2,M3}, and the raw scans of scans/ (needs the anny wheel).
@@ -772,6 +784,8 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             units,
             model,
             components,
+            landmarks_front,
+            landmarks_back,
             out,
         } => {
             let r = cmd_reconstruct::run_reconstruct(&cmd_reconstruct::Inputs {
@@ -782,6 +796,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 units,
                 model,
                 components,
+                landmarks: [landmarks_front, landmarks_back],
                 out: out.clone(),
             })?;
             println!(
@@ -826,6 +841,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             out,
             fixtures,
             sweep,
+            landmarks,
         } => {
             let mut models = vec![("broad".to_string(), fixtures.join("models/broad.npz"))];
             let comps = if sweep {
@@ -834,7 +850,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             } else {
                 vec![20]
             };
-            let rows = cmd_reconstruct::run_demo(&fixtures, &models, &comps, &out)?;
+            let rows = cmd_reconstruct::run_demo(&fixtures, &models, &comps, landmarks, &out)?;
             print_demo_summary(&rows);
             let json = serde_json::json!({"subjects": rows, "units": "mm; fraction_below_mm: fraction of vertices below each threshold; seconds: whole protocol per subject"});
             bodyfit::io::atomic::write_json_atomic(&out.join("report.json"), &json)?;

@@ -297,3 +297,71 @@ fn reconstruct_rejects_mismatched_frames() {
     ]);
     assert!(e.contains("intrinsics.json"), "{e}");
 }
+
+#[test]
+fn reconstruct_uses_frame_landmarks_and_rejects_bad_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F2");
+    let base = |lf: &Path, lb: &Path, out: &Path| -> Vec<String> {
+        [
+            "reconstruct",
+            "--front",
+            s(&root.join("front.png")),
+            "--back",
+            s(&root.join("back.png")),
+            "--landmarks-front",
+            s(lf),
+            "--landmarks-back",
+            s(lb),
+            "--out",
+            s(out),
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect()
+    };
+    fn args(v: &[String]) -> Vec<&str> {
+        v.iter().map(|x| x.as_str()).collect()
+    }
+    // The recorded landmarks are used, 14 per frame.
+    let out = dir.path().join("ok");
+    let v = base(
+        &root.join("front_landmarks.json"),
+        &root.join("back_landmarks.json"),
+        &out,
+    );
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+        .args(args(&v))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(rep["landmarks_used"]["front"], 14);
+    assert_eq!(rep["landmarks_used"]["back"], 14);
+    // The laser scan's landmarks are in another frame: refused, the file named.
+    let laser = root.join("laser/landmarks.json");
+    let e = fails(&args(&base(
+        &laser,
+        &root.join("back_landmarks.json"),
+        &dir.path().join("o1"),
+    )));
+    assert!(
+        e.contains("laser/landmarks.json") && e.contains("do not lie on"),
+        "{e}"
+    );
+    // Fewer than 4 known names.
+    let few = dir.path().join("few.json");
+    std::fs::write(
+        &few,
+        r#"{"units": "mm", "landmarks": {"Lt. Acromion": [0, 0, 2500], "Nonsense": [1, 2, 3]}}"#,
+    )
+    .unwrap();
+    let e = fails(&args(&base(
+        &few,
+        &root.join("back_landmarks.json"),
+        &dir.path().join("o2"),
+    )));
+    assert!(e.contains("few.json") && e.contains("at least 4"), "{e}");
+    assert!(!dir.path().join("o1").exists() && !dir.path().join("o2").exists());
+}

@@ -2,7 +2,10 @@
 //! body, the joint fit against the independent ones, robustness, and bad input.
 
 use bodyfit::fit::evaluate::{error_stats, errors_after_alignment, fit_scan, vertex_errors};
-use bodyfit::fit::reconstruct::{reconstruct, standard_posture, ReconstructOptions};
+use bodyfit::fit::reconstruct::{
+    pose_from_landmarks, reconstruct, reconstruct_with_landmarks, standard_posture,
+    ReconstructOptions,
+};
 use bodyfit::fit::segment::{segment_frame, Segmented};
 use bodyfit::model::{read_model, SScape};
 use bodyfit::sensor::camera::Intrinsics;
@@ -98,6 +101,63 @@ fn joint_fit_is_accurate_and_beats_the_independent_fits() {
         sum.1,
         sum.2
     );
+}
+
+/// The error against the true body of a reconstruction with or without the recorded
+/// hand-placed landmarks.
+fn truth_error(id: &str, landmarks: bool) -> f64 {
+    let m = broad();
+    let d = root().join("kinect").join(id);
+    let (f, b, k) = frames(id);
+    let read = |n: &str| bodyfit::sensor::lnd::read_landmarks(&d.join(n)).unwrap();
+    let (lf, lb) = if landmarks {
+        (read("front_landmarks.json"), read("back_landmarks.json"))
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    let r = reconstruct_with_landmarks(
+        m,
+        &seg(&f, &k, "front"),
+        &seg(&b, &k, "back"),
+        [&lf, &lb],
+        &ReconstructOptions::default(),
+    )
+    .unwrap();
+    let truth = bodyfit::io::read_mesh(&d.join("truth_rest.ply")).unwrap();
+    error_stats(&errors_after_alignment(&standard_posture(m, &r.joint), &truth.positions).unwrap())
+        .mean_mm
+}
+
+#[test]
+fn hand_placed_landmarks_bring_the_fit_closer_to_the_true_body() {
+    for id in ["F2", "M3"] {
+        let (with, without) = (truth_error(id, true), truth_error(id, false));
+        eprintln!("{id}: {with:.2} mm with landmarks, {without:.2} without");
+        assert!(with < without - 1.0, "{id}: {with} vs {without}");
+    }
+}
+
+#[test]
+fn the_starting_pose_from_landmarks_recovers_a_rigid_motion() {
+    let m = broad();
+    let mut p = m.zero_pose();
+    p.rotation = bodyfit::geometry::Vec3::new(0.1, 2.9, -0.2);
+    p.translation = bodyfit::geometry::Vec3::new(120.0, -900.0, 2600.0);
+    let posed = m.posed(&[], &p);
+    let pairs: Vec<(u32, bodyfit::geometry::Vec3)> = m
+        .landmarks
+        .iter()
+        .take(14)
+        .map(|(_, v)| (*v, posed[*v as usize]))
+        .collect();
+    let q = pose_from_landmarks(m, &pairs).unwrap();
+    let back = m.posed(&[], &q);
+    let worst = posed
+        .iter()
+        .zip(&back)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "{worst} mm");
 }
 
 /// Remove blobs of person pixels until `fraction` of them are gone.

@@ -367,6 +367,7 @@ pub fn fit(
     };
     let usable = usable_vertices(model, opts.vertex_stride, opts.include_hands);
     let pw = prior_weights(model, k, opts);
+    let limits = angle_limits(model, opts);
     let mut report = FitReport::default();
     let mut jac = Jacobian {
         rows: 0,
@@ -481,7 +482,7 @@ pub fn fit(
                 continue;
             };
             let delta = ch.solve(&(-&g));
-            let trial = apply(state, &delta, &lay, opts);
+            let trial = apply(state, &delta, &lay, &limits);
             let e1 = energy(model, frames, &pairs, &trial, &lay, opts, &pw);
             if e1.is_finite() && e1 <= e0 {
                 *state = trial;
@@ -557,7 +558,24 @@ fn add_priors(
     }
 }
 
-fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, opts: &FitOptions) -> FitState {
+/// Largest |angle| per pose angle (radians): `opts.angle_limit`, and for the ankles
+/// [`ANKLE_LIMIT_RAD`] (a standing person's feet; without it a foot seen only above the
+/// floor cut can fold through the floor).
+pub fn angle_limits(model: &SScape, opts: &FitOptions) -> Vec<f64> {
+    let root = model.skeleton.root;
+    let mut out = vec![opts.angle_limit; model.n_joints() - 1];
+    for (j, jt) in model.skeleton.joints.iter().enumerate() {
+        if j != root && jt.name.ends_with("ankle") {
+            out[Pose::angle_index(root, j)] = opts.angle_limit.min(ANKLE_LIMIT_RAD);
+        }
+    }
+    out
+}
+
+/// Range of the ankles' angles, +-radians (about 57 degrees of flexion either way).
+pub const ANKLE_LIMIT_RAD: f64 = 1.0;
+
+fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, limits: &[f64]) -> FitState {
     let mut s = state.clone();
     for q in 0..lay.k {
         s.shape[q] += d[q];
@@ -568,7 +586,8 @@ fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, opts: &FitOptions) ->
         p.rotation += Vec3::new(d[b], d[b + 1], d[b + 2]);
         p.translation += Vec3::new(d[b + 3], d[b + 4], d[b + 5]);
         for (a, x) in p.angles.iter_mut().enumerate() {
-            *x = (*x + d[b + 6 + a]).clamp(-opts.angle_limit, opts.angle_limit);
+            let l = limits.get(a).copied().unwrap_or(f64::INFINITY);
+            *x = (*x + d[b + 6 + a]).clamp(-l, l);
         }
     }
     s

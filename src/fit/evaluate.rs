@@ -8,7 +8,6 @@ use crate::geometry::{Mesh, Vec3};
 use crate::learn::procrustes::absolute_orientation;
 use crate::model::SScape;
 use crate::sensor::lnd::Landmarks;
-use nalgebra::Rotation3;
 use std::collections::BTreeMap;
 
 /// Thresholds (mm) reported as fractions of vertices below them.
@@ -142,24 +141,15 @@ pub fn fit_scan(
         None => super::segment::estimate_normals(&scan.positions)?,
     };
     let mut target = FrameTarget::new(scan.positions.clone(), normals, false)?;
-    let mean = model.posed(&[], &model.zero_pose());
-    let pairs: Vec<(u32, Vec3)> = landmarks
-        .iter()
-        .filter_map(|(n, p)| Some((model.landmark(n)?, (*p)?)))
-        .collect();
+    let pairs = super::reconstruct::landmark_pairs(model, landmarks);
     let mut pose = model.zero_pose();
     let scale = 1.0;
     if pairs.len() >= 4 {
-        let src: Vec<Vec3> = pairs.iter().map(|(v, _)| mean[*v as usize]).collect();
-        let dst: Vec<Vec3> = pairs.iter().map(|(_, p)| *p).collect();
-        // Rigid (the shape absorbs size): x -> R x + T.
-        let sim = absolute_orientation(&src, &dst, None, false)?;
-        let j0 = model.joints(&[])[model.skeleton.root];
-        pose.rotation = Rotation3::from_matrix(&sim.rotation).scaled_axis();
-        pose.translation = sim.translation - j0 + sim.rotation * j0;
+        pose = super::reconstruct::pose_from_landmarks(model, &pairs)?;
         target.landmarks = pairs;
     } else {
         // No landmarks: centroids, axes as they are.
+        let mean = model.posed(&[], &model.zero_pose());
         let c = scan.positions.iter().fold(Vec3::zeros(), |a, p| a + p) / scan.len() as f64;
         let m = mean.iter().fold(Vec3::zeros(), |a, p| a + p) / mean.len() as f64;
         pose.translation = c - m;

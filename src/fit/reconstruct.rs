@@ -7,6 +7,7 @@ use super::segment::Segmented;
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::{Pose, SScape};
+use crate::sensor::lnd::Landmarks;
 use nalgebra::{Matrix3, Rotation3};
 
 /// Which side of the person a frame shows.
@@ -26,6 +27,9 @@ pub struct ReconstructOptions {
     pub shape_iterations: usize,
     /// Iterations of the joint fit.
     pub joint_iterations: usize,
+    /// Weight of a landmark residual (per mm²; a model-to-data pair weighs about 1) in the
+    /// rigid and pose stages, when landmarks are given; a tenth of it in the shape stages.
+    pub landmark_weight: f64,
     pub fit: FitOptions,
 }
 
@@ -36,6 +40,7 @@ impl Default for ReconstructOptions {
             pose_iterations: 12,
             shape_iterations: 20,
             joint_iterations: 12,
+            landmark_weight: 1.0,
             fit: FitOptions::default(),
         }
     }
@@ -58,9 +63,47 @@ fn root_height(model: &SScape) -> f64 {
     model.joints(&[])[model.skeleton.root].z - low
 }
 
-/// The starting pose for a frame: model up along the frame's up, facing the sensor (front)
+/// The starting pose for a frame: from its landmarks when at least 4 are given (see
+/// [`pose_from_landmarks`]), else model up along the frame's up, facing the sensor (front)
 /// or away from it (back), root above the floor under the centroid, 100 mm behind the
 /// visible surface.
+pub fn initial_pose_with(
+    model: &SScape,
+    s: &Segmented,
+    side: Side,
+    landmarks: &[(u32, Vec3)],
+) -> Result<Pose> {
+    if landmarks.len() >= 4 {
+        pose_from_landmarks(model, landmarks)
+    } else {
+        Ok(initial_pose(model, s, side))
+    }
+}
+
+/// The model's landmarks among `lms` with a position: `(model vertex, position mm)`. Names
+/// the model does not know are skipped.
+pub fn landmark_pairs(model: &SScape, lms: &Landmarks) -> Vec<(u32, Vec3)> {
+    lms.iter()
+        .filter_map(|(n, p)| Some((model.landmark(n)?, (*p)?)))
+        .collect()
+}
+
+/// The rigid pose (rotation about the root joint, translation; rest angles) that best
+/// aligns the mean shape's landmark vertices with `pairs` (>= 3; least squares).
+pub fn pose_from_landmarks(model: &SScape, pairs: &[(u32, Vec3)]) -> Result<Pose> {
+    let mean = model.posed(&[], &model.zero_pose());
+    let src: Vec<Vec3> = pairs.iter().map(|(v, _)| mean[*v as usize]).collect();
+    let dst: Vec<Vec3> = pairs.iter().map(|(_, p)| *p).collect();
+    // Rigid (the shape absorbs size): x -> R x + T.
+    let sim = crate::learn::procrustes::absolute_orientation(&src, &dst, None, false)?;
+    let j0 = model.joints(&[])[model.skeleton.root];
+    let mut pose = model.zero_pose();
+    pose.rotation = Rotation3::from_matrix(&sim.rotation).scaled_axis();
+    pose.translation = sim.translation - j0 + sim.rotation * j0;
+    Ok(pose)
+}
+
+/// The starting pose of a frame without landmarks (see [`initial_pose_with`]).
 pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     let n = s.points.len().max(1) as f64;
     let c = s.points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
@@ -110,6 +153,7 @@ pub fn fit_frame(
         iterations: 8,
         gate_start_mm: 300.0,
         gate_end_mm: 150.0,
+        landmark_weight: opts.landmark_weight,
         ..opts.fit.clone()
     };
     fit(model, frames, &mut st, &ro, Free::Rigid)?;
@@ -117,6 +161,7 @@ pub fn fit_frame(
         iterations: opts.pose_iterations,
         gate_start_mm: 150.0,
         gate_end_mm: 60.0,
+        landmark_weight: opts.landmark_weight,
         ..opts.fit.clone()
     };
     let r1 = fit(model, frames, &mut st, &po, Free::Pose)?;
@@ -124,17 +169,32 @@ pub fn fit_frame(
         iterations: opts.shape_iterations,
         gate_start_mm: 60.0,
         gate_end_mm: opts.fit.gate_end_mm,
+        landmark_weight: 0.1 * opts.landmark_weight,
         ..opts.fit.clone()
     };
     let r2 = fit(model, frames, &mut st, &so, Free::All)?;
     Ok((st, r1, r2))
 }
 
-/// The whole protocol on two segmented frames.
+/// The whole protocol on two segmented frames (no landmarks).
 pub fn reconstruct(
     model: &SScape,
     front: &Segmented,
     back: &Segmented,
+    opts: &ReconstructOptions,
+) -> Result<Reconstruction> {
+    reconstruct_with_landmarks(model, front, back, [&Vec::new(), &Vec::new()], opts)
+}
+
+/// The whole protocol on two segmented frames with landmarks placed on each (front, back;
+/// each frame's camera coordinates, mm; names the model does not know are ignored, fewer
+/// than 4 known ones are not used for the starting pose). Landmarks give the starting pose
+/// and a landmark term in every stage (weight `opts.landmark_weight`).
+pub fn reconstruct_with_landmarks(
+    model: &SScape,
+    front: &Segmented,
+    back: &Segmented,
+    landmarks: [&Landmarks; 2],
     opts: &ReconstructOptions,
 ) -> Result<Reconstruction> {
     if opts.components > model.n_components() {
@@ -144,10 +204,14 @@ pub fn reconstruct(
             model.n_components()
         )));
     }
-    let tf = target(front, true)?;
-    let tb = target(back, true)?;
-    let (sf, f1, f2) = fit_frame(model, &tf, initial_pose(model, front, Side::Front), opts)?;
-    let (sb, b1, b2) = fit_frame(model, &tb, initial_pose(model, back, Side::Back), opts)?;
+    let mut tf = target(front, true)?;
+    let mut tb = target(back, true)?;
+    tf.landmarks = landmark_pairs(model, landmarks[0]);
+    tb.landmarks = landmark_pairs(model, landmarks[1]);
+    let init_f = initial_pose_with(model, front, Side::Front, &tf.landmarks)?;
+    let init_b = initial_pose_with(model, back, Side::Back, &tb.landmarks)?;
+    let (sf, f1, f2) = fit_frame(model, &tf, init_f, opts)?;
+    let (sb, b1, b2) = fit_frame(model, &tb, init_b, opts)?;
     let shape: Vec<f64> = sf
         .shape
         .iter()
@@ -163,6 +227,7 @@ pub fn reconstruct(
         iterations: opts.joint_iterations,
         gate_start_mm: 60.0,
         gate_end_mm: opts.fit.gate_end_mm,
+        landmark_weight: 0.1 * opts.landmark_weight,
         ..opts.fit.clone()
     };
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;

@@ -25,6 +25,9 @@ pub struct Segmented {
     pub kept: usize,
 }
 
+/// Points within this distance of the floor (mm) are removed with it.
+pub const FLOOR_CUT_MM: f64 = 40.0;
+
 /// Fit the floor: the plane with most inliers (within 20 mm) among planes whose normal is
 /// within 40 degrees of image-up (-y). Returns (up, offset) or None when no plane holds 5%
 /// of the points.
@@ -137,7 +140,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         let above = floor
             .map(|(n, d)| n.dot(&cloud.positions[e]) - d)
             .unwrap_or(f64::INFINITY);
-        if above > 40.0 {
+        if above > FLOOR_CUT_MM {
             point_of[p] = e;
         }
     }

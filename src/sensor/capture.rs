@@ -175,7 +175,31 @@ fn record_scan_of(
     Ok(())
 }
 
-/// Record one Helten-style subject into `dir`.
+/// The 14 landmarks "placed by hand" on each recorded depth frame (the paper placed 14 on
+/// each depth and laser scan): joints a person can click on a front or a back view.
+pub const DEPTH_LANDMARKS: [&str; 14] = [
+    "Lt. Acromion",
+    "Rt. Acromion",
+    "Lt. Olecranon",
+    "Rt. Olecranon",
+    "Lt. Ulnar Styloid",
+    "Rt. Ulnar Styloid",
+    "Lt. Trochanterion",
+    "Rt. Trochanterion",
+    "Lt. Femoral Lateral Epicn",
+    "Rt. Femoral Lateral Epicn",
+    "Lt. Lateral Malleolus",
+    "Rt. Lateral Malleolus",
+    "Lt. Tragion",
+    "Rt. Tragion",
+];
+
+/// S.d. (mm, per axis) of a hand-placed depth landmark about the true vertex.
+pub const DEPTH_LANDMARK_NOISE_MM: f64 = 10.0;
+
+/// Record one Helten-style subject into `dir`: `front`/`back` `.png`/`.exr`, their
+/// `*_landmarks.json` (see [`DEPTH_LANDMARKS`]), `truth_*.ply`, `intrinsics.json`,
+/// `subject.json`, `truth_rest.ply` and the laser scan in `laser/`.
 pub fn record_subject(
     g: &Generator,
     s: &Subject,
@@ -211,11 +235,27 @@ pub fn record_subject(
         let in_cam: Vec<Vec3> = posed.template.iter().map(|p| cam.to_camera(p)).collect();
         write_mesh_mm(
             &dir.join(format!("truth_{name}.ply")),
-            in_cam,
+            in_cam.clone(),
             &g.template.faces,
             &format!(
                 "true body as seen by the {name} frame, camera frame (x right, y down, z forward)"
             ),
+        )?;
+        let mut lrng = Rng::new(seed ^ 0x14 ^ (base_yaw > 0.0) as u64);
+        let lms: Landmarks = DEPTH_LANDMARKS
+            .iter()
+            .filter_map(|n| {
+                let v = g.template.landmarks.iter().find(|(m, _)| m == n)?.1;
+                let noise = Vec3::new(lrng.normal(), lrng.normal(), lrng.normal());
+                Some((
+                    n.to_string(),
+                    Some(in_cam[v as usize] + noise * DEPTH_LANDMARK_NOISE_MM),
+                ))
+            })
+            .collect();
+        write_bytes_atomic(
+            &dir.join(format!("{name}_landmarks.json")),
+            encode_json(&lms).as_bytes(),
         )?;
         frames.insert(
             name.into(),
