@@ -173,8 +173,8 @@ enum Cmd {
         #[arg(long, default_value_t = 20)]
         components: usize,
         /// Landmarks placed on the front frame (CAESAR .lnd or JSON `{"landmarks": {name:
-        /// [x, y, z]}}`; mm, the frame's camera coordinates; e.g. the 14 of a fixture's
-        /// front_landmarks.json): they give the starting pose and a landmark term.
+        /// [x, y, z]}}`, mm unless `"units": "m"`; the frame's camera coordinates; e.g. the
+        /// 14 of a fixture's front_landmarks.json): the starting pose and a landmark term.
         #[arg(long)]
         landmarks_front: Option<PathBuf>,
         /// Landmarks placed on the back frame (as --landmarks-front).

@@ -339,3 +339,31 @@ fn lnd_files_round_trip_with_missing_landmarks() {
         .to_string()
         .contains("END"));
 }
+
+#[test]
+fn landmark_json_units_are_read_and_checked() {
+    use bodyfit::sensor::lnd::parse_landmarks;
+    let p = std::path::Path::new("lm.json");
+    let mm = parse_landmarks(
+        p,
+        br#"{"units": "mm", "landmarks": {"Sellion": [10, -20, 2500]}}"#,
+        true,
+    )
+    .unwrap();
+    let m = parse_landmarks(
+        p,
+        br#"{"units": "m", "landmarks": {"Sellion": [0.01, -0.02, 2.5]}}"#,
+        true,
+    )
+    .unwrap();
+    let none = parse_landmarks(p, br#"{"landmarks": {"Sellion": [10, -20, 2500]}}"#, true).unwrap();
+    let (a, b, c) = (mm[0].1.unwrap(), m[0].1.unwrap(), none[0].1.unwrap());
+    assert!(
+        (a - b).norm() < 1e-9 && (a - c).norm() < 1e-9,
+        "{a} {b} {c}"
+    );
+    let e = parse_landmarks(p, br#"{"units": "inch", "landmarks": {}}"#, true)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("lm.json") && e.contains("units"), "{e}");
+}

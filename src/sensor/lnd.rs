@@ -115,7 +115,8 @@ pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
     parse_landmarks(path, &bytes, json)
 }
 
-/// Parse landmarks held in memory: JSON `{"landmarks": {name: [x, y, z]}}` when `json`, else
+/// Parse landmarks held in memory: JSON `{"units": "mm"|"m", "landmarks": {name: [x, y,
+/// z]}}` when `json` (units optional, default mm; returned in mm), else
 /// CAESAR `.lnd` (`path` names the input in errors).
 pub fn parse_landmarks(path: &Path, bytes: &[u8], json: bool) -> Result<Landmarks> {
     let text = String::from_utf8_lossy(bytes);
@@ -125,6 +126,21 @@ pub fn parse_landmarks(path: &Path, bytes: &[u8], json: bool) -> Result<Landmark
         let obj = v["landmarks"]
             .as_object()
             .ok_or_else(|| Error::parse(path, 0, "no 'landmarks' object"))?;
+        // Optional "units": "mm" (the default) or "m" (converted to mm).
+        let factor = match v.get("units") {
+            None => 1.0,
+            Some(u) => match u.as_str() {
+                Some("mm") => 1.0,
+                Some("m") => 1000.0,
+                _ => {
+                    return Err(Error::parse(
+                        path,
+                        0,
+                        format!("'units' must be \"mm\" or \"m\", got {u}"),
+                    ))
+                }
+            },
+        };
         let mut out = Vec::new();
         for (n, p) in obj {
             let a = p.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
@@ -138,7 +154,7 @@ pub fn parse_landmarks(path: &Path, bytes: &[u8], json: bool) -> Result<Landmark
                     format!("landmark {n}: non-finite coordinate"),
                 ));
             }
-            out.push((n.clone(), Some(Vec3::new(x[0], x[1], x[2]))));
+            out.push((n.clone(), Some(Vec3::new(x[0], x[1], x[2]) * factor)));
         }
         Ok(out)
     } else {
