@@ -305,13 +305,15 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
     use bodyfit::learn::normalize::{normalize_nh, NhOptions};
     use bodyfit::model::humanshape::RELEASE_JOINT_NAMES;
     let g = gen();
-    let train = sample(Population::Broad, 200, 21, &g.assets, &g.rig).unwrap();
+    // NH's pose fit needs a space that fits the held-out body closely (see `NhOptions`):
+    // 400 bodies, 200 components.
+    let train = sample(Population::Broad, 400, 21, &g.assets, &g.rig).unwrap();
     let (meshes, joints) = g.template_bodies_with_joints(&train).unwrap();
     let (model, _) = learn_with_joints(
         &meshes,
         Some(&joints),
         &g.template_rig(),
-        50,
+        200,
         ModelInfo::default(),
     )
     .unwrap();
@@ -361,9 +363,9 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
         mean(&plain),
         r.repaired
     );
-    // Where the error is: with the true pose, inverse skinning with the regressed joints
-    // alone is within 2 mm; the fitted pose (angles off by up to 0.07 rad at hips and torso)
-    // is what limits NH here.
+    // Against the true pose: inverse skinning with the regressed joints alone (measured
+    // 1.37 mm; NH's fitted pose 1.38 mm). With a 50-component space the fitted pose is off by
+    // up to 0.07 rad at hips and torso and NH reaches only 7.0 mm.
     let mut tp = bodyfit::model::Pose::zero(25);
     tp.angles.copy_from_slice(&angles[1..]);
     tp.rotation = bodyfit::geometry::Vec3::new(0.0, 0.0, 0.3);
@@ -384,9 +386,9 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
         "inverse skinning with the true pose: {exact:.2} mm"
     );
     assert!(mean(&before) > 20.0);
-    // The acceptance asks <= 2 mm; measured 7.0 mm (see the note): assert what is reached.
+    // The acceptance: <= 2 mm (measured 1.3 mm).
     assert!(
-        mean(&after) <= 8.0,
+        mean(&after) <= 2.0,
         "NH mean vertex error {:.2} mm",
         mean(&after)
     );
@@ -414,7 +416,7 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
         "WSX (per-triangle stretches): {wsx:.2} mm; WSX with localized Laplacian coordinates: \
          {wsx_lap:.2} mm; the mean mesh itself: {m0:.2} mm"
     );
-    // Measured 13.2 mm (NH 7.0 mm); the Laplacian form stays near the mean (35.0 vs 35.8 mm).
+    // Measured 13.5 mm (NH 1.4 mm); the Laplacian form stays near the mean (34.7 vs 35.6 mm).
     assert!(wsx <= 15.0, "WSX mean vertex error {wsx:.2} mm");
     assert!(wsx_lap < m0, "the Laplacian form moves towards the body");
 }
