@@ -116,14 +116,15 @@ pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
 /// Read the landmarks placed on a frame (none without a file) and check them against the
 /// frame: names the model does not know are reported, and landmarks that do not lie on the
 /// segmented person (median distance to its points over 150 mm) are an error: wrong units
-/// or another frame's coordinates.
+/// or another frame's coordinates. Returns the landmarks and how many of them the model
+/// knows (the fit's landmark pairs).
 fn read_frame_landmarks(
     model: &SScape,
     path: Option<&Path>,
     seg: &Segmented,
-) -> Result<bodyfit::sensor::lnd::Landmarks> {
+) -> Result<(bodyfit::sensor::lnd::Landmarks, usize)> {
     let Some(path) = path else {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), 0));
     };
     let lms = bodyfit::sensor::lnd::read_landmarks(path)?;
     let unknown: Vec<&str> = lms
@@ -161,7 +162,7 @@ fn read_frame_landmarks(
             format!("the landmarks do not lie on the segmented person (median distance {median:.0} mm): they must be in mm, in this frame's camera coordinates"),
         ));
     }
-    Ok(lms)
+    Ok((lms, pairs.len()))
 }
 
 fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
@@ -199,8 +200,8 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         components: inp.components,
         ..Default::default()
     };
-    let lf = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
-    let lb = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
+    let (lf, used_f) = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
+    let (lb, used_b) = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
     let t2 = Instant::now();
     let r = reconstruct_with_landmarks(&model, &front.seg, &back.seg, [&lf, &lb], &opts)?;
     let t_fit = t2.elapsed().as_secs_f64();
@@ -240,7 +241,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
             "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
         },
-        "landmarks_used": {"front": landmark_pairs(&model, &lf).len(), "back": landmark_pairs(&model, &lb).len()},
+        "landmarks_used": {"front": used_f, "back": used_b},
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
         "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
     });
@@ -339,7 +340,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "fraction_below_mm": stats.fraction_below_mm,
         "independent_front": ind_front, "independent_back": ind_back,
         "truth": truth_stats,
-        "ground_truth_fit": {"scan": inp.scan, "landmarks_used": lms.iter().filter(|l| l.1.is_some() && model.landmark(&l.0).is_some()).count(),
+        "ground_truth_fit": {"scan": inp.scan, "landmarks_used": landmark_pairs(&model, &lms).len(),
             "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone()),
             "truth_mean_mm": gt_vs_truth},
         "model": model_path, "components": k,

@@ -141,11 +141,11 @@ pub fn fit_scan(
         None => super::segment::estimate_normals(&scan.positions)?,
     };
     let mut target = FrameTarget::new(scan.positions.clone(), normals, false)?;
-    let pairs = super::reconstruct::landmark_pairs(model, landmarks);
+    let pairs = super::landmarks::landmark_pairs(model, landmarks);
     let mut pose = model.zero_pose();
     let scale = 1.0;
     if pairs.len() >= 4 {
-        pose = super::reconstruct::pose_from_landmarks(model, &pairs)?;
+        pose = super::landmarks::pose_from_landmarks(model, &pairs)?;
         target.landmarks = pairs;
     } else {
         // No landmarks: centroids, axes as they are.

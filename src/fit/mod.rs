@@ -3,6 +3,8 @@
 //!
 //! - [`engine`]: ICP-style Levenberg-Marquardt over shape, scale and one pose per frame,
 //!   with visibility-aware two-way correspondences, gating, a robust loss and priors;
+//! - [`landmarks`]: landmarks placed on the data (depth frames or laser scans) paired with
+//!   the model's, and the starting pose they give;
 //! - [`segment`]: floor removal and person extraction from raw depth frames;
 //! - [`reconstruct`]: the Helten et al. protocol (front and back frame, independent fits,
 //!   then a joint fit with one shared shape);
@@ -11,6 +13,7 @@
 
 pub mod engine;
 pub mod evaluate;
+pub mod landmarks;
 pub mod reconstruct;
 pub mod segment;
 pub mod solvers;

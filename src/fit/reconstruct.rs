@@ -3,6 +3,7 @@
 //! the two independent fits.
 
 use super::engine::{fit, FitOptions, FitReport, FitState, FrameTarget, Free};
+pub use super::landmarks::{landmark_pairs, pose_from_landmarks};
 use super::segment::Segmented;
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
@@ -78,29 +79,6 @@ pub fn initial_pose_with(
     } else {
         Ok(initial_pose(model, s, side))
     }
-}
-
-/// The model's landmarks among `lms` with a position: `(model vertex, position mm)`. Names
-/// the model does not know are skipped.
-pub fn landmark_pairs(model: &SScape, lms: &Landmarks) -> Vec<(u32, Vec3)> {
-    lms.iter()
-        .filter_map(|(n, p)| Some((model.landmark(n)?, (*p)?)))
-        .collect()
-}
-
-/// The rigid pose (rotation about the root joint, translation; rest angles) that best
-/// aligns the mean shape's landmark vertices with `pairs` (>= 3; least squares).
-pub fn pose_from_landmarks(model: &SScape, pairs: &[(u32, Vec3)]) -> Result<Pose> {
-    let mean = model.posed(&[], &model.zero_pose());
-    let src: Vec<Vec3> = pairs.iter().map(|(v, _)| mean[*v as usize]).collect();
-    let dst: Vec<Vec3> = pairs.iter().map(|(_, p)| *p).collect();
-    // Rigid (the shape absorbs size): x -> R x + T.
-    let sim = crate::learn::procrustes::absolute_orientation(&src, &dst, None, false)?;
-    let j0 = model.joints(&[])[model.skeleton.root];
-    let mut pose = model.zero_pose();
-    pose.rotation = Rotation3::from_matrix(&sim.rotation).scaled_axis();
-    pose.translation = sim.translation - j0 + sim.rotation * j0;
-    Ok(pose)
 }
 
 /// The starting pose of a frame without landmarks (see [`initial_pose_with`]).

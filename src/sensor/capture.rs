@@ -233,14 +233,6 @@ pub fn record_subject(
             .write_png(&dir.join(format!("{name}.png")), 1000.0)?;
         r.depth.write_exr(&dir.join(format!("{name}.exr")))?;
         let in_cam: Vec<Vec3> = posed.template.iter().map(|p| cam.to_camera(p)).collect();
-        write_mesh_mm(
-            &dir.join(format!("truth_{name}.ply")),
-            in_cam.clone(),
-            &g.template.faces,
-            &format!(
-                "true body as seen by the {name} frame, camera frame (x right, y down, z forward)"
-            ),
-        )?;
         let mut lrng = Rng::new(seed ^ 0x14 ^ (base_yaw > 0.0) as u64);
         let lms: Landmarks = DEPTH_LANDMARKS
             .iter()
@@ -253,6 +245,14 @@ pub fn record_subject(
                 ))
             })
             .collect();
+        write_mesh_mm(
+            &dir.join(format!("truth_{name}.ply")),
+            in_cam,
+            &g.template.faces,
+            &format!(
+                "true body as seen by the {name} frame, camera frame (x right, y down, z forward)"
+            ),
+        )?;
         write_bytes_atomic(
             &dir.join(format!("{name}_landmarks.json")),
             encode_json(&lms).as_bytes(),
