@@ -420,35 +420,33 @@ pub fn fit(
             );
             let cols = jac.cols;
             let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c)).collect();
-            let mut aj = vec![0.0; 3 * cols];
+            // Each pair's term is |Lᵀ (v - A⁻¹b)|² with A = L Lᵀ (A is positive definite:
+            // every pair has a point-to-point share), so the frame's Gauss-Newton matrix is
+            // MᵀM with M the stacked rows Lᵀ J (3 per vertex): one matrix product.
+            let mut m = DMatrix::<f64>::zeros(3 * quads.len(), cols);
             for (e, q) in quads.iter().enumerate() {
                 let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
-                // A J (3 x cols) and the gradient factor A v - b.
-                for r in 0..3 {
-                    for c in 0..cols {
-                        aj[r * cols + c] = (0..3).map(|s| q.a[(r, s)] * block[s * cols + c]).sum();
-                    }
-                }
                 let grad = q.a * pos[e] - q.b;
-                for a in 0..cols {
-                    let (j0, j1, j2) = (block[a], block[cols + a], block[2 * cols + a]);
+                let l =
+                    q.a.cholesky()
+                        .map(|c| c.l())
+                        .unwrap_or_else(nalgebra::Matrix3::zeros);
+                for c in 0..cols {
+                    let (j0, j1, j2) = (block[c], block[cols + c], block[2 * cols + c]);
                     if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
                         continue;
                     }
-                    let ga = map[a];
-                    g[ga] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
-                    for b in a..cols {
-                        h[(ga, map[b])] += j0 * aj[b] + j1 * aj[cols + b] + j2 * aj[2 * cols + b];
+                    g[map[c]] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
+                    for r in 0..3 {
+                        m[(3 * e + r, c)] = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
                     }
                 }
             }
-        }
-        // Symmetrise (only one triangle of each frame block was written, with mapped indices).
-        for a in 0..n {
-            for b in (a + 1)..n {
-                let s = h[(a, b)] + h[(b, a)];
-                h[(a, b)] = s;
-                h[(b, a)] = s;
+            let hf = m.tr_mul(&m);
+            for a in 0..cols {
+                for b in 0..cols {
+                    h[(map[a], map[b])] += hf[(a, b)];
+                }
             }
         }
         add_priors(&pw, state, &lay, &mut h, &mut g);
