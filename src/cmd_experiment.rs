@@ -491,6 +491,11 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
                 .iter()
                 .filter(|r| &r.model == mname && r.components == k)
                 .collect();
+            if r.is_empty() {
+                // E.g. a 50-body space has 49 components: nothing ran (run_demo reports why).
+                let _ = writeln!(md, "| {mname} | {k} | n/a (no subject ran) | n/a |");
+                continue;
+            }
             let gt = mean(&r.iter().map(|r| r.mean_mm).collect::<Vec<_>>());
             let tr = mean(&r.iter().filter_map(|r| r.truth_mean_mm).collect::<Vec<_>>());
             truth_of.insert((mname.clone(), k), tr);
@@ -498,7 +503,12 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         }
     }
     let k0 = sc.demo_components[0];
-    let truth = |n: &str| truth_of[&(n.to_string(), k0)];
+    let truth = |n: &str| {
+        truth_of
+            .get(&(n.to_string(), k0))
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
     let (b, b1, n) = (truth("broad-1000"), truth("broad-111"), truth("narrow-111"));
     // "1000 samples already give a good space": within 5% of the largest space, on depth
     // reconstruction against the true body.
