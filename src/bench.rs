@@ -402,7 +402,7 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
     };
     let o = ReconstructOptions::default();
     results.push(measure(
-        "fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components, 1 thread)",
+        "fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components fitted with 50, 1 thread)",
         reps,
         || {
             run1(&mut || {

@@ -35,6 +35,8 @@ pub struct Inputs {
     pub units: Units,
     pub model: PathBuf,
     pub components: usize,
+    /// Shape components the fits run with (`ReconstructOptions::fit_components`).
+    pub fit_components: usize,
     /// Landmark files placed on the front and the back frame (mm, camera frame), if any.
     pub landmarks: [Option<PathBuf>; 2],
     pub out: PathBuf,
@@ -198,8 +200,13 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
     let t_load = t1.elapsed().as_secs_f64();
     let opts = ReconstructOptions {
         components: inp.components,
+        fit_components: inp.fit_components,
         ..Default::default()
     };
+    let fit_k = inp
+        .fit_components
+        .max(inp.components)
+        .min(model.n_components());
     let (lf, used_f) = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
     let (lb, used_b) = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
     let t2 = Instant::now();
@@ -223,7 +230,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
     )?;
     let params = serde_json::json!({
         "units": {"translation": "mm", "angles": "rad", "shape": "mm along unit eigenvectors", "frames": "camera frame of each depth frame (x right, y down, z forward)"},
-        "model": inp.model, "components": inp.components,
+        "model": inp.model, "components": inp.components, "fit_components": fit_k,
         "shape": r.joint.shape, "scale": r.joint.scale,
         "poses": {"front": r.joint.poses[0], "back": r.joint.poses[1]},
         "independent": {"front": r.front, "back": r.back},
@@ -236,7 +243,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         .map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds)))
         .collect();
     let report = serde_json::json!({
-        "front": inp.front, "back": inp.back, "model": inp.model, "components": inp.components,
+        "front": inp.front, "back": inp.back, "model": inp.model, "components": inp.components, "fit_components": fit_k,
         "points": {
             "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
@@ -279,6 +286,12 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
     let k = params["components"]
         .as_u64()
         .ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
+    // The ground-truth fit runs like the depth fit did (older params.json files: no richer
+    // space).
+    let fit_k = params["fit_components"]
+        .as_u64()
+        .map_or(k, |v| v as usize)
+        .max(k);
     let joint = bodyfit::fit::engine::FitState {
         shape: serde_json::from_value(params["shape"].clone())
             .map_err(|e| Error::parse(&ppath, 0, format!("shape: {e}")))?,
@@ -293,7 +306,11 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         Some(p) => bodyfit::sensor::lnd::read_landmarks(p)?,
         None => Vec::new(),
     };
-    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k, &Default::default())?;
+    let so = bodyfit::fit::evaluate::ScanFitOptions {
+        fit_components: fit_k,
+        ..Default::default()
+    };
+    let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k, &so)?;
     let t_gt = t0.elapsed().as_secs_f64();
     let gt_std = standard_posture(&model, &gt);
     let std_joint = standard_posture(&model, &joint);
@@ -340,7 +357,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "fraction_below_mm": stats.fraction_below_mm,
         "independent_front": ind_front, "independent_back": ind_back,
         "truth": truth_stats,
-        "ground_truth_fit": {"scan": inp.scan, "landmarks_used": landmark_pairs(&model, &lms).len(),
+        "ground_truth_fit": {"scan": inp.scan, "fit_components": fit_k.min(model.n_components()), "landmarks_used": landmark_pairs(&model, &lms).len(),
             "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone()),
             "truth_mean_mm": gt_vs_truth},
         "model": model_path, "components": k,
@@ -403,6 +420,7 @@ pub fn run_demo(
                         units: Units::Auto,
                         model: mpath.clone(),
                         components: k,
+                        fit_components: ReconstructOptions::default().fit_components,
                         landmarks: if landmarks {
                             [
                                 Some(d.join("front_landmarks.json")),

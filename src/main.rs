@@ -169,9 +169,15 @@ enum Cmd {
         /// Model file.
         #[arg(long, default_value = "fixtures/models/broad.npz")]
         model: PathBuf,
-        /// Shape components fitted.
+        /// Shape components of the result.
         #[arg(long, default_value_t = 20)]
         components: usize,
+        /// Shape components the fits run with (at least --components, at most the model's);
+        /// the result keeps the first --components: pose is estimated against the richer
+        /// space, so shape detail beyond --components is not taken up by the joint angles.
+        /// `evaluate` fits the laser scan the same way. --fit-components 0: no richer space.
+        #[arg(long, default_value_t = 50)]
+        fit_components: usize,
         /// Landmarks placed on the front frame (CAESAR .lnd or JSON `{"landmarks": {name:
         /// [x, y, z]}}`, mm unless `"units": "m"`; the frame's camera coordinates; e.g. the
         /// 14 of a fixture's front_landmarks.json): the starting pose and a landmark term.
@@ -784,6 +790,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             units,
             model,
             components,
+            fit_components,
             landmarks_front,
             landmarks_back,
             out,
@@ -796,6 +803,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 units,
                 model,
                 components,
+                fit_components,
                 landmarks: [landmarks_front, landmarks_back],
                 out: out.clone(),
             })?;

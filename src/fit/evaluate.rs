@@ -97,6 +97,9 @@ pub struct ScanFitOptions {
     pub shape_sd_factor: f64,
     /// Weight of scan-to-model pairs (model-to-scan pairs have weight 1).
     pub data_to_model: f64,
+    /// Shape components the fit runs with (at least the asked ones, at most the model's); the
+    /// result keeps the asked number (`ReconstructOptions::fit_components`, the same scheme).
+    pub fit_components: usize,
 }
 
 impl Default for ScanFitOptions {
@@ -107,6 +110,7 @@ impl Default for ScanFitOptions {
             hands: false,
             shape_sd_factor: 0.5,
             data_to_model: 1.0,
+            fit_components: 50,
         }
     }
 }
@@ -116,12 +120,14 @@ impl ScanFitOptions {
     /// hands matched, model-to-scan pairs only (a full scan covers the body; scan-to-model
     /// pairs only pull at unmodelled detail), a weaker shape prior. On `fixtures/scans/S01`
     /// with the narrow model this takes the fit's mean true correspondence error from 15.0
-    /// to 9.4 mm.
+    /// to 9.4 mm. No richer space (`fit_components` 0): the fitted mesh itself, not a
+    /// projection of a richer fit, seeds the registration.
     pub fn clean_scan() -> Self {
         ScanFitOptions {
             hands: true,
             shape_sd_factor: 2.0,
             data_to_model: 0.0,
+            fit_components: 0,
         }
     }
 }
@@ -154,6 +160,10 @@ pub fn fit_scan(
         let m = mean.iter().fold(Vec3::zeros(), |a, p| a + p) / mean.len() as f64;
         pose.translation = c - m;
     }
+    // The fit runs with `so.fit_components` (at least `components`); the result keeps the
+    // first `components` (see `ReconstructOptions::fit_components`).
+    let k_out = components;
+    let components = so.fit_components.max(k_out);
     let mut st = FitState {
         shape: vec![0.0; components.min(model.n_components())],
         scale,
@@ -193,5 +203,6 @@ pub fn fit_scan(
         },
         Free::All,
     )?;
+    st.shape.truncate(k_out);
     Ok((st, vec![r1, r2]))
 }

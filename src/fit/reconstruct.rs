@@ -22,7 +22,16 @@ pub enum Side {
 /// Settings of the protocol.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ReconstructOptions {
+    /// Shape components of the result.
     pub components: usize,
+    /// Shape components the fits run with (at least `components`, at most the model's). The
+    /// result keeps the first `components` coefficients: the orthogonal projection of the
+    /// richer fit onto them. In the richer space the body's shape beyond `components` is
+    /// fitted as shape instead of being taken up by the joint angles, so pose and the
+    /// projected shape both come out closer to the truth (`bodyfit demo`, broad, 20
+    /// components: 12.61 -> 8.65 mm against the laser-scan fit and 18.19 -> 16.56 mm against
+    /// the true body with 50; the laser-scan fit itself 16.37 -> 13.48 mm from the truth).
+    pub fit_components: usize,
     /// Pose-only iterations, then pose-and-shape iterations, of each independent fit.
     pub pose_iterations: usize,
     pub shape_iterations: usize,
@@ -38,6 +47,7 @@ impl Default for ReconstructOptions {
     fn default() -> Self {
         ReconstructOptions {
             components: 20,
+            fit_components: 50,
             pose_iterations: 12,
             shape_iterations: 20,
             joint_iterations: 12,
@@ -182,6 +192,13 @@ pub fn reconstruct_with_landmarks(
             model.n_components()
         )));
     }
+    // The fits run with `fit_components`; the result keeps the first `components`.
+    let k_out = opts.components;
+    let run = ReconstructOptions {
+        components: opts.fit_components.max(k_out).min(model.n_components()),
+        ..opts.clone()
+    };
+    let opts = &run;
     let mut tf = target(front, true)?;
     let mut tb = target(back, true)?;
     tf.landmarks = landmark_pairs(model, landmarks[0]);
@@ -209,6 +226,10 @@ pub fn reconstruct_with_landmarks(
         ..opts.fit.clone()
     };
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
+    let (mut sf, mut sb) = (sf, sb);
+    for st in [&mut sf, &mut sb, &mut joint] {
+        st.shape.truncate(k_out);
+    }
     Ok(Reconstruction {
         front: sf,
         back: sb,
