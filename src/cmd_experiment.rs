@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Generated scans of the full scale's bootstrapping database.
-const BOOTSTRAP_SCANS: usize = 120;
+const BOOTSTRAP_SCANS: usize = 1000;
 
 /// Sizes of the two scales.
 struct Scale {
@@ -250,14 +250,14 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
             &learn(&data, &g.template_rig(), 9, ModelInfo::default())?,
         )?;
     }
-    md += "\n## Bootstrapping (finding 3)\n\nEach pass registers every scan with the current space (S-SCAPE + NRD), accepts it \
+    md += &format!("\n## Bootstrapping (finding 3)\n\nEach pass registers every scan with the current space (S-SCAPE + NRD), accepts it \
            when at least 85% of vertices are within 10 mm and the landmark residual is at most 30 mm (the automatic review), \
            and learns the next space from the accepted registrations after NH normalization. Starting spaces: a weak one \
-           learned from 10 narrow bodies (bootstrapping's use: a small start) on the database (at full scale 120 generated \
+           learned from 10 narrow bodies (bootstrapping's use: a small start) on the database (at full scale {BOOTSTRAP_SCANS} generated \
            broad-population laser scans, else the registration scans), and, at full scale, the narrow fixture space \
            (111 bodies) on the 20 fixture scans as a control. The 10-30 mm band is the mean of the \
            cumulative quality curve over 10..30 mm, averaged over the registered scans.\n\n\
-           | start | pass | scans | accepted | < 10 mm | 10-30 mm band | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|---|---|\n";
+           | start | pass | scans | accepted | < 10 mm | 10-30 mm band | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|---|---|\n");
     // The database: the registration scans, or generated ones (full scale).
     let bootstrap_manifest = match sc.bootstrap_scans {
         None => manifest.clone(),
