@@ -249,6 +249,8 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
         },
         "landmarks_used": {"front": used_f, "back": used_b},
+        "surface_noise_mm": {"front": r.surface_noise_mm[0], "back": r.surface_noise_mm[1]},
+        "data_sigma_mm": {"front": r.data_sigma_mm[0], "back": r.data_sigma_mm[1], "joint": r.data_sigma_mm[2]},
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
         "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
     });

@@ -53,6 +53,31 @@ impl FrameTarget {
             landmarks: Vec::new(),
         })
     }
+
+    /// The data's surface noise (mm): the median, over every 7th point, of the RMS distance
+    /// of its 32 nearest neighbours from their best-fitting plane. Close below the s.d. of
+    /// noise along the normal while that is small against the neighbourhood (3 mm on a 4 mm
+    /// grid: 2.6), growing more slowly beyond (8 mm: 5.0). On Kinect v1 frames of one person
+    /// at 2.5 m about 5.3 mm, at 3.2 m 7.7, at 1.8 m 3.2; Kinect v2 at 2.5 m 2.8.
+    pub fn surface_noise_mm(&self) -> f64 {
+        let mut r: Vec<f64> = self
+            .points
+            .iter()
+            .step_by(7)
+            .map(|p| {
+                let nb: Vec<Vec3> = self
+                    .index
+                    .nearest_n(p, 32)
+                    .into_iter()
+                    .map(|(i, _)| self.points[i])
+                    .collect();
+                let (_, e) = super::segment::principal_axes(&nb, 1);
+                e.eigenvalues.min().max(0.0).sqrt()
+            })
+            .collect();
+        r.sort_by(f64::total_cmp);
+        r[r.len() / 2]
+    }
 }
 
 /// Settings of a fit.

@@ -40,6 +40,14 @@ pub struct ReconstructOptions {
     /// Weight of a landmark residual (per mm²; a model-to-data pair weighs about 1) in the
     /// rigid and pose stages, when landmarks are given; a tenth of it in the shape stages.
     pub landmark_weight: f64,
+    /// Noise-adaptive priors: a frame whose surface noise ([`FrameTarget::surface_noise_mm`])
+    /// exceeds this (mm) is fitted with `fit.data_sigma_mm` times (noise / this)², so noisier
+    /// data (a Kinect v1 further away) leans more on the shape and pose priors; the joint fit
+    /// uses the two frames' mean noise. 0 turns it off. The default, 5.5 mm, is just above
+    /// the noise of Kinect v1 frames at 2.5 m, where the other settings were chosen; the
+    /// square is empirical (a generated subject at 3.2 m: 11.6 mm against the laser-scan
+    /// fit with a fixed σ, 9.5 with σ ∝ noise, 9.0 with σ ∝ noise²).
+    pub noise_reference_mm: f64,
     pub fit: FitOptions,
 }
 
@@ -52,7 +60,20 @@ impl Default for ReconstructOptions {
             shape_iterations: 20,
             joint_iterations: 12,
             landmark_weight: 1.0,
-            fit: FitOptions::default(),
+            noise_reference_mm: 5.5,
+            // Data-to-model pairs weigh 3 (they are what a partial view has: every data
+            // point must lie on the model, while model vertices may see data only where the
+            // view covers them); a gate that ends at 60 mm and a wider robust loss keep the
+            // pairs at the silhouettes, which fix the body's width and depth. `bodyfit demo`
+            // (broad, 20 components) with the engine's defaults (1, 40 mm, 25 mm): 8.65 mm
+            // against the laser-scan fit, 87.7% below 15 mm, 16.56 mm against the true body;
+            // with these 7.64 mm, 90.0%, 16.26 mm.
+            fit: FitOptions {
+                data_to_model: 3.0,
+                gate_end_mm: 60.0,
+                robust_mm: 40.0,
+                ..FitOptions::default()
+            },
         }
     }
 }
@@ -65,6 +86,11 @@ pub struct Reconstruction {
     /// The joint fit: `poses[0]` front, `poses[1]` back.
     pub joint: FitState,
     pub reports: Vec<(String, FitReport)>,
+    /// Surface noise of the front and back data (mm, [`FrameTarget::surface_noise_mm`]).
+    pub surface_noise_mm: [f64; 2],
+    /// Data noise σ the front, back and joint fits ran with (mm, see
+    /// [`ReconstructOptions::noise_reference_mm`]).
+    pub data_sigma_mm: [f64; 3],
 }
 
 /// Root-joint height above the floor of the model's mean in its rest posture (mm).
@@ -205,8 +231,30 @@ pub fn reconstruct_with_landmarks(
     tb.landmarks = landmark_pairs(model, landmarks[1]);
     let init_f = initial_pose_with(model, front, Side::Front, &tf.landmarks)?;
     let init_b = initial_pose_with(model, back, Side::Back, &tb.landmarks)?;
-    let (sf, f1, f2) = fit_frame(model, &tf, init_f, opts)?;
-    let (sb, b1, b2) = fit_frame(model, &tb, init_b, opts)?;
+    let noise = [tf.surface_noise_mm(), tb.surface_noise_mm()];
+    let sigma = |n: f64| {
+        let r = opts.noise_reference_mm;
+        let f = if r > 0.0 {
+            (n / r).max(1.0).powi(2)
+        } else {
+            1.0
+        };
+        opts.fit.data_sigma_mm * f
+    };
+    let sigmas = [
+        sigma(noise[0]),
+        sigma(noise[1]),
+        sigma(0.5 * (noise[0] + noise[1])),
+    ];
+    let with_sigma = |s: f64| ReconstructOptions {
+        fit: FitOptions {
+            data_sigma_mm: s,
+            ..opts.fit.clone()
+        },
+        ..opts.clone()
+    };
+    let (sf, f1, f2) = fit_frame(model, &tf, init_f, &with_sigma(sigmas[0]))?;
+    let (sb, b1, b2) = fit_frame(model, &tb, init_b, &with_sigma(sigmas[1]))?;
     let shape: Vec<f64> = sf
         .shape
         .iter()
@@ -223,6 +271,7 @@ pub fn reconstruct_with_landmarks(
         gate_start_mm: 60.0,
         gate_end_mm: opts.fit.gate_end_mm,
         landmark_weight: 0.1 * opts.landmark_weight,
+        data_sigma_mm: sigmas[2],
         ..opts.fit.clone()
     };
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
@@ -241,6 +290,8 @@ pub fn reconstruct_with_landmarks(
             ("back_shape".into(), b2),
             ("joint".into(), j),
         ],
+        surface_noise_mm: noise,
+        data_sigma_mm: sigmas,
     })
 }
 
