@@ -261,6 +261,13 @@ fn demo_reconstructs_and_evaluates_every_recorded_subject() {
         serde_json::from_slice(&std::fs::read(one.join("fit/report.json")).unwrap()).unwrap();
     assert!(rep["points"]["front"]["kept"].as_u64().unwrap() > 5000);
     assert!(rep["timings_s"]["fits"]["joint"].as_f64().unwrap() > 0.0);
+    // The frame's measured surface noise (Kinect v1 at 2.5 m: about 5 mm) and the data σ
+    // the fits ran with (the default 10 mm, raised only for noisier frames).
+    let noise = rep["surface_noise_mm"]["front"].as_f64().unwrap();
+    assert!((3.0..8.0).contains(&noise), "{noise}");
+    for f in ["front", "back", "joint"] {
+        assert!(rep["data_sigma_mm"][f].as_f64().unwrap() >= 10.0, "{rep}");
+    }
     // The fitted mesh overlays its frame: in the camera frame, about 2.5 m away.
     let fit = bodyfit::io::read_mesh(&one.join("fit/fit_front.ply")).unwrap();
     let z = fit.positions.iter().map(|p| p.z).sum::<f64>() / fit.len() as f64;
@@ -364,4 +371,56 @@ fn reconstruct_uses_frame_landmarks_and_rejects_bad_ones() {
     )));
     assert!(e.contains("few.json") && e.contains("at least 4"), "{e}");
     assert!(!dir.path().join("o1").exists() && !dir.path().join("o2").exists());
+}
+
+#[test]
+fn evaluate_fits_the_laser_scan_with_the_reconstructions_components() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/M1");
+    let json = |p: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+    };
+    let mut means = Vec::new();
+    for (fc, want) in [("0", 20), ("50", 50)] {
+        let fit = dir.path().join(format!("fit{fc}"));
+        let ev = dir.path().join(format!("eval{fc}"));
+        ok(&[
+            "reconstruct",
+            "--front",
+            s(&root.join("front.png")),
+            "--back",
+            s(&root.join("back.png")),
+            "--intrinsics",
+            s(&root.join("intrinsics.json")),
+            "--fit-components",
+            fc,
+            "--out",
+            s(&fit),
+        ]);
+        // --fit-components 0 means: fit with the result's own 20.
+        assert_eq!(json(&fit.join("params.json"))["fit_components"], want);
+        assert_eq!(
+            json(&fit.join("params.json"))["shape"]
+                .as_array()
+                .unwrap()
+                .len(),
+            20
+        );
+        ok(&[
+            "evaluate",
+            "--fit",
+            s(&fit),
+            "--scan",
+            s(&root.join("laser/scan.ply")),
+            "--scan-landmarks",
+            s(&root.join("laser/scan.lnd")),
+            "--out",
+            s(&ev),
+        ]);
+        let r = json(&ev.join("report.json"));
+        assert_eq!(r["ground_truth_fit"]["fit_components"], want, "{r}");
+        means.push(r["mean_mm"].as_f64().unwrap());
+    }
+    // Two different fits, not the same one labelled twice.
+    assert!((means[0] - means[1]).abs() > 0.1, "{means:?}");
 }
