@@ -44,9 +44,11 @@ pub struct ReconstructOptions {
     /// exceeds this (mm) is fitted with `fit.data_sigma_mm` times (noise / this)², so noisier
     /// data (a Kinect v1 further away) leans more on the shape and pose priors; the joint fit
     /// uses the two frames' mean noise. 0 turns it off. The default, 5.5 mm, is just above
-    /// the noise of Kinect v1 frames at 2.5 m, where the other settings were chosen; the
-    /// square is empirical (a generated subject at 3.2 m: 11.6 mm against the laser-scan
-    /// fit with a fixed σ, 9.5 with σ ∝ noise, 9.0 with σ ∝ noise²).
+    /// the noise of Kinect v1 frames at 2.5 m (4.8-5.4 mm on the fixtures), where the other
+    /// settings were chosen, so those are fitted as before. The square is empirical: on a
+    /// generated subject at 3.2 m (noise 7.7 mm), with the data σ at 14 mm at the 2.5 m
+    /// noise, 10.4 mm against the laser-scan fit with a fixed σ, 9.5 with σ ∝ noise, 9.0
+    /// with σ ∝ noise²; with these defaults 11.6 mm off and 9.7 on.
     pub noise_reference_mm: f64,
     pub fit: FitOptions,
 }
