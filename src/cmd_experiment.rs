@@ -68,12 +68,86 @@ fn generated_scans(g: &Generator, n: usize, dir: &Path) -> Result<PathBuf> {
     Ok(manifest)
 }
 
+/// Write the posture section's curves: `posture_curves.json` (mm; generalization entry k =
+/// k components, 0 = the mean; specificity entry k-1 = k components) and two PNG plots, each
+/// scaled to its largest value.
+fn write_posture_curves(curves: &[(&str, Vec<f64>, Vec<f64>)], out: &Path) -> Result<()> {
+    use bodyfit::render::plot::{plot_curves, Series};
+    write_json_atomic(
+        &out.join("posture_curves.json"),
+        &serde_json::json!({
+            "units": "mm, mean per-vertex distance",
+            "generalization_index": "entry k = k components (0 = the mean)",
+            "specificity_index": "entry k-1 = k components",
+            "spaces": curves.iter().map(|(n, g, sp)| serde_json::json!({"space": n, "generalization_mm": g, "specificity_mm": sp})).collect::<Vec<_>>(),
+        }),
+    )?;
+    let colors = [[200, 40, 40], [40, 90, 200], [40, 150, 60]];
+    // The plot font has lower-case letters only.
+    let short = |name: &str| name.split([' ', '-']).next().unwrap_or("").to_lowercase();
+    for (file, what, first) in [
+        ("posture_generalization.png", "generalization", 0usize),
+        ("posture_specificity.png", "specificity", 1),
+    ] {
+        let pick = |c: &(&str, Vec<f64>, Vec<f64>)| -> Vec<f64> {
+            if first == 0 {
+                c.1.clone()
+            } else {
+                c.2.clone()
+            }
+        };
+        let top = curves.iter().flat_map(pick).fold(1e-9, f64::max);
+        let kmax = curves.iter().map(|c| pick(c).len()).max().unwrap_or(1) + first - 1;
+        let series: Vec<Series> = curves
+            .iter()
+            .zip(colors)
+            .map(|(c, color)| Series {
+                label: short(c.0),
+                color,
+                points: pick(c)
+                    .iter()
+                    .enumerate()
+                    .map(|(k, y)| ((k + first) as f64, y / top))
+                    .collect(),
+            })
+            .collect();
+        plot_curves(
+            &series,
+            kmax.max(1) as f64,
+            "components",
+            &format!("{what} error / {top:.1} mm"),
+            720,
+            460,
+        )
+        .write_png(&out.join(file))?;
+    }
+    Ok(())
+}
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-/// Run the experiments; `fixtures` holds models/, scans/ and kinect/.
-pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()> {
+/// The report's sections, in order; `run` takes any subset (the findings of the others are
+/// left out).
+pub const SECTIONS: [&str; 4] = ["registration", "bootstrap", "posture", "depth"];
+
+/// Run the experiments; `fixtures` holds models/, scans/ and kinect/; `sections`: a
+/// comma-separated subset of [`SECTIONS`] or "all" ("depth" includes the training-set size
+/// study, whose spaces it fits).
+pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()> {
+    let chosen: Vec<&str> = if sections == "all" {
+        SECTIONS.to_vec()
+    } else {
+        sections.split(',').map(str::trim).collect()
+    };
+    if let Some(bad) = chosen.iter().find(|s| !SECTIONS.contains(s)) {
+        return Err(Error::invalid(format!(
+            "unknown --sections entry {bad:?}: all, or a comma-separated list of {}",
+            SECTIONS.join(", ")
+        )));
+    }
+    let want = |s: &str| chosen.contains(&s);
     let sc = match scale {
         "small" => Scale {
             scans: 8,
@@ -146,111 +220,115 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         );
     }
     write_bytes_atomic(&manifest, mtext.as_bytes())?;
-    let narrow = model::read_model(&fixtures.join("models/narrow.npz"))?;
-    let t = Template::from_model(&narrow);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut variants = Vec::new();
-    for (name, init, schedule) in [
-        ("S-SCAPE + NRD, relaxed", Init::Sscape, Schedule::Relax),
-        ("plain NRD, relaxed", Init::Static, Schedule::Relax),
-        (
-            "S-SCAPE + NRD, constant (CW)",
-            Init::Sscape,
-            Schedule::Constant,
-        ),
-    ] {
-        let dir = out
-            .join("registration")
-            .join(name.replace([' ', ',', '+', '(', ')'], "_"));
-        let _ = std::fs::remove_dir_all(&dir);
-        let jobs = read_manifest(&manifest, &dir)?;
-        let o = RegisterOptions {
-            init,
-            schedule,
-            ..Default::default()
-        };
-        let res = batch::run(&jobs, None, threads, |job| {
-            register_item(&t, job, Units::Auto, &o)
-        })?;
-        let mut band = Vec::new();
-        let mut truth = Vec::new();
-        let mut b10 = Vec::new();
-        for (job, oc) in &res {
-            if matches!(oc, Outcome::Failed { .. }) {
-                continue;
+    let g = Generator::load(wheel)?;
+    if want("registration") {
+        let narrow = model::read_model(&fixtures.join("models/narrow.npz"))?;
+        let t = Template::from_model(&narrow);
+        let mut variants = Vec::new();
+        for (name, init, schedule) in [
+            ("S-SCAPE + NRD, relaxed", Init::Sscape, Schedule::Relax),
+            ("plain NRD, relaxed", Init::Static, Schedule::Relax),
+            (
+                "S-SCAPE + NRD, constant (CW)",
+                Init::Sscape,
+                Schedule::Constant,
+            ),
+        ] {
+            let dir = out
+                .join("registration")
+                .join(name.replace([' ', ',', '+', '(', ')'], "_"));
+            let _ = std::fs::remove_dir_all(&dir);
+            let jobs = read_manifest(&manifest, &dir)?;
+            let o = RegisterOptions {
+                init,
+                schedule,
+                ..Default::default()
+            };
+            let res = batch::run(&jobs, None, threads, |job| {
+                register_item(&t, job, Units::Auto, &o)
+            })?;
+            let mut band = Vec::new();
+            let mut truth = Vec::new();
+            let mut b10 = Vec::new();
+            for (job, oc) in &res {
+                if matches!(oc, Outcome::Failed { .. }) {
+                    continue;
+                }
+                let r = report(&job.out)?;
+                let c: Vec<f64> = r["quality"]["curve"]
+                    .as_array()
+                    .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+                    .unwrap_or_default();
+                if c.len() > 20 {
+                    band.push(mean(&c[10..=20]));
+                }
+                b10.push(
+                    r["quality"]["fraction_below_mm"]["10"]
+                        .as_f64()
+                        .unwrap_or(f64::NAN),
+                );
+                truth.push(r["truth_error"]["mean_mm"].as_f64().unwrap_or(f64::NAN));
             }
-            let r = report(&job.out)?;
-            let c: Vec<f64> = r["quality"]["curve"]
-                .as_array()
-                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
-                .unwrap_or_default();
-            if c.len() > 20 {
-                band.push(mean(&c[10..=20]));
-            }
-            b10.push(
-                r["quality"]["fraction_below_mm"]["10"]
-                    .as_f64()
-                    .unwrap_or(f64::NAN),
-            );
-            truth.push(r["truth_error"]["mean_mm"].as_f64().unwrap_or(f64::NAN));
+            variants.push((name, mean(&band), mean(&b10), mean(&truth), res.len()));
         }
-        variants.push((name, mean(&band), mean(&b10), mean(&truth), res.len()));
-    }
-    md += "## Registration (findings 1 and 2)\n\nNarrow model as initialisation, 20 components; quality = the paper's measure; \
+        md += "## Registration (findings 1 and 2)\n\nNarrow model as initialisation, 20 components; quality = the paper's measure; \
            the 10-20 mm band is the mean of the cumulative curve over 10..20 mm.\n\n\
            | variant | scans | < 10 mm | 10-20 mm band | true correspondence error mm |\n|---|---|---|---|---|\n";
-    for v in &variants {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.1}% | {:.1}% | {:.2} |",
-            v.0,
-            v.4,
-            100.0 * v.2,
-            100.0 * v.1,
-            v.3
-        );
-    }
-    findings.push((
-        "1. S-SCAPE initialisation before NRD improves the 10-20 mm range over plain NRD".into(),
-        variants[0].1 > variants[1].1,
-        format!(
-            "band {:.1}% vs {:.1}%; true error {:.2} vs {:.2} mm",
-            100.0 * variants[0].1,
-            100.0 * variants[1].1,
-            variants[0].3,
-            variants[1].3
-        ),
-    ));
-    findings.push((
-        "2. Relaxing the weights beats constant weights".into(),
-        // The quality band can tie to the display precision; then the true correspondence
-        // error decides (the numbers show both).
-        variants[0].1 > variants[2].1 + 1e-3
-            || ((variants[0].1 - variants[2].1).abs() <= 1e-3 && variants[0].3 < variants[2].3),
-        format!(
-            "band {:.2}% vs {:.2}%; true error {:.2} vs {:.2} mm",
-            100.0 * variants[0].1,
-            100.0 * variants[2].1,
-            variants[0].3,
-            variants[2].3
-        ),
-    ));
+        for v in &variants {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.1}% | {:.1}% | {:.2} |",
+                v.0,
+                v.4,
+                100.0 * v.2,
+                100.0 * v.1,
+                v.3
+            );
+        }
+        findings.push((
+            "1. S-SCAPE initialisation before NRD improves the 10-20 mm range over plain NRD"
+                .into(),
+            variants[0].1 > variants[1].1,
+            format!(
+                "band {:.1}% vs {:.1}%; true error {:.2} vs {:.2} mm",
+                100.0 * variants[0].1,
+                100.0 * variants[1].1,
+                variants[0].3,
+                variants[1].3
+            ),
+        ));
+        findings.push((
+            "2. Relaxing the weights beats constant weights".into(),
+            // The quality band can tie to the display precision; then the true correspondence
+            // error decides (the numbers show both).
+            variants[0].1 > variants[2].1 + 1e-3
+                || ((variants[0].1 - variants[2].1).abs() <= 1e-3 && variants[0].3 < variants[2].3),
+            format!(
+                "band {:.2}% vs {:.2}%; true error {:.2} vs {:.2} mm",
+                100.0 * variants[0].1,
+                100.0 * variants[2].1,
+                variants[0].3,
+                variants[2].3
+            ),
+        ));
 
-    section("registration variants");
-
-    // 3. Bootstrapping, from two starts: the narrow fixture space (111 bodies) and a weak
-    // space learned from 10 narrow bodies (bootstrapping's use: a small hand-checked start).
-    let g = Generator::load(wheel)?;
-    let weak = out.join("narrow10.npz");
-    {
-        let subj = sample(Population::Narrow, 10, 1, &g.assets, &g.rig)?;
-        let data = g.template_bodies(&subj, false)?;
-        model::write_model(
-            &weak,
-            &learn(&data, &g.template_rig(), 9, ModelInfo::default())?,
-        )?;
+        section("registration variants");
     }
-    md += &format!("\n## Bootstrapping (finding 3)\n\nEach pass registers every scan with the current space (S-SCAPE + NRD), accepts it \
+
+    if want("bootstrap") {
+        // 3. Bootstrapping, from two starts: the narrow fixture space (111 bodies) and a weak
+        // space learned from 10 narrow bodies (bootstrapping's use: a small hand-checked start).
+        let weak = out.join("narrow10.npz");
+        {
+            let subj = sample(Population::Narrow, 10, 1, &g.assets, &g.rig)?;
+            let data = g.template_bodies(&subj, false)?;
+            model::write_model(
+                &weak,
+                &learn(&data, &g.template_rig(), 9, ModelInfo::default())?,
+            )?;
+        }
+        md += &format!("\n## Bootstrapping (finding 3)\n\nEach pass registers every scan with the current space (S-SCAPE + NRD), accepts it \
            when at least 85% of vertices are within 10 mm and the landmark residual is at most 30 mm (the automatic review), \
            and learns the next space from the accepted registrations after NH normalization. Starting spaces: a weak one \
            learned from 10 narrow bodies (bootstrapping's use: a small start) on the database (at full scale {BOOTSTRAP_SCANS} generated \
@@ -258,117 +336,121 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
            (111 bodies) on the 20 fixture scans as a control. The 10-30 mm band is the mean of the \
            cumulative quality curve over 10..30 mm, averaged over the registered scans.\n\n\
            | start | pass | scans | accepted | < 10 mm | 10-30 mm band | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|---|---|\n");
-    // The database: the registration scans, or generated ones (full scale).
-    let bootstrap_manifest = match sc.bootstrap_scans {
-        None => manifest.clone(),
-        Some(n) => generated_scans(&g, n, &out.join("bootstrap-scans"))?,
-    };
-    let mut starts = Vec::new();
-    let mut start_list = vec![("narrow-10", weak.clone(), &bootstrap_manifest)];
-    if sc.bootstrap_control {
-        start_list.push(("narrow-111", fixtures.join("models/narrow.npz"), &manifest));
-    }
-    for (start, init, database) in start_list {
-        let bdir = out.join("bootstrap").join(start);
-        let _ = std::fs::remove_dir_all(&bdir);
-        run_bootstrap(
-            database,
-            &init,
-            sc.passes,
-            None,
-            0.85,
-            30.0,
-            &RegisterOptions::default(),
-            Units::Auto,
-            None,
-            &bdir,
-        )?;
-        let br = report(&bdir)?;
-        let passes = br["passes"].as_array().cloned().unwrap_or_default();
-        for p in &passes {
-            let _ = writeln!(
-                md,
-                "| {start} | {} | {} | {} | {:.1}% | {:.1}% | {:.2} | {:.2} |",
-                p["pass"],
-                p["scans"],
-                p["accepted"],
-                100.0 * p["below_10mm_mean"].as_f64().unwrap_or(f64::NAN),
-                100.0 * p["band_10_30_mean"].as_f64().unwrap_or(f64::NAN),
-                p["quality_mean_mm"].as_f64().unwrap_or(f64::NAN),
-                p["truth_mean_mm"].as_f64().unwrap_or(f64::NAN)
-            );
+        // The database: the registration scans, or generated ones (full scale).
+        let bootstrap_manifest = match sc.bootstrap_scans {
+            None => manifest.clone(),
+            Some(n) => generated_scans(&g, n, &out.join("bootstrap-scans"))?,
+        };
+        let mut starts = Vec::new();
+        let mut start_list = vec![("narrow-10", weak.clone(), &bootstrap_manifest)];
+        if sc.bootstrap_control {
+            start_list.push(("narrow-111", fixtures.join("models/narrow.npz"), &manifest));
         }
-        starts.push((start, passes));
+        for (start, init, database) in start_list {
+            let bdir = out.join("bootstrap").join(start);
+            let _ = std::fs::remove_dir_all(&bdir);
+            run_bootstrap(
+                database,
+                &init,
+                sc.passes,
+                None,
+                0.85,
+                30.0,
+                &RegisterOptions::default(),
+                Units::Auto,
+                None,
+                &bdir,
+            )?;
+            let br = report(&bdir)?;
+            let passes = br["passes"].as_array().cloned().unwrap_or_default();
+            for p in &passes {
+                let _ = writeln!(
+                    md,
+                    "| {start} | {} | {} | {} | {:.1}% | {:.1}% | {:.2} | {:.2} |",
+                    p["pass"],
+                    p["scans"],
+                    p["accepted"],
+                    100.0 * p["below_10mm_mean"].as_f64().unwrap_or(f64::NAN),
+                    100.0 * p["band_10_30_mean"].as_f64().unwrap_or(f64::NAN),
+                    p["quality_mean_mm"].as_f64().unwrap_or(f64::NAN),
+                    p["truth_mean_mm"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+            starts.push((start, passes));
+        }
+        let acc =
+            |p: Option<&serde_json::Value>| p.and_then(|p| p["accepted"].as_u64()).unwrap_or(0);
+        let band = |p: Option<&serde_json::Value>| {
+            p.and_then(|p| p["band_10_30_mean"].as_f64())
+                .unwrap_or(f64::NAN)
+        };
+        let summary = |(start, passes): &(&str, Vec<serde_json::Value>)| {
+            let (first, last) = (passes.first(), passes.last());
+            format!(
+                "from {start}: accepted {} -> {}, 10-30 mm band {:.1}% -> {:.1}%",
+                acc(first),
+                acc(last),
+                100.0 * band(first),
+                100.0 * band(last)
+            )
+        };
+        // Judged on the weak start, where the first pass leaves scans to gain.
+        let (first, last) = (starts[0].1.first(), starts[0].1.last());
+        findings.push((
+            "3. Bootstrapping registers more scans and slightly improves the 10-30 mm range".into(),
+            acc(last) > acc(first) && band(last) > band(first),
+            format!(
+                "{} scans; {}",
+                starts[0]
+                    .1
+                    .first()
+                    .and_then(|p| p["scans"].as_u64())
+                    .unwrap_or(0),
+                starts.iter().map(summary).collect::<Vec<_>>().join("; ")
+            ),
+        ));
+        section("bootstrapping");
     }
-    let acc = |p: Option<&serde_json::Value>| p.and_then(|p| p["accepted"].as_u64()).unwrap_or(0);
-    let band = |p: Option<&serde_json::Value>| {
-        p.and_then(|p| p["band_10_30_mean"].as_f64())
-            .unwrap_or(f64::NAN)
-    };
-    let summary = |(start, passes): &(&str, Vec<serde_json::Value>)| {
-        let (first, last) = (passes.first(), passes.last());
-        format!(
-            "from {start}: accepted {} -> {}, 10-30 mm band {:.1}% -> {:.1}%",
-            acc(first),
-            acc(last),
-            100.0 * band(first),
-            100.0 * band(last)
-        )
-    };
-    // Judged on the weak start, where the first pass leaves scans to gain.
-    let (first, last) = (starts[0].1.first(), starts[0].1.last());
-    findings.push((
-        "3. Bootstrapping registers more scans and slightly improves the 10-30 mm range".into(),
-        acc(last) > acc(first) && band(last) > band(first),
-        format!(
-            "{} scans; {}",
-            starts[0]
-                .1
-                .first()
-                .and_then(|p| p["scans"].as_u64())
-                .unwrap_or(0),
-            starts.iter().map(summary).collect::<Vec<_>>().join("; ")
-        ),
-    ));
-    section("bootstrapping");
 
-    // 4. Posture normalization: spaces from posed bodies, unnormalized vs NH-normalized.
-    let ref_subjects = sample(Population::Broad, 200, 31, &g.assets, &g.rig)?;
-    let (rm, rj) = g.template_bodies_with_joints(&ref_subjects)?;
-    let (reference, _) =
-        learn_with_joints(&rm, Some(&rj), &g.template_rig(), 50, ModelInfo::default())?;
-    let subjects = sample(Population::Broad, sc.bodies, 32, &g.assets, &g.rig)?;
-    let posed = g.template_bodies(&subjects, true)?;
-    let normalized: Vec<Vec<Vec3>> = {
-        use rayon::prelude::*;
-        posed
-            .par_iter()
-            .map(|m| normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest))
-            .collect::<Result<_>>()?
-    };
-    let mean_mesh = reference.posed(&[], &reference.zero_pose());
-    let wsx_normalized: Vec<Vec<Vec3>> = {
-        use bodyfit::learn::wsx::{normalize_wsx, WsxOptions};
-        use rayon::prelude::*;
-        posed
-            .par_iter()
-            .map(|m| normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default()))
-            .collect::<Result<_>>()?
-    };
-    let kmax = 30.min(sc.bodies - 2);
-    let mut curves = Vec::new();
-    for (name, data) in [
-        ("unnormalized (posed)", &posed),
-        ("NH-normalized", &normalized),
-        ("WSX-normalized", &wsx_normalized),
-    ] {
-        let aligned = generalized_procrustes(data, 10, 1e-6)?;
-        let gen = generalization(&aligned, kmax)?;
-        let m = learn(data, &g.template_rig(), kmax, ModelInfo::default())?;
-        let spec = specificity(&m, &aligned, kmax, sc.samples, 3)?;
-        curves.push((name, gen, spec));
-    }
-    md += &format!(
+    if want("posture") {
+        // 4. Posture normalization: spaces from posed bodies, unnormalized vs NH-normalized.
+        let ref_subjects = sample(Population::Broad, 200, 31, &g.assets, &g.rig)?;
+        let (rm, rj) = g.template_bodies_with_joints(&ref_subjects)?;
+        let (reference, _) =
+            learn_with_joints(&rm, Some(&rj), &g.template_rig(), 50, ModelInfo::default())?;
+        let subjects = sample(Population::Broad, sc.bodies, 32, &g.assets, &g.rig)?;
+        let posed = g.template_bodies(&subjects, true)?;
+        let normalized: Vec<Vec<Vec3>> = {
+            use rayon::prelude::*;
+            posed
+                .par_iter()
+                .map(|m| normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest))
+                .collect::<Result<_>>()?
+        };
+        let mean_mesh = reference.posed(&[], &reference.zero_pose());
+        let wsx_normalized: Vec<Vec<Vec3>> = {
+            use bodyfit::learn::wsx::{normalize_wsx, WsxOptions};
+            use rayon::prelude::*;
+            posed
+                .par_iter()
+                .map(|m| normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default()))
+                .collect::<Result<_>>()?
+        };
+        let kmax = 30.min(sc.bodies - 2);
+        let mut curves = Vec::new();
+        for (name, data) in [
+            ("unnormalized (posed)", &posed),
+            ("NH-normalized", &normalized),
+            ("WSX-normalized", &wsx_normalized),
+        ] {
+            let aligned = generalized_procrustes(data, 10, 1e-6)?;
+            let gen = generalization(&aligned, kmax)?;
+            let m = learn(data, &g.template_rig(), kmax, ModelInfo::default())?;
+            let spec = specificity(&m, &aligned, kmax, sc.samples, 3)?;
+            curves.push((name, gen, spec));
+        }
+        write_posture_curves(&curves, out)?;
+        md += &format!(
         "\n## Posture normalization (finding 4)\n\n{} generated bodies in sampled postures; each space learned from them as they are, or after NH \
          normalization (pose fit, inverse skinning with a learned joint regressor, Laplacian repair), or after WSX normalization \
          (the reference space's mean given each body's per-triangle stretches, `src/learn/wsx.rs`). \
@@ -376,23 +458,25 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
          | space | generalization k=5 | k=10 | k=20 | specificity k=5 | k=10 | k=20 |\n|---|---|---|---|---|---|---|\n",
         sc.bodies, sc.samples
     );
-    for (name, gen, spec) in &curves {
-        let gk = |k: usize| gen.get(k).copied().unwrap_or(f64::NAN);
-        let sk = |k: usize| spec.get(k - 1).copied().unwrap_or(f64::NAN);
-        let _ = writeln!(
-            md,
-            "| {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
-            gk(5),
-            gk(10),
-            gk(20),
-            sk(5),
-            sk(10),
-            sk(20)
-        );
-    }
-    let better = (1..=kmax.min(20)).all(|k| curves[1].1[k] < curves[0].1[k])
-        && curves[1].2[9.min(kmax - 1)] < curves[0].2[9.min(kmax - 1)];
-    findings.push((
+        for (name, gen, spec) in &curves {
+            let gk = |k: usize| gen.get(k).copied().unwrap_or(f64::NAN);
+            let sk = |k: usize| spec.get(k - 1).copied().unwrap_or(f64::NAN);
+            let _ = writeln!(
+                md,
+                "| {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                gk(5),
+                gk(10),
+                gk(20),
+                sk(5),
+                sk(10),
+                sk(20)
+            );
+        }
+        md += "\nThe whole curves (1 to the largest component count; `posture_curves.json`, mm):\n\n\
+               ![generalization](posture_generalization.png) ![specificity](posture_specificity.png)\n";
+        let better = (1..=kmax.min(20)).all(|k| curves[1].1[k] < curves[0].1[k])
+            && curves[1].2[9.min(kmax - 1)] < curves[0].2[9.min(kmax - 1)];
+        findings.push((
         "4. Posture normalization improves generalization and specificity".into(),
         better,
         format!(
@@ -404,122 +488,124 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         ),
     ));
 
-    section("posture normalization");
-
-    // 5. Depth reconstruction and training-set size. Broad spaces from the first n bodies
-    // of the fixture model's population (broad, seed 1: the sampler is prefix-stable, so
-    // each smaller set is a subset of the larger and the 1000-body set is the fixture's),
-    // and the narrow fixture space (111 bodies).
-    let largest = sc.sizes.iter().copied().max().unwrap_or(0).max(111);
-    let population = sample(Population::Broad, largest, 1, &g.assets, &g.rig)?;
-    let broad_bodies = g.template_bodies(&population, false)?;
-    let mut sizes: Vec<usize> = sc.sizes.iter().copied().chain([111, 1000]).collect();
-    sizes.sort_unstable();
-    sizes.dedup();
-    let name_of = |n: usize| {
-        if n > 1000 && n == largest {
-            format!("broad-all ({n})")
-        } else {
-            format!("broad-{n}")
-        }
-    };
-    let mut models = Vec::new();
-    for &n in &sizes {
-        if n == 1000 {
-            models.push((name_of(n), fixtures.join("models/broad.npz")));
-            continue;
-        }
-        let path = out.join(format!("broad{n}.npz"));
-        let k = 50.min(n - 1);
-        model::write_model(
-            &path,
-            &learn(
-                &broad_bodies[..n],
-                &g.template_rig(),
-                k,
-                ModelInfo::default(),
-            )?,
-        )?;
-        models.push((name_of(n), path));
+        section("posture normalization");
     }
-    models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
-    // Held-out bodies (broad, seed 777, as `bodyfit model holdout`): how well each space
-    // represents people it was not learned from.
-    let held_out_subjects = sample(Population::Broad, 100, 777, &g.assets, &g.rig)?;
-    let held_out = g.template_bodies(&held_out_subjects, false)?;
-    md += "\n## Training-set size (paper §4)\n\nBroad spaces learned from the first n bodies of one broad population \
+
+    if want("depth") {
+        // 5. Depth reconstruction and training-set size. Broad spaces from the first n bodies
+        // of the fixture model's population (broad, seed 1: the sampler is prefix-stable, so
+        // each smaller set is a subset of the larger and the 1000-body set is the fixture's),
+        // and the narrow fixture space (111 bodies).
+        let largest = sc.sizes.iter().copied().max().unwrap_or(0).max(111);
+        let population = sample(Population::Broad, largest, 1, &g.assets, &g.rig)?;
+        let broad_bodies = g.template_bodies(&population, false)?;
+        let mut sizes: Vec<usize> = sc.sizes.iter().copied().chain([111, 1000]).collect();
+        sizes.sort_unstable();
+        sizes.dedup();
+        let name_of = |n: usize| {
+            if n > 1000 && n == largest {
+                format!("broad-all ({n})")
+            } else {
+                format!("broad-{n}")
+            }
+        };
+        let mut models = Vec::new();
+        for &n in &sizes {
+            if n == 1000 {
+                models.push((name_of(n), fixtures.join("models/broad.npz")));
+                continue;
+            }
+            let path = out.join(format!("broad{n}.npz"));
+            let k = 50.min(n - 1);
+            model::write_model(
+                &path,
+                &learn(
+                    &broad_bodies[..n],
+                    &g.template_rig(),
+                    k,
+                    ModelInfo::default(),
+                )?,
+            )?;
+            models.push((name_of(n), path));
+        }
+        models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
+        // Held-out bodies (broad, seed 777, as `bodyfit model holdout`): how well each space
+        // represents people it was not learned from.
+        let held_out_subjects = sample(Population::Broad, 100, 777, &g.assets, &g.rig)?;
+        let held_out = g.template_bodies(&held_out_subjects, false)?;
+        md += "\n## Training-set size (paper §4)\n\nBroad spaces learned from the first n bodies of one broad population \
            (each set contains the smaller ones; the 1000-body space is `fixtures/models/broad.npz`), and the narrow fixture \
            space. Held-out error: the space fitted to 100 other broad bodies (known correspondences, rest posture), mean \
            vertex error in mm.\n\n| space | training bodies | held-out k=5 | k=10 | k=20 | k=50 |\n|---|---|---|---|---|---|\n";
-    let mut held_out_of = Vec::new();
-    let training = sizes.iter().copied().chain([111]);
-    for ((name, path), n_training) in models.iter().zip(training) {
-        let m = model::read_model(path)?;
-        let curve = bodyfit::learn::evaluate::reconstruction_curve(&m, &held_out, 50)?;
-        let at = |k: usize| {
-            curve
-                .get(k.min(curve.len().saturating_sub(1)))
+        let mut held_out_of = Vec::new();
+        let training = sizes.iter().copied().chain([111]);
+        for ((name, path), n_training) in models.iter().zip(training) {
+            let m = model::read_model(path)?;
+            let curve = bodyfit::learn::evaluate::reconstruction_curve(&m, &held_out, 50)?;
+            let at = |k: usize| {
+                curve
+                    .get(k.min(curve.len().saturating_sub(1)))
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            };
+            let _ = writeln!(
+                md,
+                "| {name} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                n_training,
+                at(5),
+                at(10),
+                at(20),
+                at(50)
+            );
+            held_out_of.push((name.clone(), at(20)));
+        }
+        section("training-set size (learning, held-out error)");
+        let rows = run_demo(
+            fixtures,
+            &models,
+            &sc.demo_components,
+            false,
+            &out.join("depth"),
+        )?;
+        md += "\n## Depth reconstruction (finding 5)\n\nThe Helten protocol on the recorded subjects; mean per-vertex error in the standard posture \
+           against the same space fitted to the laser scan (the paper's protocol) and against the true body.\n\n\
+           | space | components | vs laser-scan fit mm | vs true body mm |\n|---|---|---|---|\n";
+        let mut truth_of = std::collections::BTreeMap::new();
+        for (mname, _) in &models {
+            for &k in &sc.demo_components {
+                let r: Vec<_> = rows
+                    .iter()
+                    .filter(|r| &r.model == mname && r.components == k)
+                    .collect();
+                if r.is_empty() {
+                    // E.g. a 50-body space has 49 components: nothing ran (run_demo reports why).
+                    let _ = writeln!(md, "| {mname} | {k} | n/a (no subject ran) | n/a |");
+                    continue;
+                }
+                let gt = mean(&r.iter().map(|r| r.mean_mm).collect::<Vec<_>>());
+                let tr = mean(&r.iter().filter_map(|r| r.truth_mean_mm).collect::<Vec<_>>());
+                truth_of.insert((mname.clone(), k), tr);
+                let _ = writeln!(md, "| {mname} | {k} | {gt:.2} | {tr:.2} |");
+            }
+        }
+        let k0 = sc.demo_components[0];
+        let truth = |n: &str| {
+            truth_of
+                .get(&(n.to_string(), k0))
                 .copied()
                 .unwrap_or(f64::NAN)
         };
-        let _ = writeln!(
-            md,
-            "| {name} | {} | {:.2} | {:.2} | {:.2} | {:.2} |",
-            n_training,
-            at(5),
-            at(10),
-            at(20),
-            at(50)
-        );
-        held_out_of.push((name.clone(), at(20)));
-    }
-    section("training-set size (learning, held-out error)");
-    let rows = run_demo(
-        fixtures,
-        &models,
-        &sc.demo_components,
-        false,
-        &out.join("depth"),
-    )?;
-    md += "\n## Depth reconstruction (finding 5)\n\nThe Helten protocol on the recorded subjects; mean per-vertex error in the standard posture \
-           against the same space fitted to the laser scan (the paper's protocol) and against the true body.\n\n\
-           | space | components | vs laser-scan fit mm | vs true body mm |\n|---|---|---|---|\n";
-    let mut truth_of = std::collections::BTreeMap::new();
-    for (mname, _) in &models {
-        for &k in &sc.demo_components {
-            let r: Vec<_> = rows
-                .iter()
-                .filter(|r| &r.model == mname && r.components == k)
-                .collect();
-            if r.is_empty() {
-                // E.g. a 50-body space has 49 components: nothing ran (run_demo reports why).
-                let _ = writeln!(md, "| {mname} | {k} | n/a (no subject ran) | n/a |");
-                continue;
-            }
-            let gt = mean(&r.iter().map(|r| r.mean_mm).collect::<Vec<_>>());
-            let tr = mean(&r.iter().filter_map(|r| r.truth_mean_mm).collect::<Vec<_>>());
-            truth_of.insert((mname.clone(), k), tr);
-            let _ = writeln!(md, "| {mname} | {k} | {gt:.2} | {tr:.2} |");
-        }
-    }
-    let k0 = sc.demo_components[0];
-    let truth = |n: &str| {
-        truth_of
-            .get(&(n.to_string(), k0))
-            .copied()
-            .unwrap_or(f64::NAN)
-    };
-    let (b, b1, n) = (truth("broad-1000"), truth("broad-111"), truth("narrow-111"));
-    // "1000 samples already give a good space": within 5% of the largest space, on depth
-    // reconstruction against the true body.
-    let big_name = name_of(largest.max(1000));
-    let big = truth(&big_name);
-    let size_text = sizes
-        .iter()
-        .map(|&s| format!("{} {:.2}", name_of(s), truth(&name_of(s))))
-        .collect::<Vec<_>>()
-        .join(", ");
-    findings.push((
+        let (b, b1, n) = (truth("broad-1000"), truth("broad-111"), truth("narrow-111"));
+        // "1000 samples already give a good space": within 5% of the largest space, on depth
+        // reconstruction against the true body.
+        let big_name = name_of(largest.max(1000));
+        let big = truth(&big_name);
+        let size_text = sizes
+            .iter()
+            .map(|&s| format!("{} {:.2}", name_of(s), truth(&name_of(s))))
+            .collect::<Vec<_>>()
+            .join(", ");
+        findings.push((
         "5. A broad space beats a narrow one on depth reconstruction, even at equal training-set size; 1000 samples already give a good space".into(),
         b < n && b1 < n && b <= 1.05 * big,
         format!(
@@ -537,7 +623,8 @@ pub fn run(scale: &str, fixtures: &Path, wheel: &Path, out: &Path) -> Result<()>
         ),
     ));
 
-    section("depth reconstruction");
+        section("depth reconstruction");
+    }
 
     md += "\n## The paper's findings\n\n| finding | here | numbers |\n|---|---|---|\n";
     for (f, ok, why) in &findings {

@@ -416,6 +416,10 @@ enum Cmd {
         /// small (a few minutes on 2 cores) or full.
         #[arg(long, default_value = "small")]
         scale: String,
+        /// Sections to run: all, or a comma-separated subset of registration, bootstrap,
+        /// posture, depth (depth includes the training-set size study).
+        #[arg(long, default_value = "all")]
+        sections: String,
         #[arg(long, default_value = "fixtures")]
         fixtures: PathBuf,
         #[arg(long)]
@@ -1017,10 +1021,11 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
         Cmd::Experiment {
             which: _,
             scale,
+            sections,
             fixtures,
             wheel,
             out,
-        } => cmd_experiment::run(&scale, &fixtures, &wheel_path(wheel), &out),
+        } => cmd_experiment::run(&scale, &sections, &fixtures, &wheel_path(wheel), &out),
         Cmd::Bench { quick, only, json } => {
             let r = bodyfit::bench::run(quick, only.as_deref());
             println!(

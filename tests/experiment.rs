@@ -43,7 +43,48 @@ fn small_paper_experiment_writes_a_report_with_the_five_findings() {
     // The robust ones on this data: S-SCAPE initialisation, posture normalization.
     assert_eq!(list[0]["reproduced"], true, "{}", list[0]["numbers"]);
     assert_eq!(list[3]["reproduced"], true, "{}", list[3]["numbers"]);
+    // The posture section's whole curves, as data and as plots linked from the report.
+    let curves: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("posture_curves.json")).unwrap()).unwrap();
+    let spaces = curves["spaces"].as_array().unwrap();
+    assert_eq!(spaces.len(), 3);
+    let gen = |i: usize, k: usize| spaces[i]["generalization_mm"][k].as_f64().unwrap();
+    assert!(
+        gen(1, 10) < gen(0, 10),
+        "NH vs unnormalized at 10: {curves}"
+    );
+    for png in ["posture_generalization.png", "posture_specificity.png"] {
+        assert!(
+            md.contains(&format!("({png})")),
+            "REPORT.md does not link {png}"
+        );
+        let img = image::open(out.join(png)).unwrap();
+        assert!(img.width() > 100 && img.height() > 100);
+    }
     // The run time is a reported figure (about 60 s alone on 2 cores), not a timed assertion:
     // under a loaded machine it varies several-fold.
     assert!(f["seconds"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn an_unknown_section_is_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "experiment",
+            "paper",
+            "--sections",
+            "posture,nonsense",
+            "--out",
+            tmp.path().join("x").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("nonsense") && e.contains("registration, bootstrap, posture, depth"),
+        "{e}"
+    );
 }

@@ -1,4 +1,4 @@
-//! A 5 x 7 bitmap font (digits, a few signs, lower-case letters) drawn into RGB buffers.
+//! A 5 x 7 bitmap font (digits, a few signs, the lower-case letters) drawn into RGB buffers.
 
 const GLYPHS: &[(char, [u8; 7])] = &[
     (
@@ -158,6 +158,12 @@ const GLYPHS: &[(char, [u8; 7])] = &[
     ('w', [0, 0, 0b10001, 0b10001, 0b10101, 0b10101, 0b01010]),
     ('x', [0, 0, 0b10001, 0b01010, 0b00100, 0b01010, 0b10001]),
     ('y', [0, 0, 0b10001, 0b10001, 0b01111, 0b00001, 0b01110]),
+    ('z', [0, 0, 0b11111, 0b00010, 0b00100, 0b01000, 0b11111]),
+    ('q', [0, 0, 0b01111, 0b10001, 0b01111, 0b00001, 0b00001]),
+    (
+        'j',
+        [0b00010, 0, 0b00110, 0b00010, 0b00010, 0b10010, 0b01100],
+    ),
 ];
 
 /// An RGB image buffer.
