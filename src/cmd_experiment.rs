@@ -89,14 +89,15 @@ fn write_posture_curves(curves: &[(&str, Vec<f64>, Vec<f64>)], out: &Path) -> Re
         ("posture_generalization.png", "generalization", 0usize),
         ("posture_specificity.png", "specificity", 1),
     ] {
-        let pick = |c: &(&str, Vec<f64>, Vec<f64>)| -> Vec<f64> {
-            if first == 0 {
-                c.1.clone()
+        fn curve<'a>(c: &'a (&str, Vec<f64>, Vec<f64>), specificity: bool) -> &'a [f64] {
+            if specificity {
+                &c.2
             } else {
-                c.2.clone()
+                &c.1
             }
-        };
-        let top = curves.iter().flat_map(pick).fold(1e-9, f64::max);
+        }
+        let pick = |c| curve(c, first == 1);
+        let top = curves.iter().flat_map(pick).copied().fold(1e-9, f64::max);
         let kmax = curves.iter().map(|c| pick(c).len()).max().unwrap_or(1) + first - 1;
         let series: Vec<Series> = curves
             .iter()

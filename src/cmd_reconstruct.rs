@@ -1,6 +1,7 @@
 //! Commands of the main job: reconstruct, evaluate, demo.
 
 use bodyfit::error::{Error, Result};
+use bodyfit::fit::engine::fit_space;
 use bodyfit::fit::evaluate::{
     error_stats, errors_after_alignment, fit_scan, vertex_errors, ErrorStats,
 };
@@ -203,10 +204,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         fit_components: inp.fit_components,
         ..Default::default()
     };
-    let fit_k = inp
-        .fit_components
-        .max(inp.components)
-        .min(model.n_components());
+    let fit_k = fit_space(inp.components, inp.fit_components, &model);
     let (lf, used_f) = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
     let (lb, used_b) = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
     let t2 = Instant::now();
@@ -290,10 +288,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         .ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
     // The ground-truth fit runs like the depth fit did (older params.json files: no richer
     // space).
-    let fit_k = params["fit_components"]
-        .as_u64()
-        .map_or(k, |v| v as usize)
-        .max(k);
+    let fit_k = params["fit_components"].as_u64().map_or(k, |v| v as usize);
     let joint = bodyfit::fit::engine::FitState {
         shape: serde_json::from_value(params["shape"].clone())
             .map_err(|e| Error::parse(&ppath, 0, format!("shape: {e}")))?,
@@ -359,7 +354,7 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "fraction_below_mm": stats.fraction_below_mm,
         "independent_front": ind_front, "independent_back": ind_back,
         "truth": truth_stats,
-        "ground_truth_fit": {"scan": inp.scan, "fit_components": fit_k.min(model.n_components()), "landmarks_used": landmark_pairs(&model, &lms).len(),
+        "ground_truth_fit": {"scan": inp.scan, "fit_components": fit_space(k, fit_k, &model), "landmarks_used": landmark_pairs(&model, &lms).len(),
             "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone()),
             "truth_mean_mm": gt_vs_truth},
         "model": model_path, "components": k,

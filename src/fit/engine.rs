@@ -149,6 +149,13 @@ impl Default for FitOptions {
     }
 }
 
+/// Shape components a fit runs with when the result keeps `components` and the fit may use
+/// up to `fit_components` (a richer space whose result is truncated; see
+/// `ReconstructOptions::fit_components`): at least the kept ones, at most the model's.
+pub fn fit_space(components: usize, fit_components: usize, model: &SScape) -> usize {
+    fit_components.max(components).min(model.n_components())
+}
+
 /// What is being fitted: which parameter blocks are free.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Free {

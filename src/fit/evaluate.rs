@@ -2,7 +2,7 @@
 //! registration's S-SCAPE fit: pose from landmarks, then pose and shape on the surface), and
 //! per-vertex Euclidean errors between two fits in the model's standard posture.
 
-use super::engine::{fit, FitOptions, FitReport, FitState, FrameTarget, Free};
+use super::engine::{fit, fit_space, FitOptions, FitReport, FitState, FrameTarget, Free};
 use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Vec3};
 use crate::learn::procrustes::absolute_orientation;
@@ -163,9 +163,8 @@ pub fn fit_scan(
     // The fit runs with `so.fit_components` (at least `components`); the result keeps the
     // first `components` (see `ReconstructOptions::fit_components`).
     let k_out = components;
-    let components = so.fit_components.max(k_out);
     let mut st = FitState {
-        shape: vec![0.0; components.min(model.n_components())],
+        shape: vec![0.0; fit_space(k_out, so.fit_components, model)],
         scale,
         poses: vec![pose],
     };

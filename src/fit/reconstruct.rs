@@ -2,7 +2,7 @@
 //! frame independently, then fit one shared shape with a pose per frame, initialised from
 //! the two independent fits.
 
-use super::engine::{fit, FitOptions, FitReport, FitState, FrameTarget, Free};
+use super::engine::{fit, fit_space, FitOptions, FitReport, FitState, FrameTarget, Free};
 pub use super::landmarks::{landmark_pairs, pose_from_landmarks};
 use super::segment::Segmented;
 use crate::error::{Error, Result};
@@ -223,7 +223,7 @@ pub fn reconstruct_with_landmarks(
     // The fits run with `fit_components`; the result keeps the first `components`.
     let k_out = opts.components;
     let run = ReconstructOptions {
-        components: opts.fit_components.max(k_out).min(model.n_components()),
+        components: fit_space(k_out, opts.fit_components, model),
         ..opts.clone()
     };
     let opts = &run;
@@ -255,8 +255,8 @@ pub fn reconstruct_with_landmarks(
         },
         ..opts.clone()
     };
-    let (sf, f1, f2) = fit_frame(model, &tf, init_f, &with_sigma(sigmas[0]))?;
-    let (sb, b1, b2) = fit_frame(model, &tb, init_b, &with_sigma(sigmas[1]))?;
+    let (mut sf, f1, f2) = fit_frame(model, &tf, init_f, &with_sigma(sigmas[0]))?;
+    let (mut sb, b1, b2) = fit_frame(model, &tb, init_b, &with_sigma(sigmas[1]))?;
     let shape: Vec<f64> = sf
         .shape
         .iter()
@@ -277,7 +277,6 @@ pub fn reconstruct_with_landmarks(
         ..opts.fit.clone()
     };
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
-    let (mut sf, mut sb) = (sf, sb);
     for st in [&mut sf, &mut sb, &mut joint] {
         st.shape.truncate(k_out);
     }
