@@ -184,25 +184,33 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         regions.push(members);
     }
     let up_guess = floor.map(|f| f.0).unwrap_or(Vec3::new(0.0, -1.0, 0.0));
-    let human: Vec<usize> = (0..regions.len())
-        .filter(|&r| {
-            let m = &regions[r];
-            if m.len() < 1000 {
-                return false;
-            }
-            let pts: Vec<Vec3> = m.iter().map(|&p| cloud.positions[point_of[p]]).collect();
-            let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up_guess)).collect();
-            let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-                - hs.iter().cloned().fold(f64::INFINITY, f64::min);
-            let side = Vec3::new(1.0, 0.0, 0.0) - up_guess * up_guess.x;
-            let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
-            let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-                - xs.iter().cloned().fold(f64::INFINITY, f64::min);
-            // Not a plane: walls and doors split by the person are flat.
-            let thin = principal_axes(&pts, 4).1.eigenvalues.min().max(0.0).sqrt();
-            (800.0..2500.0).contains(&extent) && width < 1600.0 && thin > 30.0
-        })
+    let is_human = |m: &[usize]| {
+        if m.len() < 1000 {
+            return false;
+        }
+        let pts: Vec<Vec3> = m.iter().map(|&p| cloud.positions[point_of[p]]).collect();
+        let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up_guess)).collect();
+        let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - hs.iter().cloned().fold(f64::INFINITY, f64::min);
+        let side = Vec3::new(1.0, 0.0, 0.0) - up_guess * up_guess.x;
+        let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
+        let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+            - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+        // Not a plane: walls and doors split by the person are flat.
+        let thin = principal_axes(&pts, 4).1.eigenvalues.min().max(0.0).sqrt();
+        (800.0..2500.0).contains(&extent) && width < 1600.0 && thin > 30.0
+    };
+    let mut human: Vec<usize> = (0..regions.len())
+        .filter(|&r| is_human(&regions[r]))
         .collect();
+    if human.is_empty() {
+        // A person broken into fragments (dropouts across a limb or the body): join regions
+        // that come within a few pixels and 60 mm of each other, then look again.
+        regions = join_fragments(&regions, &mut comp, &point_of, &cloud.positions, w, h);
+        human = (0..regions.len())
+            .filter(|&r| is_human(&regions[r]))
+            .collect();
+    }
     if human.is_empty() {
         return Err(Error::parse(
             path,
@@ -282,6 +290,16 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             pixels.push(p);
         }
     }
+    if points.len() < 1000 {
+        return Err(Error::parse(
+            path,
+            0,
+            format!(
+                "no person found: the person-sized region has only {} pixels off its edges (1000+ needed): fragments or an outline, not a body",
+                points.len()
+            ),
+        ));
+    }
     // Normals from 3D neighbourhoods (pixel differences are too noisy at Kinect depths).
     let out_normals = estimate_normals(&points).unwrap_or(out_normals);
     let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
@@ -295,6 +313,72 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         valid_pixels: valid,
         kept,
     })
+}
+
+/// Join pixel regions across gaps: two regions are one when a boundary pixel of one has a
+/// pixel of the other within 8 pixels on the grid and 60 mm in 3D. `comp` (pixel -> region)
+/// is relabelled to the joined regions, which are returned.
+fn join_fragments(
+    regions: &[Vec<usize>],
+    comp: &mut [u32],
+    point_of: &[usize],
+    positions: &[Vec3],
+    w: usize,
+    h: usize,
+) -> Vec<Vec<usize>> {
+    const REACH: i64 = 8;
+    let mut parent: Vec<usize> = (0..regions.len()).collect();
+    fn root(parent: &mut [usize], mut a: usize) -> usize {
+        while parent[a] != a {
+            parent[a] = parent[parent[a]];
+            a = parent[a];
+        }
+        a
+    }
+    for (r, members) in regions.iter().enumerate() {
+        for &p in members {
+            let (u, v) = ((p % w) as i64, (p / w) as i64);
+            let boundary = [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|(du, dv)| {
+                let (x, y) = (u + du, v + dv);
+                x < 0 || y < 0 || x >= w as i64 || y >= h as i64 || {
+                    let q = y as usize * w + x as usize;
+                    comp[q] as usize != r
+                }
+            });
+            if !boundary {
+                continue;
+            }
+            let here = positions[point_of[p]];
+            for y in (v - REACH).max(0)..(v + REACH + 1).min(h as i64) {
+                for x in (u - REACH).max(0)..(u + REACH + 1).min(w as i64) {
+                    let q = y as usize * w + x as usize;
+                    let c = comp[q];
+                    if c == u32::MAX || c as usize == r {
+                        continue;
+                    }
+                    let (a, b) = (root(&mut parent, r), root(&mut parent, c as usize));
+                    if a != b && (positions[point_of[q]] - here).norm() < 60.0 {
+                        parent[a] = b;
+                    }
+                }
+            }
+        }
+    }
+    let mut index = vec![usize::MAX; regions.len()];
+    let mut joined: Vec<Vec<usize>> = Vec::new();
+    for (r, members) in regions.iter().enumerate() {
+        let a = root(&mut parent, r);
+        if index[a] == usize::MAX {
+            index[a] = joined.len();
+            joined.push(Vec::new());
+        }
+        let id = index[a];
+        for &p in members {
+            comp[p] = id as u32;
+        }
+        joined[id].extend_from_slice(members);
+    }
+    joined
 }
 
 /// An already segmented point cloud (mm, camera frame): normals from the file or estimated
