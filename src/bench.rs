@@ -290,9 +290,10 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
     };
     let o = RegisterOptions::default();
     let label = format!(
-        "{}-vertex template, {} scan points",
+        "{}-vertex template, {} scan points, {} components",
         t.mesh.len(),
-        scan.points.len()
+        scan.points.len(),
+        o.components.min(model.n_components())
     );
     results.push(measure(
         &format!("registration, S-SCAPE + NRD, whole ({label}, 1 thread)"),
@@ -301,16 +302,34 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
             std::hint::black_box(register(&t, &scan, &o).ok());
         },
     ));
+    // The initialisation as `register` runs it: on the seeded subsample, `o.components`.
+    let (sub_pts, sub_nrm) = crate::register::pipeline::subsample(
+        &scan.points,
+        &scan.normals,
+        o.subsample_factor * t.mesh.len(),
+        o.seed,
+    );
+    let sub = crate::geometry::Mesh {
+        positions: sub_pts,
+        normals: Some(sub_nrm),
+        faces: Vec::new(),
+        colors: None,
+    };
     results.push(measure(
-        &format!("  S-SCAPE initialisation, 20 components ({label})"),
+        &format!(
+            "  S-SCAPE initialisation, {} components ({}-vertex template, {} points of the subsample)",
+            o.components.min(model.n_components()),
+            t.mesh.len(),
+            sub.len()
+        ),
         reps,
         || {
             std::hint::black_box(
                 crate::fit::evaluate::fit_scan(
                     &model,
-                    &mesh,
+                    &sub,
                     &lms,
-                    20,
+                    o.components,
                     &crate::fit::evaluate::ScanFitOptions::clean_scan(),
                 )
                 .ok(),

@@ -54,7 +54,13 @@ fn generated_scans(g: &Generator, n: usize, dir: &Path) -> Result<PathBuf> {
             if d.join("truth.ply").exists() && d.join("scan.ply").exists() {
                 return Ok(());
             }
-            record_scan(g, s, &d, 9090 + k as u64, 3 * g.template.len())
+            record_scan(
+                g,
+                s,
+                &d,
+                9090 + k as u64,
+                bodyfit::sensor::capture::RAW_SCAN_POINTS_PER_VERTEX * g.template.len(),
+            )
         })
         .collect::<Result<Vec<()>>>()?;
     // Manifest paths are relative to the manifest's folder.

@@ -244,6 +244,9 @@ enum Cmd {
         /// Number of raw scans under scans/.
         #[arg(long, default_value_t = 20)]
         scans: usize,
+        /// Points of each raw scan under scans/ (0: 12 times the template's vertex count).
+        #[arg(long, default_value_t = 0)]
+        scan_points: usize,
         #[arg(long)]
         wheel: Option<PathBuf>,
     },
@@ -534,8 +537,12 @@ struct RegisterArgs {
     /// Linear solver: exact sparse Cholesky, or the paper's L-BFGS-B (slow).
     #[arg(long, value_enum, default_value = "cholesky")]
     solver: SolverArg,
-    /// Shape components of the S-SCAPE initialisation.
-    #[arg(long, default_value_t = 20)]
+    /// NRD data term: the nearest scan point's tangent plane (no sliding onto the scan's
+    /// samples), or the nearest scan point itself (the paper's release).
+    #[arg(long, value_enum, default_value = "plane")]
+    data_term: DataTermArg,
+    /// Shape components of the S-SCAPE initialisation (at most the model's).
+    #[arg(long, default_value_t = 50)]
     components: usize,
     /// Correspondence updates per NRD weight setting (3: +0.2 points of quality, +40% time).
     #[arg(long, default_value_t = 2)]
@@ -566,6 +573,11 @@ enum ScheduleArg {
     Constant,
 }
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum DataTermArg {
+    Plane,
+    Point,
+}
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
 enum SolverArg {
     Cholesky,
     Lbfgsb,
@@ -573,7 +585,7 @@ enum SolverArg {
 
 impl RegisterArgs {
     fn options(&self) -> bodyfit::register::RegisterOptions {
-        use bodyfit::register::{Init, Schedule, Solver};
+        use bodyfit::register::{DataTerm, Init, Schedule, Solver};
         bodyfit::register::RegisterOptions {
             init: match self.init {
                 InitArg::Static => Init::Static,
@@ -586,6 +598,10 @@ impl RegisterArgs {
             solver: match self.solver {
                 SolverArg::Cholesky => Solver::Cholesky,
                 SolverArg::Lbfgsb => Solver::Lbfgsb,
+            },
+            data_term: match self.data_term {
+                DataTermArg::Plane => DataTerm::Plane,
+                DataTermArg::Point => DataTerm::Point,
             },
             components: self.components,
             inner_iterations: self.inner,
@@ -875,6 +891,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             kinect,
             distance_mm,
             scans,
+            scan_points,
             wheel,
         } => {
             let g = bodyfit::population::dataset::Generator::load(&wheel_path(wheel))?;
@@ -884,7 +901,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 ..Default::default()
             };
             let t0 = std::time::Instant::now();
-            bodyfit::sensor::capture::record_all(&g, &out, &set, seed, scans)?;
+            bodyfit::sensor::capture::record_all(&g, &out, &set, seed, scans, scan_points)?;
             println!(
                 "recorded kinect/ (6 subjects) and scans/ ({scans}) under {} in {:.1} s",
                 out.display(),

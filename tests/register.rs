@@ -43,9 +43,19 @@ fn sscape_plus_nrd_registers_a_fixture_scan() {
         "{:.3} below 10 mm",
         q.fraction_below_mm["10"]
     );
-    assert!(q.fraction_below_mm["10"] > r.report.quality_init.fraction_below_mm["10"] + 0.05);
+    // NRD brings the S-SCAPE fit onto the surface: more vertices within 5 mm of the scan.
+    let qi = &r.report.quality_init;
+    assert!(
+        q.fraction_below_mm["5"] > qi.fraction_below_mm["5"] + 0.05 && q.mean_mm < qi.mean_mm,
+        "NRD {:.3} below 5 mm vs {:.3} initial",
+        q.fraction_below_mm["5"],
+        qi.fraction_below_mm["5"]
+    );
     let e = truth_error(&r.positions, &truth);
-    assert!(e < 12.0, "true correspondence error {e:.2} mm");
+    assert!(e < 6.0, "true correspondence error {e:.2} mm");
+    // The initialisation is the S-SCAPE fit; NRD improves on it.
+    let ei = truth_error(&r.initial, &truth);
+    assert!(e < ei, "NRD {e:.2} mm vs its initialisation {ei:.2} mm");
     // The schedule ran: one landmark pass, then relaxing data passes with falling energy
     // and falling matched distance.
     let p = &r.report.passes;
@@ -104,6 +114,35 @@ fn perturb(scan: &Scan, yaw_deg: f64, holes: f64, noise_mm: f64, keep_landmarks:
         points,
         normals,
         landmarks,
+    }
+}
+
+#[test]
+fn plane_data_term_keeps_vertices_where_the_point_term_slides_them() {
+    // The nearest-point term (the paper's) snaps every vertex onto a scan sample; the
+    // tangent-plane term only corrects the distance to the surface. Against the truth the
+    // plane term is clearly better; the quality measure (distance to the nearest sample)
+    // favours snapping, and both pass 90% below 10 mm on a 12x scan.
+    let model = read_model(&fixtures().join("models/narrow.npz")).unwrap();
+    let t = Template::from_model(&model);
+    let (scan, truth) = load_scan("S05");
+    let plane = register(&t, &scan, &RegisterOptions::default()).unwrap();
+    let point = register(
+        &t,
+        &scan,
+        &RegisterOptions {
+            data_term: bodyfit::register::DataTerm::Point,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let (ep, eq) = (
+        truth_error(&plane.positions, &truth),
+        truth_error(&point.positions, &truth),
+    );
+    assert!(ep < 0.8 * eq, "plane {ep:.2} mm vs point {eq:.2} mm");
+    for r in [&plane, &point] {
+        assert!(r.report.quality.fraction_below_mm["10"] >= 0.90);
     }
 }
 

@@ -100,6 +100,9 @@ pub struct ScanFitOptions {
     /// Shape components the fit runs with (at least the asked ones, at most the model's); the
     /// result keeps the asked number (`ReconstructOptions::fit_components`, the same scheme).
     pub fit_components: usize,
+    /// Weight of each landmark residual (per mm²) in the pose-and-shape stage, against the
+    /// data term's 2,000 effective pairs of s.d. 10 mm (a total weight of 20 per mm²).
+    pub landmark_weight: f64,
 }
 
 impl Default for ScanFitOptions {
@@ -111,6 +114,7 @@ impl Default for ScanFitOptions {
             shape_sd_factor: 0.5,
             data_to_model: 1.0,
             fit_components: 50,
+            landmark_weight: 0.005,
         }
     }
 }
@@ -121,13 +125,19 @@ impl ScanFitOptions {
     /// pairs only pull at unmodelled detail), a weaker shape prior. On `fixtures/scans/S01`
     /// with the narrow model this takes the fit's mean true correspondence error from 15.0
     /// to 9.4 mm. No richer space (`fit_components` 0): the fitted mesh itself, not a
-    /// projection of a richer fit, seeds the registration.
+    /// projection of a richer fit, seeds the registration. The landmarks weigh 1,000 times
+    /// more than in the default (5 per mm²: 65 landmarks then outweigh the surface term),
+    /// for a scan's landmarks are placed on the body itself (2 mm per axis in our scans) and
+    /// pin what the surface leaves free: where along a limb a vertex belongs. On the 20
+    /// fixture scans (narrow model, 50 components) this took the initialisation's mean true
+    /// correspondence error from 8.6 to 5.7 mm.
     pub fn clean_scan() -> Self {
         ScanFitOptions {
             hands: true,
             shape_sd_factor: 2.0,
             data_to_model: 0.0,
             fit_components: 0,
+            landmark_weight: 5.0,
         }
     }
 }
@@ -197,7 +207,7 @@ pub fn fit_scan(
             iterations: 25,
             gate_start_mm: 80.0,
             gate_end_mm: 25.0,
-            landmark_weight: 0.005,
+            landmark_weight: so.landmark_weight,
             ..base
         },
         Free::All,

@@ -12,6 +12,6 @@ pub mod pipeline;
 pub mod quality;
 
 pub use pipeline::{
-    register, Init, RegisterOptions, Registration, Scan, Schedule, Solver, Template,
+    register, DataTerm, Init, RegisterOptions, Registration, Scan, Schedule, Solver, Template,
 };
 pub use quality::{quality, Quality};

@@ -45,13 +45,29 @@ pub enum Solver {
     Lbfgsb,
 }
 
+/// What the NRD data term pulls a matched template vertex to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DataTerm {
+    /// The nearest scan point's tangent plane: the vertex's projection onto the plane through
+    /// the point with the point's normal (point-to-plane, linearised at the current vertex).
+    /// Corrects the distance to the surface and leaves the vertex where it is along it, so
+    /// the registration is not pulled onto the scan's sampling pattern.
+    Plane,
+    /// The nearest scan point itself (the paper's release). Every vertex snaps onto a sample:
+    /// on a scan sampled every ~10 mm that slides vertices by a few mm along the surface.
+    Point,
+}
+
 /// Options of [`register`].
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RegisterOptions {
     pub init: Init,
     pub schedule: Schedule,
     pub solver: Solver,
-    /// Shape components of the S-SCAPE initialisation.
+    /// Targets of the NRD data term.
+    pub data_term: DataTerm,
+    /// Shape components of the S-SCAPE initialisation (at most the model's).
     pub components: usize,
     /// Correspondence updates per weight setting (stops earlier when the mean distance
     /// changes by less than 1e-3 relative).
@@ -79,7 +95,8 @@ impl Default for RegisterOptions {
             init: Init::Sscape,
             schedule: Schedule::Relax,
             solver: Solver::Cholesky,
-            components: 20,
+            data_term: DataTerm::Plane,
+            components: 50,
             inner_iterations: 2,
             gate_mm: 20.0,
             gate_deg: 60.0,
@@ -343,7 +360,8 @@ pub fn schedule_weights(s: Schedule) -> Vec<NrdWeights> {
 
 /// Data terms for the current deformed vertices: the nearest scan point of each, kept when it
 /// passes the distance and normal gates (head vertices: their own gates; hands only when
-/// `o.hands`).
+/// `o.hands`); the target is that point or the vertex's projection onto its tangent plane
+/// (`o.data_term`).
 /// Returns the terms, the matched count and the mean matched distance (mm).
 fn correspondences(
     template: &Template,
@@ -372,7 +390,19 @@ fn correspondences(
                 (o.gate_mm, cos_body)
             };
             if d < gate && normals[i].dot(&scan_nrm[j]) > cos {
-                (1.0, scan_pts[j], d)
+                let target = match o.data_term {
+                    DataTerm::Point => scan_pts[j],
+                    DataTerm::Plane => {
+                        let n = scan_nrm[j];
+                        let nn = n.norm_squared();
+                        if nn > 0.0 {
+                            v + n * (n.dot(&(scan_pts[j] - v)) / nn)
+                        } else {
+                            scan_pts[j]
+                        }
+                    }
+                };
+                (1.0, target, d)
             } else {
                 (0.0, *v, 0.0)
             }

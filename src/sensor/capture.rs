@@ -108,6 +108,13 @@ fn write_mesh_mm(
     )
 }
 
+/// Points of a raw laser scan per template vertex (78,000 for the 6,500-vertex template).
+/// A laser scan is denser than the 3x subsample registration works on: the paper's quality
+/// measure takes each registered vertex's nearest scan point, and on a scan of only 3x the
+/// template (a sample every ~10 mm) the true surface itself scores 84% of vertices below
+/// 10 mm, at 12x 92% (`bodyfit quality` of `truth.ply` against `scan.ply`).
+pub const RAW_SCAN_POINTS_PER_VERTEX: usize = 12;
+
 /// Landmarks of a posed template body, with `noise_mm` and a fraction `missing` left out.
 pub fn landmarks_of(
     g: &Generator,
@@ -293,13 +300,15 @@ pub fn record_subject(
 }
 
 /// Record every fixture: `kinect/{F1,F2,F3,M1,M2,M3}` (broad-population subjects of a seed
-/// no model was learned from) and `scans/S01..` (`n_scans` raw scans for registration).
+/// no model was learned from) and `scans/S01..` (`n_scans` raw scans for registration, of
+/// `scan_points` points each; 0: [`RAW_SCAN_POINTS_PER_VERTEX`] per template vertex).
 pub fn record_all(
     g: &Generator,
     out: &Path,
     set: &CaptureSettings,
     seed: u64,
     n_scans: usize,
+    scan_points: usize,
 ) -> Result<()> {
     let subjects = sample(Population::Broad, 6, seed, &g.assets, &g.rig)?;
     let (mut nf, mut nm) = (0, 0);
@@ -329,7 +338,11 @@ pub fn record_all(
             s,
             &out.join("scans").join(&id),
             seed.wrapping_add(1000 + k as u64),
-            3 * g.template.len(),
+            if scan_points > 0 {
+                scan_points
+            } else {
+                RAW_SCAN_POINTS_PER_VERTEX * g.template.len()
+            },
         )?;
         manifest += &format!("{id}/scan.ply {id}/scan.lnd {id}/truth.ply\n");
     }
