@@ -424,3 +424,33 @@ fn evaluate_fits_the_laser_scan_with_the_reconstructions_components() {
     // Two different fits, not the same one labelled twice.
     assert!((means[0] - means[1]).abs() > 0.1, "{means:?}");
 }
+
+#[test]
+#[cfg(unix)]
+fn output_into_a_closed_pipe_ends_quietly() {
+    // `bodyfit quality ... | head -1`: the reader is gone before bodyfit writes; it must end
+    // like a Unix tool (killed by SIGPIPE), not panic with a backtrace.
+    use std::os::unix::process::ExitStatusExt;
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let scan = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scans/S01");
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+        .args(["quality", "--registered"])
+        .arg(scan.join("truth.ply"))
+        .arg("--scan")
+        .arg(scan.join("scan.ply"))
+        .arg("--out")
+        .arg(out.path())
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        o.status.signal(),
+        Some(libc::SIGPIPE),
+        "{:?} {err}",
+        o.status
+    );
+}
