@@ -30,6 +30,9 @@ pub struct FrameTarget {
     pub sensor_view: bool,
     /// Landmarks: (model vertex, position mm).
     pub landmarks: Vec<(u32, Vec3)>,
+    /// The floor the person stands on, `(n, d)`: height above it `n·p - d` (mm, `n` unit,
+    /// pointing up). With `FitOptions::floor_weight` the model's soles are held on it.
+    pub floor: Option<(Vec3, f64)>,
 }
 
 impl FrameTarget {
@@ -51,6 +54,7 @@ impl FrameTarget {
             index,
             sensor_view,
             landmarks: Vec::new(),
+            floor: None,
         })
     }
 
@@ -122,7 +126,14 @@ pub struct FitOptions {
     /// Match the model's hand vertices too (off: the paper's release excludes hands, whose
     /// scans are poor; on for clean synthetic scans).
     pub include_hands: bool,
+    /// Weight (per mm², as one data pair) of each floor-contact pair: the model's lowest
+    /// foot vertices (within [`FLOOR_BAND_MM`] of the lowest) are pulled onto the frame's
+    /// floor plane, from above or below, when the frame has one. 0: no floor term.
+    pub floor_weight: f64,
 }
+
+/// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
+pub const FLOOR_BAND_MM: f64 = 10.0;
 
 impl Default for FitOptions {
     fn default() -> Self {
@@ -145,6 +156,7 @@ impl Default for FitOptions {
             free_scale: false,
             effective_pairs: 1000.0,
             include_hands: false,
+            floor_weight: 0.0,
         }
     }
 }
@@ -341,6 +353,28 @@ fn correspondences(
             q.b *= f;
             q.c *= f;
         }
+    }
+    // The person stands on the floor: the soles touch it. Depth frames see little of the
+    // feet near the floor (the segmentation cuts the floor band), so without this the fit
+    // leaves the body's lower end free and stature drifts.
+    if let (Some((n, d)), true) = (frame.floor, opts.floor_weight > 0.0) {
+        let feet: Vec<(u32, f64)> = usable
+            .iter()
+            .filter(|&&i| model.regions[i as usize] == Region::Feet)
+            .map(|&i| (i, n.dot(&pos[i as usize]) - d))
+            .collect();
+        let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
+        let mut extra: std::collections::HashMap<u32, Quad> = targets.drain(..).collect();
+        for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
+            let on_floor = pos[i as usize] - n * h;
+            extra.entry(i).or_insert_with(Quad::zero).add(
+                opts.floor_weight,
+                &on_floor,
+                &n,
+                POINT_TO_POINT,
+            );
+        }
+        targets = extra.into_iter().collect();
     }
     targets.sort_by_key(|t| t.0);
     Pairs {

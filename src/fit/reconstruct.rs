@@ -69,11 +69,15 @@ impl Default for ReconstructOptions {
             // pairs at the silhouettes, which fix the body's width and depth. `bodyfit demo`
             // (broad, 20 components) with the engine's defaults (1, 40 mm, 25 mm): 8.65 mm
             // against the laser-scan fit, 87.7% below 15 mm, 16.56 mm against the true body;
-            // with these 7.64 mm, 90.0%, 16.26 mm.
+            // with these 7.64 mm, 90.0%, 16.26 mm. The soles held on the floor (weight 0.3
+            // per sole vertex): without it stature drifts short (-4 to -20 mm on the six
+            // fixtures, -14 to -36 mm at 3.2 m, where the floor band hides more of the
+            // feet); the six fixtures recorded at 3.2 m: 11.66 -> 10.07 mm on average.
             fit: FitOptions {
                 data_to_model: 3.0,
                 gate_end_mm: 60.0,
                 robust_mm: 40.0,
+                floor_weight: 0.3,
                 ..FitOptions::default()
             },
         }
@@ -149,7 +153,9 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
 
 /// A fit target from a segmented frame.
 pub fn target(s: &Segmented, sensor_view: bool) -> Result<FrameTarget> {
-    FrameTarget::new(s.points.clone(), s.normals.clone(), sensor_view)
+    let mut t = FrameTarget::new(s.points.clone(), s.normals.clone(), sensor_view)?;
+    t.floor = s.floor;
+    Ok(t)
 }
 
 /// Fit one frame: pose first, then pose, shape and scale.
