@@ -314,14 +314,12 @@ fn other_distances_and_kinect_v2_stay_within_one_and_a_half_times() {
     // Every fixture recorded again (needs the wheel) as `bodyfit record` makes it, with a
     // Kinect v2, and with a Kinect v1 at 1.8 m and 3.2 m instead of 2.5 m; each against the
     // same laser-scan fit as the committed (clean) recording.
-    use bodyfit::population::sampler::{sample, Population};
-    use bodyfit::sensor::capture::{record_subject, CaptureSettings};
+    use bodyfit::sensor::capture::{fixture_subjects, record_subject, CaptureSettings};
     use bodyfit::sensor::kinect::KinectVersion;
     let g = bodyfit::population::dataset::Generator::load(
         &bodyfit::makehuman::wheel::default_wheel_path(),
     )
     .unwrap();
-    let subjects = sample(Population::Broad, 6, 4242, &g.assets, &g.rig).unwrap();
     let settings = [
         (
             "v2",
@@ -346,22 +344,13 @@ fn other_distances_and_kinect_v2_stay_within_one_and_a_half_times() {
         ),
     ];
     let tmp = tempfile::tempdir().unwrap();
-    let (mut nf, mut nm) = (0, 0);
     let mut rows = Vec::new();
-    for (k, s) in subjects.iter().enumerate() {
-        // The fixture names and seeds of `record_all`.
-        let id = if s.sex == "female" {
-            nf += 1;
-            format!("F{nf}")
-        } else {
-            nm += 1;
-            format!("M{nm}")
-        };
+    for (id, s, seed) in fixture_subjects(&g, 4242).unwrap() {
         let truth = laser_fit(&id);
         let clean = frames_error(&root().join("kinect").join(&id), &truth);
         for (tag, set) in &settings {
             let d = tmp.path().join(format!("{id}-{tag}"));
-            record_subject(&g, s, &id, set, &d, 4242u64.wrapping_add(k as u64 * 101)).unwrap();
+            record_subject(&g, &s, &id, set, &d, seed).unwrap();
             let e = frames_error(&d, &truth);
             eprintln!(
                 "{id} {tag}: {e:.2} mm, clean {clean:.2} mm ({:.2}x)",

@@ -299,6 +299,28 @@ pub fn record_subject(
     write_json_atomic(&dir.join("subject.json"), &meta)
 }
 
+/// The six recorded subjects of `kinect/` for a seed: `(id, subject, sensor seed)`, ids
+/// F1.. and M1.. in sampling order by sex, as [`record_all`] names and seeds them (a test
+/// recording them again with other sensor settings uses the same).
+pub fn fixture_subjects(g: &Generator, seed: u64) -> Result<Vec<(String, Subject, u64)>> {
+    let subjects = sample(Population::Broad, 6, seed, &g.assets, &g.rig)?;
+    let (mut nf, mut nm) = (0, 0);
+    Ok(subjects
+        .into_iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let id = if s.sex == "female" {
+                nf += 1;
+                format!("F{nf}")
+            } else {
+                nm += 1;
+                format!("M{nm}")
+            };
+            (id, s, seed.wrapping_add(k as u64 * 101))
+        })
+        .collect())
+}
+
 /// Record every fixture: `kinect/{F1,F2,F3,M1,M2,M3}` (broad-population subjects of a seed
 /// no model was learned from) and `scans/S01..` (`n_scans` raw scans for registration, of
 /// `scan_points` points each; 0: [`RAW_SCAN_POINTS_PER_VERTEX`] per template vertex).
@@ -310,24 +332,8 @@ pub fn record_all(
     n_scans: usize,
     scan_points: usize,
 ) -> Result<()> {
-    let subjects = sample(Population::Broad, 6, seed, &g.assets, &g.rig)?;
-    let (mut nf, mut nm) = (0, 0);
-    for (k, s) in subjects.iter().enumerate() {
-        let id = if s.sex == "female" {
-            nf += 1;
-            format!("F{nf}")
-        } else {
-            nm += 1;
-            format!("M{nm}")
-        };
-        record_subject(
-            g,
-            s,
-            &id,
-            set,
-            &out.join("kinect").join(&id),
-            seed.wrapping_add(k as u64 * 101),
-        )?;
+    for (id, s, sensor_seed) in fixture_subjects(g, seed)? {
+        record_subject(g, &s, &id, set, &out.join("kinect").join(&id), sensor_seed)?;
     }
     let scans = sample(Population::Broad, n_scans, seed ^ 0x5ca5, &g.assets, &g.rig)?;
     let mut manifest = String::new();
