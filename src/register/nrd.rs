@@ -4,18 +4,21 @@
 //! for fixed correspondences is
 //!
 //! ```text
-//! E(A) = a * sum_i w_i ||A_i p~_i - c_i||^2          data: c_i the matched scan point
+//! E(A) = a * sum_i w_i ||A_i p~_i - c_i||^2          data: c_i the vertex's target
 //!      + b * sum_(i,j) in edges ||A_i - A_j||_F^2     smoothness over the template's edges
 //!      + g * sum_k ||A_k p~_k - l_k||^2               landmarks: vertex k to scan landmark l_k
 //! ```
 //!
-//! with `p~ = [p; 1]`. Writing the unknowns as `X` (4N x 3, block `i` is `A_i^T`), `E` is a
-//! linear least-squares problem whose normal matrix `M = a D^T W D + b (L (x) I_4) + g D_l^T D_l`
-//! (L the graph Laplacian) is the same for the x, y and z columns: one sparse Cholesky
-//! factorisation gives all three. Its pattern (4x4 diagonal blocks, `I_4`-shaped edge
-//! blocks) never changes, so the symbolic analysis is done once per template and reused for
-//! every pass and every scan. [`AffineSystem::solve`] is exact; [`AffineSystem::solve_lbfgsb`]
-//! is the paper's L-BFGS-B on the same energy, for comparison.
+//! with `p~ = [p; 1]`; the target `c_i` is the matched scan point or, by default, the
+//! current vertex projected onto that point's tangent plane (`pipeline::DataTerm`), so the
+//! term stays linear in `A` either way. Writing the unknowns as `X` (4N x 3, block `i` is
+//! `A_i^T`), `E` is a linear least-squares problem whose normal matrix
+//! `M = a D^T W D + b (L (x) I_4) + g D_l^T D_l` (L the graph Laplacian) is the same for the
+//! x, y and z columns: one sparse Cholesky factorisation gives all three. Its pattern (4x4
+//! diagonal blocks, `I_4`-shaped edge blocks) never changes, so the symbolic analysis is done
+//! once per template and reused for every pass and every scan. [`AffineSystem::solve`] is
+//! exact; [`AffineSystem::solve_lbfgsb`] is the paper's L-BFGS-B on the same energy, for
+//! comparison.
 
 use crate::error::{Error, Result};
 use crate::geometry::mesh::Vec3;
