@@ -289,11 +289,11 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
         return;
     };
     let o = RegisterOptions::default();
+    let components = o.components.min(model.n_components());
     let label = format!(
-        "{}-vertex template, {} scan points, {} components",
+        "{}-vertex template, {} scan points, {components} components",
         t.mesh.len(),
         scan.points.len(),
-        o.components.min(model.n_components())
     );
     results.push(measure(
         &format!("registration, S-SCAPE + NRD, whole ({label}, 1 thread)"),
@@ -317,8 +317,7 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
     };
     results.push(measure(
         &format!(
-            "  S-SCAPE initialisation, {} components ({}-vertex template, {} points of the subsample)",
-            o.components.min(model.n_components()),
+            "  S-SCAPE initialisation, {components} components ({}-vertex template, {} points of the subsample)",
             t.mesh.len(),
             sub.len()
         ),

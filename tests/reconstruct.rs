@@ -44,10 +44,7 @@ fn run(id: &str, front: &DepthFrame, back: &DepthFrame, k: &Intrinsics) -> Outco
         &ReconstructOptions::default(),
     )
     .unwrap();
-    let scan = bodyfit::io::read_mesh(&d.join("laser/scan.ply")).unwrap();
-    let lms = bodyfit::sensor::lnd::read_landmarks(&d.join("laser/scan.lnd")).unwrap();
-    let (gt, _) = fit_scan(m, &scan, &lms, 20, &Default::default()).unwrap();
-    let g = standard_posture(m, &gt);
+    let g = laser_fit(id);
     let e = |st| error_stats(&vertex_errors(&standard_posture(m, st), &g)).mean_mm;
     let truth = bodyfit::io::read_mesh(&d.join("truth_rest.ply")).unwrap();
     let t = error_stats(
@@ -62,13 +59,17 @@ fn run(id: &str, front: &DepthFrame, back: &DepthFrame, k: &Intrinsics) -> Outco
     }
 }
 
-fn frames(id: &str) -> (DepthFrame, DepthFrame, Intrinsics) {
-    let d = root().join("kinect").join(id);
+/// The front and back frames (16-bit PNG) and intrinsics of a recording in `dir`.
+fn read_frames(d: &Path) -> (DepthFrame, DepthFrame, Intrinsics) {
     (
         DepthFrame::read_png(&d.join("front.png"), 1000.0).unwrap(),
         DepthFrame::read_png(&d.join("back.png"), 1000.0).unwrap(),
         Intrinsics::read(&d.join("intrinsics.json")).unwrap(),
     )
+}
+
+fn frames(id: &str) -> (DepthFrame, DepthFrame, Intrinsics) {
+    read_frames(&root().join("kinect").join(id))
 }
 
 #[test]
@@ -198,26 +199,17 @@ fn drop_blobs(f: &DepthFrame, k: &Intrinsics, fraction: f64, seed: u64) -> Depth
 fn thirty_percent_dropped_in_blobs_stays_within_one_and_a_half_times() {
     // Every fixture, front and back frames each with 30% of the person's pixels removed in
     // blobs of radius 6 px; the error against the same laser-scan fit as the clean run.
-    let m = broad();
     let mut report = Vec::new();
     for (n, id) in ["F1", "F2", "F3", "M1", "M2", "M3"].iter().enumerate() {
         let g = laser_fit(id);
         let (f, b, k) = frames(id);
-        let joint = |front: &DepthFrame, back: &DepthFrame| {
-            let r = reconstruct(
-                m,
-                &seg(front, &k, "front"),
-                &seg(back, &k, "back"),
-                &ReconstructOptions::default(),
-            )
-            .unwrap();
-            error_stats(&vertex_errors(&standard_posture(m, &r.joint), &g)).mean_mm
-        };
-        let clean = joint(&f, &b);
+        let clean = joint_error(&f, &b, &k, &g);
         let seed = 2 * n as u64 + 1;
-        let holes = joint(
+        let holes = joint_error(
             &drop_blobs(&f, &k, 0.3, seed),
             &drop_blobs(&b, &k, 0.3, seed + 1),
+            &k,
+            &g,
         );
         eprintln!("{id}: clean {clean:.2} mm, 30% dropped in blobs {holes:.2} mm");
         report.push((id, clean, holes));
@@ -292,21 +284,29 @@ fn laser_fit(id: &str) -> Vec<bodyfit::geometry::Vec3> {
     standard_posture(m, &gt)
 }
 
-/// Mean error (mm) of the reconstruction from the front and back frames in `dir` against
-/// `truth` (a laser-scan fit in standard posture).
-fn frames_error(dir: &Path, truth: &[bodyfit::geometry::Vec3]) -> f64 {
+/// Mean error (mm) of the joint fit to a front and a back frame against `truth` (a
+/// laser-scan fit in standard posture).
+fn joint_error(
+    front: &DepthFrame,
+    back: &DepthFrame,
+    k: &Intrinsics,
+    truth: &[bodyfit::geometry::Vec3],
+) -> f64 {
     let m = broad();
-    let k = Intrinsics::read(&dir.join("intrinsics.json")).unwrap();
-    let f = DepthFrame::read_png(&dir.join("front.png"), 1000.0).unwrap();
-    let b = DepthFrame::read_png(&dir.join("back.png"), 1000.0).unwrap();
     let r = reconstruct(
         m,
-        &seg(&f, &k, "front"),
-        &seg(&b, &k, "back"),
+        &seg(front, k, "front"),
+        &seg(back, k, "back"),
         &ReconstructOptions::default(),
     )
     .unwrap();
     error_stats(&vertex_errors(&standard_posture(m, &r.joint), truth)).mean_mm
+}
+
+/// [`joint_error`] of the recording in `dir`.
+fn frames_error(dir: &Path, truth: &[bodyfit::geometry::Vec3]) -> f64 {
+    let (f, b, k) = read_frames(dir);
+    joint_error(&f, &b, &k, truth)
 }
 
 #[test]

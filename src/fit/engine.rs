@@ -341,14 +341,13 @@ fn correspondences(
             }
         }
     }
-    let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
-    let total: f64 = targets
-        .iter()
-        .map(|(_, q)| q.a.trace() / (3.0 * POINT_TO_POINT + (1.0 - POINT_TO_POINT)))
+    let total: f64 = acc
+        .values()
+        .map(|q| q.a.trace() / (3.0 * POINT_TO_POINT + (1.0 - POINT_TO_POINT)))
         .sum();
     if total > 0.0 {
         let f = opts.effective_pairs / total;
-        for (_, q) in &mut targets {
+        for q in acc.values_mut() {
             q.a *= f;
             q.b *= f;
             q.c *= f;
@@ -364,18 +363,17 @@ fn correspondences(
             .map(|&i| (i, n.dot(&pos[i as usize]) - d))
             .collect();
         let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
-        let mut extra: std::collections::HashMap<u32, Quad> = targets.drain(..).collect();
         for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
             let on_floor = pos[i as usize] - n * h;
-            extra.entry(i).or_insert_with(Quad::zero).add(
+            acc.entry(i).or_insert_with(Quad::zero).add(
                 opts.floor_weight,
                 &on_floor,
                 &n,
                 POINT_TO_POINT,
             );
         }
-        targets = extra.into_iter().collect();
     }
+    let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
     targets.sort_by_key(|t| t.0);
     Pairs {
         targets,

@@ -200,16 +200,17 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         let thin = principal_axes(&pts, 4).1.eigenvalues.min().max(0.0).sqrt();
         (800.0..2500.0).contains(&extent) && width < 1600.0 && thin > 30.0
     };
-    let mut human: Vec<usize> = (0..regions.len())
-        .filter(|&r| is_human(&regions[r]))
-        .collect();
+    let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
+        (0..regions.len())
+            .filter(|&r| is_human(&regions[r]))
+            .collect()
+    };
+    let mut human = humans(&regions);
     if human.is_empty() {
         // A person broken into fragments (dropouts across a limb or the body): join regions
         // that come within a few pixels and 60 mm of each other, then look again.
         regions = join_fragments(&regions, &mut comp, &point_of, &cloud.positions, w, h);
-        human = (0..regions.len())
-            .filter(|&r| is_human(&regions[r]))
-            .collect();
+        human = humans(&regions);
     }
     if human.is_empty() {
         return Err(Error::parse(
