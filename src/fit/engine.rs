@@ -506,7 +506,7 @@ pub fn fit(
                     }
                 }
             }
-            let hf = m.tr_mul(&m);
+            let hf = m.transpose() * &m;
             for a in 0..cols {
                 for b in 0..cols {
                     h[(map[a], map[b])] += hf[(a, b)];
