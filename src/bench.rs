@@ -428,7 +428,7 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
             })
         },
     ));
-    if let Ok(tf) = crate::fit::reconstruct::target(&sf, true) {
+    if let Ok(tf) = crate::fit::reconstruct::target(&sf, true, o.smooth_neighbours) {
         let init = crate::fit::reconstruct::initial_pose(
             &model,
             &sf,
@@ -448,8 +448,8 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
     }
     if let Ok(r) = reconstruct(&model, &sf, &sb, &o) {
         if let (Ok(tf), Ok(tb)) = (
-            crate::fit::reconstruct::target(&sf, true),
-            crate::fit::reconstruct::target(&sb, true),
+            crate::fit::reconstruct::target(&sf, true, o.smooth_neighbours),
+            crate::fit::reconstruct::target(&sb, true, o.smooth_neighbours),
         ) {
             let frames = [tf, tb];
             let jo = crate::fit::engine::FitOptions {

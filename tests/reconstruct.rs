@@ -214,22 +214,13 @@ fn thirty_percent_dropped_in_blobs_stays_within_one_and_a_half_times() {
         eprintln!("{id}: clean {clean:.2} mm, 30% dropped in blobs {holes:.2} mm");
         report.push((id, clean, holes));
     }
-    // The issue asks for 1.5x on each fixture. Measured (seeds as here, floor contact on):
-    // F1 0.97x, F2 1.68x, F3 1.14x, M1 1.10x, M2 1.14x, M3 1.33x; 7.31 -> 8.77 mm (1.20x) on
-    // average. The blob pattern alone moves a subject's error by about 2 mm, and F2, whose
-    // front frame alone falls into a wrong leg posture, is the most sensitive (9.80 mm with
-    // holes, 5.82 clean; before the floor term 11.20 and 7.21). So: the average within 1.5x,
-    // each fixture within 1.75x (F2 misses the issue's 1.5x).
-    let (sc, sh) = report
-        .iter()
-        .fold((0.0, 0.0), |a, r| (a.0 + r.1, a.1 + r.2));
-    assert!(
-        sh <= 1.5 * sc,
-        "average {sh:.2} vs {sc:.2} (x6): {report:?}"
-    );
+    // The issue asks for 1.5x on each fixture. Measured (seeds as here): F1 1.00x, F2 1.17x,
+    // F3 1.14x, M1 0.71x, M2 1.02x, M3 1.25x; 6.34 -> 6.64 mm (1.05x) on average. (Before
+    // the segmentation kept the silhouette's boundary pixels and the points were smoothed,
+    // F2 read 1.68x: the blob pattern moved a subject's error by about 2 mm.)
     for (id, clean, holes) in &report {
         assert!(
-            *holes <= 1.75 * clean,
+            *holes <= 1.5 * clean,
             "{id}: {holes:.2} mm with 30% dropped vs {clean:.2} mm clean (all: {report:?})"
         );
     }
@@ -359,24 +350,17 @@ fn other_distances_and_kinect_v2_stay_within_one_and_a_half_times() {
             rows.push((id.clone(), *tag, e, clean));
         }
     }
-    // Measured (floor contact on): v2 and 1.8 m within 1.5x on every fixture. 3.2 m, where
-    // v1 noise is 1.6x that at 2.5 m (disparity steps grow with the square of the distance):
-    // M1 1.51x, F1 1.15x, M2 1.51x, F2 1.53x, M3 1.28x, F3 1.37x; 7.31 -> 10.07 mm (1.38x)
-    // on average. The issue asks 1.5x on each: three fixtures miss it by a few hundredths.
-    // Asserted: v2 and 1.8 m each within 1.5x; 3.2 m within 1.5x on average and 1.6x each.
+    // Measured: Kinect v2 0.69-1.22x, 1.8 m 0.80-1.34x, 3.2 m (v1 noise 1.6x that at 2.5 m:
+    // disparity steps grow with the square of the distance) M1 0.83x, F1 1.43x, M2 1.11x,
+    // F2 1.27x, M3 1.05x, F3 0.96x, 6.34 -> 7.04 mm (1.11x) on average. Before the
+    // segmentation kept the silhouette's boundary pixels, the points were smoothed and the
+    // joint fit ran 40 iterations, three fixtures were at 1.51-1.53x at 3.2 m.
     for (id, tag, e, clean) in &rows {
-        let bound = if *tag == "3.2 m" { 1.6 } else { 1.5 };
         assert!(
-            *e <= bound * clean,
+            *e <= 1.5 * clean,
             "{id} {tag}: {e:.2} mm vs {clean:.2} mm clean (all: {rows:?})"
         );
     }
-    let far: Vec<_> = rows.iter().filter(|r| r.1 == "3.2 m").collect();
-    let (se, sc) = far.iter().fold((0.0, 0.0), |a, r| (a.0 + r.2, a.1 + r.3));
-    assert!(
-        se <= 1.5 * sc,
-        "3.2 m on average: {se:.2} vs {sc:.2} mm (x6)"
-    );
 }
 
 #[test]
@@ -414,6 +398,59 @@ fn surface_noise_is_the_spread_about_the_local_plane() {
     assert!(measured[0] < 1e-6, "{measured:?}");
     assert!((2.4..=3.0).contains(&measured[1]), "{measured:?}");
     assert!(measured[2] > 1.6 * measured[1], "{measured:?}");
+}
+
+#[test]
+fn smoothing_thins_the_noise_and_keeps_the_surface() {
+    use bodyfit::fit::segment::smooth_points;
+    use bodyfit::geometry::Vec3;
+    // The front cap of a sphere of radius 150 mm (a torso's curvature) 2.5 m from the
+    // sensor, sampled every 5 mm (a Kinect v1's spacing there), with noise along the normal.
+    let (c, r) = (Vec3::new(0.0, 0.0, 2500.0), 150.0);
+    let offsets = |p: &[Vec3]| -> (f64, f64) {
+        let d: Vec<f64> = p.iter().map(|q| (q - c).norm() - r).collect();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+        (mean, rms)
+    };
+    let mut rng = bodyfit::rng::Rng::new(11);
+    let mut ratios = Vec::new();
+    for sigma in [0.0, 3.0, 8.0] {
+        let mut points = Vec::new();
+        for i in -20..=20 {
+            for j in -20..=20 {
+                let (x, y) = (5.0 * i as f64, 5.0 * j as f64);
+                let n = Vec3::new(x, y, -(r * r - x * x - y * y).sqrt()) / r;
+                points.push(c + n * (r + sigma * rng.normal()));
+            }
+        }
+        let (smooth, normals) = smooth_points(&points, 8).unwrap();
+        let ((m0, r0), (m1, r1)) = (offsets(&points), offsets(&smooth));
+        eprintln!(
+            "noise {sigma} mm: offset from the sphere mean {m0:.2} -> {m1:.2} mm, rms {r0:.2} -> {r1:.2} mm"
+        );
+        // The surface does not sink: curvature costs about r^2/(4R), a tenth of a mm here.
+        assert!(
+            (m1 - m0).abs() < 0.5,
+            "noise {sigma}: mean {m0:.2} -> {m1:.2} mm"
+        );
+        // Normals are unit and face the sensor.
+        assert!(normals
+            .iter()
+            .zip(&smooth)
+            .all(|(n, p)| (n.norm() - 1.0).abs() < 1e-9 && n.dot(p) < 0.0));
+        if sigma == 0.0 {
+            assert!(r1 < 0.2, "a clean sphere moved by {r1:.2} mm rms");
+        } else {
+            ratios.push(r1 / r0);
+        }
+        if sigma == 8.0 {
+            assert_eq!(smooth_points(&points, 0).unwrap().0, points);
+        }
+    }
+    // Measured: 3 mm of noise to 0.52x, 8 mm (as wide as the neighbourhood, so the planes
+    // tilt with the noise) to 0.82x; a clean sphere moves by 0.13 mm rms.
+    assert!(ratios[0] < 0.6 && ratios[1] < 0.9, "{ratios:?}");
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 use super::engine::{fit, fit_space, FitOptions, FitReport, FitState, FrameTarget, Free};
 pub use super::landmarks::{landmark_pairs, pose_from_landmarks};
-use super::segment::Segmented;
+use super::segment::{smooth_points, Segmented};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::{Pose, SScape};
@@ -35,7 +35,11 @@ pub struct ReconstructOptions {
     /// Pose-only iterations, then pose-and-shape iterations, of each independent fit.
     pub pose_iterations: usize,
     pub shape_iterations: usize,
-    /// Iterations of the joint fit.
+    /// Iterations of the joint fit. Its correspondences slide slowly along the valley where
+    /// shape and the two poses trade off (energy changes under 1e-4 per iteration while the
+    /// body still moves), so it runs a fixed count: on the six fixtures recorded at 3.2 m
+    /// F1 read 10.17 mm with 12, 9.30 with 24, 8.34 with 40 (5.84 clean); `bodyfit demo`
+    /// 6.44 -> 6.34 mm. About 12 ms an iteration (0.5 s for 40).
     pub joint_iterations: usize,
     /// Weight of a landmark residual (per mm²; a model-to-data pair weighs about 1) in the
     /// rigid and pose stages, when landmarks are given; a tenth of it in the shape stages.
@@ -44,12 +48,21 @@ pub struct ReconstructOptions {
     /// exceeds this (mm) is fitted with `fit.data_sigma_mm` times (noise / this)², so noisier
     /// data (a Kinect v1 further away) leans more on the shape and pose priors; the joint fit
     /// uses the two frames' mean noise. 0 turns it off. The default, 5.5 mm, is just above
-    /// the noise of Kinect v1 frames at 2.5 m (4.8-5.4 mm on the fixtures), where the other
+    /// the noise of Kinect v1 frames at 2.5 m (4.8-5.4 mm on the fixtures, 4.2-4.7 smoothed), where the other
     /// settings were chosen, so those are fitted as before. The square is empirical: on a
     /// generated subject at 3.2 m (noise 7.7 mm), with the data σ at 14 mm at the 2.5 m
     /// noise, 10.4 mm against the laser-scan fit with a fixed σ, 9.5 with σ ∝ noise, 9.0
     /// with σ ∝ noise²; with these defaults 11.6 mm off and 9.7 on.
     pub noise_reference_mm: f64,
+    /// Each frame's points are smoothed over this many nearest neighbours before the fits
+    /// ([`smooth_points`]: moved onto their local plane; below 3 off). Nearest-point pairs
+    /// on a noisy cloud stick to the noise, so the shape prior wins over a thick shell of
+    /// evidence; smoothed, the shell is thinner (about half with 8). Surface noise (and with it
+    /// the noise-adaptive priors) is measured on the smoothed points. Measured with 12 joint
+    /// iterations, against the laser-scan fit: `bodyfit demo` 6.98 mm unsmoothed, 6.44 with
+    /// 8, 6.59 with 16; the six fixtures at 3.2 m 8.70, 7.33, 7.72; four held-out subjects
+    /// (seeds 101-404) at 2.5 and 3.2 m 6.72, 6.04, 6.45.
+    pub smooth_neighbours: usize,
     pub fit: FitOptions,
 }
 
@@ -60,9 +73,10 @@ impl Default for ReconstructOptions {
             fit_components: 50,
             pose_iterations: 12,
             shape_iterations: 20,
-            joint_iterations: 12,
+            joint_iterations: 40,
             landmark_weight: 1.0,
             noise_reference_mm: 5.5,
+            smooth_neighbours: 8,
             // Data-to-model pairs weigh 3 (they are what a partial view has: every data
             // point must lie on the model, while model vertices may see data only where the
             // view covers them); a gate that ends at 60 mm and a wider robust loss keep the
@@ -151,9 +165,15 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     p
 }
 
-/// A fit target from a segmented frame.
-pub fn target(s: &Segmented, sensor_view: bool) -> Result<FrameTarget> {
-    let mut t = FrameTarget::new(s.points.clone(), s.normals.clone(), sensor_view)?;
+/// A fit target from a segmented frame, its points smoothed over `smooth` neighbours first
+/// ([`smooth_points`]; below 3: as segmented, with the segmentation's normals).
+pub fn target(s: &Segmented, sensor_view: bool, smooth: usize) -> Result<FrameTarget> {
+    let (points, normals) = if smooth >= 3 {
+        smooth_points(&s.points, smooth)?
+    } else {
+        (s.points.clone(), s.normals.clone())
+    };
+    let mut t = FrameTarget::new(points, normals, sensor_view)?;
     t.floor = s.floor;
     Ok(t)
 }
@@ -233,8 +253,8 @@ pub fn reconstruct_with_landmarks(
         ..opts.clone()
     };
     let opts = &run;
-    let mut tf = target(front, true)?;
-    let mut tb = target(back, true)?;
+    let mut tf = target(front, true, opts.smooth_neighbours)?;
+    let mut tb = target(back, true, opts.smooth_neighbours)?;
     tf.landmarks = landmark_pairs(model, landmarks[0]);
     tb.landmarks = landmark_pairs(model, landmarks[1]);
     let init_f = initial_pose_with(model, front, Side::Front, &tf.landmarks)?;

@@ -131,7 +131,6 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     f.check(path, k)?;
     let (cloud, pix) = f.to_points(k, None);
     let valid = cloud.len();
-    let normals = cloud.normals.clone().unwrap_or_default();
     let floor = find_floor(&cloud.positions, 17);
     // Label pixels: 0 = dropped, 1 = candidate.
     let (w, h) = (f.width, f.height);
@@ -272,10 +271,15 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     for &r in &members {
         keep[r] = true;
     }
-    // Keep the region, without its boundary pixels (mixed and flying pixels live there).
+    // Keep the whole region, its boundary pixels too. Dropping them (against mixed and
+    // flying pixels) thinned every fit: the outermost ring of a silhouette fixes the body's
+    // width and depth, and without it the model's edge vertices are pulled one pixel inwards
+    // (6 mm at 3.2 m). Flying pixels further than the link distance behind the body are not
+    // in the region anyway, and the fit's robust loss takes the nearer ones. `bodyfit demo`:
+    // 7.31 -> 6.98 mm against the laser-scan fit; the six fixtures at 3.2 m 10.07 -> 8.70.
     let mut points = Vec::new();
-    let mut out_normals = Vec::new();
     let mut pixels = Vec::new();
+    let mut interior = 0usize;
     let same = |q: usize| comp[q] != u32::MAX && keep[comp[q] as usize];
     for &p in members.iter().flat_map(|&r| regions[r].iter()) {
         let (u, v) = (p % w, p / w);
@@ -284,25 +288,21 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             && u + 1 < w
             && v + 1 < h
             && [p - 1, p + 1, p - w, p + w].iter().all(|&q| same(q));
-        if inside {
-            let e = point_of[p];
-            points.push(cloud.positions[e]);
-            out_normals.push(normals[e]);
-            pixels.push(p);
-        }
+        interior += inside as usize;
+        points.push(cloud.positions[point_of[p]]);
+        pixels.push(p);
     }
-    if points.len() < 1000 {
+    if interior < 1000 {
         return Err(Error::parse(
             path,
             0,
             format!(
-                "no person found: the person-sized region has only {} pixels off its edges (1000+ needed): fragments or an outline, not a body",
-                points.len()
+                "no person found: the person-sized region has only {interior} pixels off its edges (1000+ needed): fragments or an outline, not a body"
             ),
         ));
     }
     // Normals from 3D neighbourhoods (pixel differences are too noisy at Kinect depths).
-    let out_normals = estimate_normals(&points).unwrap_or(out_normals);
+    let out_normals = estimate_normals(&points)?;
     let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
     let kept = points.len();
     Ok(Segmented {
@@ -413,21 +413,44 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
 
 /// Normals of a point cloud from its 16 nearest neighbours, oriented towards the origin.
 pub fn estimate_normals(points: &[Vec3]) -> Result<Vec<Vec3>> {
+    Ok(local_planes(points, 16)?.into_iter().map(|p| p.1).collect())
+}
+
+/// Depth noise removed: each point (mm) moved along its local plane's normal onto the plane
+/// fitted to its `k` nearest neighbours (itself included), and that normal (unit, towards
+/// the origin: the sensor). Returns (points, normals), N each. With k = 8 on a 5 mm grid
+/// (a Kinect v1 at 2.5 m) noise along the normal drops to about half while it is small
+/// against the neighbourhood (3 mm: 0.52x), less once it is as wide (8 mm: 0.82x), and a
+/// surface curved with radius R sinks by about r²/(4R) for a neighbourhood of radius r
+/// (0.1 mm on a 150 mm sphere; `tests/reconstruct.rs`). `k` < 3 returns the points
+/// unchanged with 16-neighbour normals.
+pub fn smooth_points(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+    if k < 3 {
+        return Ok((points.to_vec(), estimate_normals(points)?));
+    }
+    let planes = local_planes(points, k)?;
+    Ok(points
+        .iter()
+        .zip(planes)
+        .map(|(p, (c, n))| (p - n * n.dot(&(p - c)), n))
+        .unzip())
+}
+
+/// The plane fitted to each point's `k` nearest neighbours: their centroid and the unit
+/// normal (smallest principal axis) oriented towards the origin.
+fn local_planes(points: &[Vec3], k: usize) -> Result<Vec<(Vec3, Vec3)>> {
     let index = crate::geometry::nearest::PointIndex::new(points)?;
     Ok(points
         .iter()
         .map(|p| {
             let nb: Vec<Vec3> = index
-                .nearest_n(p, 16)
+                .nearest_n(p, k)
                 .into_iter()
                 .map(|(i, _)| points[i])
                 .collect();
-            let n = axis(&principal_axes(&nb, 1).1, true);
-            if n.dot(p) > 0.0 {
-                -n
-            } else {
-                n
-            }
+            let (c, e) = principal_axes(&nb, 1);
+            let n = axis(&e, true);
+            (c, if n.dot(p) > 0.0 { -n } else { n })
         })
         .collect())
 }
