@@ -23,6 +23,63 @@ use std::time::Instant;
 /// Generated scans of the full scale's bootstrapping database.
 const BOOTSTRAP_SCANS: usize = 1000;
 
+/// The name of the broad space learned from `n` bodies when `largest` is the biggest set:
+/// "broad-n", or "broad-all (n)" for the biggest when it exceeds 1000.
+pub fn size_model_name(n: usize, largest: usize) -> String {
+    if n > 1000 && n == largest {
+        format!("broad-all ({n})")
+    } else {
+        format!("broad-{n}")
+    }
+}
+
+/// Broad spaces learned from the first n bodies of the fixture model's population (broad,
+/// seed 1: the sampler is prefix-stable, so each smaller set is a subset of the larger and
+/// the 1000-body set is the fixture's, `fixtures/models/broad.npz`, used as is), each with
+/// min(50, n - 1) components, written to `out/broad{n}.npz`. Returns (name, path) per size
+/// of `sizes` (ascending), named by [`size_model_name`].
+pub fn training_size_models(
+    g: &Generator,
+    fixtures: &Path,
+    out: &Path,
+    sizes: &[usize],
+) -> Result<Vec<(String, PathBuf)>> {
+    let largest = sizes.iter().copied().max().unwrap_or(0);
+    // Only the sets learned here are generated (the 1000-body space is the fixture's).
+    let generated = sizes
+        .iter()
+        .copied()
+        .filter(|&n| n != 1000)
+        .max()
+        .unwrap_or(0);
+    let population = sample(Population::Broad, generated, 1, &g.assets, &g.rig)?;
+    let bodies = g.template_bodies(&population, false)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut models = Vec::new();
+    for &n in sizes {
+        let name = size_model_name(n, largest);
+        if n == 1000 {
+            models.push((name, fixtures.join("models/broad.npz")));
+            continue;
+        }
+        if n < 2 {
+            return Err(Error::invalid(format!(
+                "a space needs 2 training bodies at least, not {n}"
+            )));
+        }
+        let path = out.join(format!("broad{n}.npz"));
+        let space = learn(
+            &bodies[..n],
+            &g.template_rig(),
+            50.min(n - 1),
+            ModelInfo::default(),
+        )?;
+        model::write_model(&path, &space)?;
+        models.push((name, path));
+    }
+    Ok(models)
+}
+
 /// Sizes of the two scales.
 struct Scale {
     scans: usize,
@@ -504,37 +561,11 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
         // each smaller set is a subset of the larger and the 1000-body set is the fixture's),
         // and the narrow fixture space (111 bodies).
         let largest = sc.sizes.iter().copied().max().unwrap_or(0).max(111);
-        let population = sample(Population::Broad, largest, 1, &g.assets, &g.rig)?;
-        let broad_bodies = g.template_bodies(&population, false)?;
         let mut sizes: Vec<usize> = sc.sizes.iter().copied().chain([111, 1000]).collect();
         sizes.sort_unstable();
         sizes.dedup();
-        let name_of = |n: usize| {
-            if n > 1000 && n == largest {
-                format!("broad-all ({n})")
-            } else {
-                format!("broad-{n}")
-            }
-        };
-        let mut models = Vec::new();
-        for &n in &sizes {
-            if n == 1000 {
-                models.push((name_of(n), fixtures.join("models/broad.npz")));
-                continue;
-            }
-            let path = out.join(format!("broad{n}.npz"));
-            let k = 50.min(n - 1);
-            model::write_model(
-                &path,
-                &learn(
-                    &broad_bodies[..n],
-                    &g.template_rig(),
-                    k,
-                    ModelInfo::default(),
-                )?,
-            )?;
-            models.push((name_of(n), path));
-        }
+        let name_of = |n: usize| size_model_name(n, largest);
+        let mut models = training_size_models(&g, fixtures, out, &sizes)?;
         models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
         // Held-out bodies (broad, seed 777, as `bodyfit model holdout`): how well each space
         // represents people it was not learned from.

@@ -403,7 +403,19 @@ pub fn run_demo(
     }
     let mut rows = Vec::new();
     for (mname, mpath) in models {
+        let available = match bodyfit::model::read_model(mpath) {
+            Ok(m) => m.n_components(),
+            Err(e) => {
+                eprintln!("{mname}: skipped: {e}");
+                continue;
+            }
+        };
         for &k in components {
+            if k > available {
+                // E.g. a space learned from 50 bodies has 49 components.
+                eprintln!("{mname} {k}: skipped, the space has {available} components");
+                continue;
+            }
             for id in &ids {
                 let d = kinect.join(id);
                 let run = out.join(format!("{mname}-{k}")).join(id);

@@ -218,9 +218,16 @@ enum Cmd {
         /// The fixtures directory.
         #[arg(long, default_value = "fixtures")]
         fixtures: PathBuf,
-        /// Also the paper's grid: broad and narrow models, 20/30/40/50 components.
+        /// Also the paper's grid: broad and narrow models, 20/30/40/50 components, and broad
+        /// spaces learned from 50, 100 and all (2,000) bodies beside the 1,000-body fixture
+        /// space (learned into OUT/spaces/, about a minute; needs the anny wheel, else they
+        /// are skipped with a note).
         #[arg(long)]
         sweep: bool,
+        /// The anny 0.6.2 wheel for --sweep's training-set sizes (default:
+        /// $BODYFIT_ANNY_WHEEL or target/anny/).
+        #[arg(long)]
+        wheel: Option<PathBuf>,
         /// Use the 14 landmarks placed on each depth frame (front_landmarks.json,
         /// back_landmarks.json: the paper's protocol) instead of the automatic start.
         #[arg(long)]
@@ -877,10 +884,28 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             fixtures,
             sweep,
             landmarks,
+            wheel,
         } => {
             let mut models = vec![("broad".to_string(), fixtures.join("models/broad.npz"))];
             let comps = if sweep {
                 models.push(("narrow".to_string(), fixtures.join("models/narrow.npz")));
+                // The paper's training-set sizes: broad spaces from 50, 100 and all bodies
+                // ("broad" above is the 1,000-body one).
+                let path = wheel_path(wheel);
+                match bodyfit::population::dataset::Generator::load(&path) {
+                    Ok(g) => {
+                        eprintln!("learning broad spaces from 50, 100 and 2000 bodies");
+                        models.extend(cmd_experiment::training_size_models(
+                            &g,
+                            &fixtures,
+                            &out.join("spaces"),
+                            &[50, 100, 2000],
+                        )?);
+                    }
+                    Err(e) => eprintln!(
+                        "note: training-set sizes skipped ({e}); `bash scripts/fetch_anny.sh` fetches the wheel"
+                    ),
+                }
                 vec![20, 30, 40, 50]
             } else {
                 vec![20]
@@ -1083,7 +1108,11 @@ fn print_demo_summary(rows: &[cmd_reconstruct::DemoRow]) {
         .collect();
     groups.dedup();
     println!("summary (mean over subjects):");
-    println!("model   comps  joint mm  front mm  back mm  <15mm   truth mm  seconds");
+    let w = groups.iter().map(|g| g.0.len()).max().unwrap_or(5).max(5);
+    println!(
+        "{:<w$}  comps  joint mm  front mm  back mm  <15mm   truth mm  seconds",
+        "model"
+    );
     for (m, k) in groups {
         let g: Vec<&cmd_reconstruct::DemoRow> = rows
             .iter()
@@ -1093,7 +1122,7 @@ fn print_demo_summary(rows: &[cmd_reconstruct::DemoRow]) {
         let avg =
             |f: &dyn Fn(&cmd_reconstruct::DemoRow) -> f64| g.iter().map(|r| f(r)).sum::<f64>() / n;
         println!(
-            "{:<7} {:>5}  {:>8.2}  {:>8.2}  {:>7.2}  {:>5.1}%  {:>8.2}  {:>7.2}",
+            "{:<w$}  {:>5}  {:>8.2}  {:>8.2}  {:>7.2}  {:>5.1}%  {:>8.2}  {:>7.2}",
             m,
             k,
             avg(&|r| r.mean_mm),
