@@ -2,7 +2,7 @@
 //! template's vertices in correspondence.
 //!
 //! - [`nrd`]: the per-vertex affine deformation energy and its exact sparse solve;
-//! - [`quality`]: the paper's quality measure of any registration against its scan;
+//! - [`quality`](mod@quality): the paper's quality measure of any registration against its scan;
 //! - [`pipeline`]: one registration (landmark alignment, S-SCAPE initialisation, NRD passes);
 //! - [`batch`]: many registrations from a manifest, parallel, resumable, sharded.
 
