@@ -249,9 +249,14 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut md = format!(
         "# bodyfit: the paper's experiments on the open population ({scale} scale)\n\n\
-         Command: `bodyfit experiment paper --scale {scale} --out {}`. Data: `{}/scans` (generated \
+         Command: `bodyfit experiment paper --scale {scale}{} --out {}`. Data: `{}/scans` (generated \
          laser scans with known truth), `{}/kinect` (the recorded Helten-style subjects), and \
          bodies generated from the MakeHuman assets. Units: mm.\n\n",
+        if sections == "all" {
+            String::new()
+        } else {
+            format!(" --sections {sections}")
+        },
         out.display(),
         fixtures.display(),
         fixtures.display()
