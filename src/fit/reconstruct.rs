@@ -4,7 +4,7 @@
 
 use super::engine::{fit, fit_space, FitOptions, FitReport, FitState, FrameTarget, Free};
 pub use super::landmarks::{landmark_pairs, pose_from_landmarks};
-use super::segment::{smooth_points, Segmented};
+use super::segment::{estimate_normals, smooth_points, Segmented};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::{Pose, SScape};
@@ -166,12 +166,18 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
 }
 
 /// A fit target from a segmented frame, its points smoothed over `smooth` neighbours first
-/// ([`smooth_points`]; below 3: as segmented, with the segmentation's normals).
+/// ([`smooth_points`], which gives their normals too); below 3 the points as segmented, with
+/// the input's normals or, without them, normals from 3D neighbourhoods
+/// ([`estimate_normals`]: pixel differences are too noisy at Kinect depths).
 pub fn target(s: &Segmented, sensor_view: bool, smooth: usize) -> Result<FrameTarget> {
     let (points, normals) = if smooth >= 3 {
         smooth_points(&s.points, smooth)?
     } else {
-        (s.points.clone(), s.normals.clone())
+        let normals = match &s.normals {
+            Some(n) => n.clone(),
+            None => estimate_normals(&s.points)?,
+        };
+        (s.points.clone(), normals)
     };
     let mut t = FrameTarget::new(points, normals, sensor_view)?;
     t.floor = s.floor;

@@ -13,7 +13,9 @@ use std::path::Path;
 #[derive(Clone, Debug)]
 pub struct Segmented {
     pub points: Vec<Vec3>,
-    pub normals: Vec<Vec3>,
+    /// Normals the input supplied (a point-cloud file's), one per point; None for depth
+    /// frames, whose normals are estimated where they are needed (`reconstruct::target`).
+    pub normals: Option<Vec<Vec3>>,
     /// Pixel index of each point.
     pub pixels: Vec<usize>,
     /// The floor plane `up · p = offset` (up unit, pointing away from the floor), if found.
@@ -301,13 +303,11 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             ),
         ));
     }
-    // Normals from 3D neighbourhoods (pixel differences are too noisy at Kinect depths).
-    let out_normals = estimate_normals(&points)?;
     let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
     let kept = points.len();
     Ok(Segmented {
         points,
-        normals: out_normals,
+        normals: None,
         pixels,
         floor,
         up,
@@ -382,8 +382,8 @@ fn join_fragments(
     joined
 }
 
-/// An already segmented point cloud (mm, camera frame): normals from the file or estimated
-/// from neighbours, up from its long axis.
+/// An already segmented point cloud (mm, camera frame): normals from the file if it has
+/// them, up from its long axis.
 pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
     if cloud.len() < 500 {
         return Err(Error::parse(
@@ -395,14 +395,10 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
             ),
         ));
     }
-    let normals = match &cloud.normals {
-        Some(n) => n.clone(),
-        None => estimate_normals(&cloud.positions)?,
-    };
     let up = long_axis(&cloud.positions);
     Ok(Segmented {
         points: cloud.positions.clone(),
-        normals,
+        normals: cloud.normals.clone(),
         pixels: Vec::new(),
         floor: None,
         up,
