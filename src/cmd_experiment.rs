@@ -561,14 +561,13 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
     }
 
     if want("depth") {
-        // 5. Depth reconstruction and training-set size. Broad spaces from the first n bodies
-        // of the fixture model's population (broad, seed 1: the sampler is prefix-stable, so
-        // each smaller set is a subset of the larger and the 1000-body set is the fixture's),
-        // and the narrow fixture space (111 bodies).
-        let largest = sc.sizes.iter().copied().max().unwrap_or(0).max(111);
+        // 5. Depth reconstruction and training-set size: broad spaces from the first n bodies
+        // of one population ([`training_size_models`]), and the narrow fixture space (111
+        // bodies).
         let mut sizes: Vec<usize> = sc.sizes.iter().copied().chain([111, 1000]).collect();
         sizes.sort_unstable();
         sizes.dedup();
+        let largest = sizes.last().copied().unwrap_or(1000);
         let name_of = |n: usize| size_model_name(n, largest);
         let mut models = training_size_models(&g, fixtures, out, &sizes)?;
         models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
@@ -641,7 +640,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
         let (b, b1, n) = (truth("broad-1000"), truth("broad-111"), truth("narrow-111"));
         // "1000 samples already give a good space": within 5% of the largest space, on depth
         // reconstruction against the true body.
-        let big_name = name_of(largest.max(1000));
+        let big_name = name_of(largest);
         let big = truth(&big_name);
         let size_text = sizes
             .iter()
