@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The paper's registration findings on fixtures/scans (20 generated scans with truth):
+# The paper's registration findings on fixtures/scans (16 generated scans with truth):
 #   1. S-SCAPE initialisation + NRD beats plain NRD (static template) in the 10-20 mm range;
 #   2. relaxed weights (b, g *= 0.25 per pass) beat constant weights (CW).
 # Usage: bash scripts/registration_experiment.sh [OUT_DIR]   (about 2 minutes on 2 cores)

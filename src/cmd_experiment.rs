@@ -402,7 +402,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
            and learns the next space from the accepted registrations after NH normalization. Starting spaces: a weak one \
            learned from 10 narrow bodies (bootstrapping's use: a small start) on the database (at full scale {BOOTSTRAP_SCANS} generated \
            broad-population laser scans, else the registration scans), and, at full scale, the narrow fixture space \
-           (111 bodies) on the 20 fixture scans as a control. The 10-30 mm band is the mean of the \
+           (111 bodies) on the 16 fixture scans as a control. The 10-30 mm band is the mean of the \
            cumulative quality curve over 10..30 mm, averaged over the registered scans.\n\n\
            | start | pass | scans | accepted | < 10 mm | 10-30 mm band | quality mean mm | true correspondence error mm |\n|---|---|---|---|---|---|---|---|\n");
         // The database: the registration scans, or generated ones (full scale).

@@ -5,7 +5,7 @@ use bodyfit::geometry::Vec3;
 use bodyfit::model::synthetic::synthetic_model;
 use bodyfit::sensor::camera::{CameraPose, Intrinsics};
 use bodyfit::sensor::depth::DepthFrame;
-use bodyfit::sensor::kinect::{render, v1_disparity, v1_sigma_z, KinectProfile};
+use bodyfit::sensor::kinect::{render, v1_depth_step, v1_disparity, v1_sigma_z, KinectProfile};
 use bodyfit::sensor::scene::{Plane, Scene};
 use std::path::Path;
 
@@ -43,9 +43,9 @@ fn central(f: &DepthFrame) -> Vec<f64> {
 }
 
 #[test]
-fn v1_noise_matches_the_disparity_model_and_is_quantised() {
+fn v1_depths_on_a_flat_wall_take_only_lattice_values() {
     let scene = wall_scene();
-    for z in [1.0, 2.0, 3.0] {
+    for z in [1.0, 2.0, 2.5, 3.0] {
         let r = render(
             &scene,
             &KinectProfile::v1(),
@@ -56,24 +56,43 @@ fn v1_noise_matches_the_disparity_model_and_is_quantised() {
         let v = central(&r.depth);
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt();
-        let model = v1_sigma_z(z);
+        // 0.5 units of disparity noise, then rounding to an integer (uniform, variance 1/12).
+        let model = v1_sigma_z(z) * (1.0f64 + 4.0 / 12.0).sqrt();
         assert!(
             (sd / model - 1.0).abs() < 0.2,
             "at {z} m: sd {sd} m, model {model} m"
         );
         assert!((mean - z).abs() < 3.0 * model, "at {z} m: mean {mean}");
-        // Depths sit on the 1/8-disparity lattice.
+        // Every depth is 1 / (3 - 2.85e-3 k) for an integer k: the raw disparity is an integer.
         let off = v
             .iter()
-            .map(|&d| ((v1_disparity(d) * 8.0) - (v1_disparity(d) * 8.0).round()).abs())
+            .map(|&d| (v1_disparity(d) - v1_disparity(d).round()).abs())
             .fold(0.0, f64::max);
-        assert!(off < 0.01, "v1 depths are not quantised ({off})");
+        assert!(off < 0.01, "v1 depths are off the integer lattice ({off})");
+        // So the distinct depths are one lattice step apart: 11 mm at 2 m, 26 mm at 3 m.
+        let mut distinct: Vec<f64> = v.clone();
+        distinct.sort_by(f64::total_cmp);
+        distinct.dedup_by(|a, b| (*a - *b).abs() < 1e-5);
+        let min_gap = distinct
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let step = v1_depth_step(z);
+        assert!(
+            min_gap > 0.9 * step,
+            "at {z} m: depths {min_gap} m apart, the lattice step is {step} m"
+        );
+        assert!(
+            distinct.len() >= 3 && distinct.len() <= 12,
+            "at {z} m: {} distinct depths",
+            distinct.len()
+        );
     }
     let r = render(&scene, &KinectProfile::v2(), &camera_at(2000.0), true, 7);
     let v = central(&r.depth);
     let on_lattice = v
         .iter()
-        .filter(|&&d| ((v1_disparity(d) * 8.0) - (v1_disparity(d) * 8.0).round()).abs() < 0.01)
+        .filter(|&&d| (v1_disparity(d) - v1_disparity(d).round()).abs() < 0.01)
         .count();
     assert!(on_lattice < v.len() / 10, "v2 should not be quantised");
     let mean = v.iter().sum::<f64>() / v.len() as f64;

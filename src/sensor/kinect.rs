@@ -1,5 +1,5 @@
-//! The virtual Kinect: v1 (structured light: disparity noise and quantisation, projector
-//! shadows) and v2 (time of flight: Fankhauser et al.'s axial noise), both with lateral
+//! The virtual Kinect: v1 (structured light: disparity noise and integer disparity, so depths
+//! on the device's lattice; projector shadows) and v2 (time of flight: Fankhauser et al.'s axial noise), both with lateral
 //! noise, no reading at grazing angles, flying pixels at silhouettes and dropouts.
 
 use super::camera::{CameraPose, Intrinsics};
@@ -75,6 +75,9 @@ impl KinectProfile {
             max_range_m: 4.5,
             max_incidence_deg: 80.0,
             baseline_mm: 0.0,
+            // Fankhauser et al. (2015) measured 1.6 px at depth edges; jittering every ray by
+            // that much would add depth noise on every slanted surface on top of their axial
+            // model (which already is the whole depth noise), so rays are jittered less.
             lateral_px: 0.5,
             flying_prob: 0.5,
             dropout_prob: 0.002,
@@ -99,6 +102,19 @@ pub fn v1_disparity(z_m: f64) -> f64 {
 /// Inverse of [`v1_disparity`].
 pub fn v1_depth(d: f64) -> f64 {
     1.0 / (3.0 - 2.85e-3 * d)
+}
+
+/// A v1 reading (m) of a surface at `z_m` (m) with disparity noise `noise` (disparity units,
+/// s.d. 0.5 in [`render`]): the device stores the raw disparity as an 11-bit integer (its
+/// 1/8-pixel sub-pixel step is already one unit), so every reading lies on the lattice
+/// `1 / (3 - 2.85e-3 k)` for integers k, 18 mm apart at 2.5 m and 26 mm at 3 m.
+pub fn v1_reading(z_m: f64, noise: f64) -> f64 {
+    v1_depth((v1_disparity(z_m) + noise).round())
+}
+
+/// The step between two neighbouring v1 lattice depths at `z_m` (m): `2.85e-3 Z²`.
+pub fn v1_depth_step(z_m: f64) -> f64 {
+    2.85e-3 * z_m * z_m
 }
 
 /// The random depth error s.d. of the v1 model at `z_m` (m): `1.425e-3 Z²` (0.5 disparity
@@ -169,10 +185,7 @@ pub fn render(
                         }
                     }
                     let z = match prof.version {
-                        KinectVersion::V1 => {
-                            let d = v1_disparity(z_m) + 0.5 * rng.normal();
-                            v1_depth((d * 8.0).round() / 8.0)
-                        }
+                        KinectVersion::V1 => v1_reading(z_m, 0.5 * rng.normal()),
                         KinectVersion::V2 => {
                             let theta = cos_t.clamp(-1.0, 1.0).acos();
                             z_m + v2_sigma_mm(z_m, theta) / 1000.0 * rng.normal()
