@@ -27,6 +27,9 @@ pub enum Units {
     Mm,
 }
 
+/// Shape components of the paper's protocol (its smallest space).
+pub const PAPER_COMPONENTS: usize = 20;
+
 /// Inputs of `reconstruct`.
 pub struct Inputs {
     pub front: PathBuf,
@@ -168,6 +171,15 @@ fn read_frame_landmarks(
     Ok((lms, pairs.len()))
 }
 
+/// Write `measurements.json`: `{"units": "mm", "measurements": {...}, "torso_sections": {...}}`.
+pub fn write_measurements(path: &Path, m: &bodyfit::measure::BodyMeasures) -> Result<()> {
+    write_json_atomic(
+        path,
+        &serde_json::json!({"units": "mm", "measurements": m.measurements, "torso_sections": m.sections,
+            "definitions": "ISO 7250-1 after docs/measurements.md, on the body in its standard posture"}),
+    )
+}
+
 fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
     model.mesh_from(&pos)
 }
@@ -199,12 +211,20 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         }
     }
     let t_load = t1.elapsed().as_secs_f64();
+    // --components 0: the result keeps every component the fit ran with (the most accurate
+    // body); the paper's protocol asks for 20-50, and without a richer space
+    // (--fit-components 0) the result has the paper's 20.
+    let components = match (inp.components, fit_space(0, inp.fit_components, &model)) {
+        (0, 0) => PAPER_COMPONENTS.min(model.n_components()),
+        (0, all) => all,
+        (k, _) => k,
+    };
     let opts = ReconstructOptions {
-        components: inp.components,
+        components,
         fit_components: inp.fit_components,
         ..Default::default()
     };
-    let fit_k = fit_space(inp.components, inp.fit_components, &model);
+    let fit_k = fit_space(components, inp.fit_components, &model);
     let (lf, used_f) = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
     let (lb, used_b) = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
     let t2 = Instant::now();
@@ -228,20 +248,23 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
     )?;
     let params = serde_json::json!({
         "units": {"translation": "mm", "angles": "rad", "shape": "mm along unit eigenvectors", "frames": "camera frame of each depth frame (x right, y down, z forward)"},
-        "model": inp.model, "components": inp.components, "fit_components": fit_k,
+        "model": inp.model, "components": components, "fit_components": fit_k,
         "shape": r.joint.shape, "scale": r.joint.scale,
         "poses": {"front": r.joint.poses[0], "back": r.joint.poses[1]},
         "independent": {"front": r.front, "back": r.back},
         "pose_layout": "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order",
     });
     write_json_atomic(&inp.out.join("params.json"), &params)?;
+    let top = bodyfit::measure::Topology::of(&model);
+    let measures = bodyfit::measure::measure(&top, &standard_posture(&model, &r.joint))?;
+    write_measurements(&inp.out.join("measurements.json"), &measures)?;
     let fit_secs: serde_json::Map<String, serde_json::Value> = r
         .reports
         .iter()
         .map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds)))
         .collect();
     let report = serde_json::json!({
-        "front": inp.front, "back": inp.back, "model": inp.model, "components": inp.components, "fit_components": fit_k,
+        "front": inp.front, "back": inp.back, "model": inp.model, "components": components, "fit_components": fit_k,
         "points": {
             "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
@@ -263,7 +286,24 @@ pub struct EvalInputs {
     pub scan_landmarks: Option<PathBuf>,
     pub truth: Option<PathBuf>,
     pub model: Option<PathBuf>,
+    /// Components of the paper's per-vertex comparison (the first K of the fit; None: as
+    /// fitted). The truth metrics are of the body as reconstructed.
+    pub components: Option<usize>,
     pub out: PathBuf,
+}
+
+/// The true body for `evaluate --truth P`: P (standard posture, template topology) and, when
+/// they lie beside it, `truth_front.ply` and `truth_back.ply` (each frame's camera frame).
+fn read_truth(p: &Path) -> Result<(Mesh, Vec<Mesh>)> {
+    let rest = read_mesh(p)?;
+    let dir = p.parent().unwrap_or(Path::new("."));
+    let posed: Vec<Mesh> = ["truth_front.ply", "truth_back.ply"]
+        .iter()
+        .map(|n| dir.join(n))
+        .filter(|q| q.exists())
+        .map(|q| read_mesh(&q))
+        .collect::<Result<_>>()?;
+    Ok((rest, if posed.len() == 2 { posed } else { Vec::new() }))
 }
 
 fn state(v: &serde_json::Value, what: &str) -> Result<bodyfit::fit::engine::FitState> {
@@ -283,20 +323,33 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         .or_else(|| params["model"].as_str().map(PathBuf::from))
         .ok_or_else(|| Error::parse(&ppath, 0, "no model named; pass --model"))?;
     let model = model::read_model(&model_path)?;
-    let k = params["components"]
+    let fitted_k = params["components"]
         .as_u64()
         .ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
+    let k = inp.components.unwrap_or(fitted_k).min(fitted_k);
+    if k == 0 {
+        return Err(Error::invalid("evaluate --components must be at least 1"));
+    }
     // The ground-truth fit runs like the depth fit did (older params.json files: no richer
     // space).
     let fit_k = params["fit_components"].as_u64().map_or(k, |v| v as usize);
-    let joint = bodyfit::fit::engine::FitState {
+    let full = bodyfit::fit::engine::FitState {
         shape: serde_json::from_value(params["shape"].clone())
             .map_err(|e| Error::parse(&ppath, 0, format!("shape: {e}")))?,
         scale: params["scale"].as_f64().unwrap_or(1.0),
-        poses: Vec::new(),
+        poses: ["front", "back"]
+            .iter()
+            .map(|f| serde_json::from_value(params["poses"][f].clone()))
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| Error::parse(&ppath, 0, format!("poses: {e}")))?,
     };
-    let front = state(&params["independent"]["front"], "independent front")?;
-    let back = state(&params["independent"]["back"], "independent back")?;
+    let truncated = |mut st: bodyfit::fit::engine::FitState| {
+        st.shape.truncate(k);
+        st
+    };
+    let joint = truncated(full.clone());
+    let front = truncated(state(&params["independent"]["front"], "independent front")?);
+    let back = truncated(state(&params["independent"]["back"], "independent back")?);
     let t0 = Instant::now();
     let scan = read_mesh(&inp.scan)?;
     let lms = match &inp.scan_landmarks {
@@ -315,10 +368,14 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
     let stats = error_stats(&errors);
     let ind_front = error_stats(&vertex_errors(&standard_posture(&model, &front), &gt_std));
     let ind_back = error_stats(&vertex_errors(&standard_posture(&model, &back), &gt_std));
+    let top = bodyfit::measure::Topology::of(&model);
+    let gt_measures = bodyfit::measure::measure(&top, &gt_std)?;
+    let mut truth_report = None;
     let (truth_stats, gt_vs_truth): (Option<ErrorStats>, Option<f64>) = match &inp.truth {
         Some(p) => {
-            let t = read_mesh(p)?;
+            let (t, posed) = read_truth(p)?;
             let gt_err = error_stats(&errors_after_alignment(&gt_std, &t.positions)?).mean_mm;
+            truth_report = Some(truth_metrics(&model, &top, &full, &t, &posed)?);
             (
                 Some(error_stats(&errors_after_alignment(
                     &std_joint,
@@ -354,14 +411,65 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "fraction_below_mm": stats.fraction_below_mm,
         "independent_front": ind_front, "independent_back": ind_back,
         "truth": truth_stats,
+        "truth_metrics": truth_report,
+        "laser_scan_fit_measurements": gt_measures.measurements,
         "ground_truth_fit": {"scan": inp.scan, "fit_components": fit_space(k, fit_k, &model), "landmarks_used": landmark_pairs(&model, &lms).len(),
             "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone()),
             "truth_mean_mm": gt_vs_truth},
-        "model": model_path, "components": k,
-        "units": "mm, per-vertex Euclidean distance in the model's standard posture",
+        "model": model_path, "components": k, "fitted_components": fitted_k,
+        "units": "mm, per-vertex Euclidean distance in the model's standard posture (truth_metrics: see its own units)",
     });
     write_json_atomic(&inp.out.join("report.json"), &report)?;
     Ok(report)
+}
+
+/// The reconstruction `full` (all its components, its front and back poses) and the trivial
+/// baseline against the true body: `rest` in the standard posture and, if given, `posed`
+/// (front, back) in each frame's camera frame.
+pub fn truth_metrics(
+    model: &SScape,
+    top: &bodyfit::measure::Topology,
+    full: &bodyfit::fit::engine::FitState,
+    rest: &Mesh,
+    posed: &[Mesh],
+) -> Result<bodyfit::fit::truth::TruthReport> {
+    use bodyfit::fit::truth::{baseline_state, Body, Truth, TruthReport};
+    let truth = Truth::new(
+        top,
+        Body {
+            rest: &rest.positions,
+            posed: posed.iter().map(|m| m.positions.as_slice()).collect(),
+        },
+    )?;
+    let frames = if posed.is_empty() {
+        0
+    } else {
+        full.poses.len()
+    };
+    let meshes = |st: &bodyfit::fit::engine::FitState| -> (Vec<Vec3>, Vec<Vec<Vec3>>) {
+        (
+            standard_posture(model, st),
+            (0..frames).map(|f| posed_frame(model, st, f)).collect(),
+        )
+    };
+    let (fr, fp) = meshes(full);
+    let base = baseline_state(model, full, truth.measures.measurements.stature_mm);
+    let (br, bp) = meshes(&base);
+    fn slices(p: &[Vec<Vec3>]) -> Vec<&[Vec3]> {
+        p.iter().map(|v| v.as_slice()).collect()
+    }
+    TruthReport::new(
+        top,
+        &Body {
+            rest: &fr,
+            posed: slices(&fp),
+        },
+        &Body {
+            rest: &br,
+            posed: slices(&bp),
+        },
+        &truth,
+    )
 }
 
 /// One row of the demo table.
@@ -376,6 +484,69 @@ pub struct DemoRow {
     pub independent_back_mean_mm: f64,
     pub truth_mean_mm: Option<f64>,
     pub seconds: f64,
+    /// The reconstructed body (all the components the fit ran with) and the trivial
+    /// baseline against the true body.
+    pub truth_metrics: Option<bodyfit::fit::truth::TruthReport>,
+}
+
+/// One subject of the demo: reconstruct from `dir`'s frames into `run/fit` (every component
+/// the fit runs with), evaluate at `k` components against the laser-scan fit and against the
+/// truth into `run/eval`.
+pub fn demo_subject(
+    dir: &Path,
+    model: &Path,
+    k: usize,
+    landmarks: bool,
+    run: &Path,
+) -> Result<DemoRow> {
+    let rep = run_reconstruct(&Inputs {
+        front: dir.join("front.png"),
+        back: dir.join("back.png"),
+        intrinsics: Some(dir.join("intrinsics.json")),
+        depth_scale: 1000.0,
+        units: Units::Auto,
+        model: model.to_path_buf(),
+        components: 0,
+        fit_components: ReconstructOptions::default().fit_components,
+        landmarks: if landmarks {
+            [
+                Some(dir.join("front_landmarks.json")),
+                Some(dir.join("back_landmarks.json")),
+            ]
+        } else {
+            [None, None]
+        },
+        out: run.join("fit"),
+    })?;
+    let secs = rep["timings_s"]["protocol_total"]
+        .as_f64()
+        .unwrap_or(f64::NAN);
+    let ev = run_evaluate(&EvalInputs {
+        fit: run.join("fit"),
+        scan: dir.join("laser/scan.ply"),
+        scan_landmarks: Some(dir.join("laser/scan.lnd")),
+        truth: Some(dir.join("truth_rest.ply")),
+        model: None,
+        components: Some(k),
+        out: run.join("eval"),
+    })?;
+    Ok(DemoRow {
+        id: String::new(),
+        model: String::new(),
+        components: k,
+        mean_mm: ev["mean_mm"].as_f64().unwrap_or(f64::NAN),
+        fraction_below_mm: serde_json::from_value(ev["fraction_below_mm"].clone())
+            .unwrap_or_default(),
+        independent_front_mean_mm: ev["independent_front"]["mean_mm"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        independent_back_mean_mm: ev["independent_back"]["mean_mm"]
+            .as_f64()
+            .unwrap_or(f64::NAN),
+        truth_mean_mm: ev["truth"]["mean_mm"].as_f64(),
+        seconds: secs,
+        truth_metrics: serde_json::from_value(ev["truth_metrics"].clone()).ok(),
+    })
 }
 
 /// reconstruct + evaluate on every subject of `fixtures/kinect`; with `landmarks`, each
@@ -420,54 +591,11 @@ pub fn run_demo(
                 let d = kinect.join(id);
                 let run = out.join(format!("{mname}-{k}")).join(id);
                 let t = Instant::now();
-                let result = (|| -> Result<DemoRow> {
-                    let rep = run_reconstruct(&Inputs {
-                        front: d.join("front.png"),
-                        back: d.join("back.png"),
-                        intrinsics: Some(d.join("intrinsics.json")),
-                        depth_scale: 1000.0,
-                        units: Units::Auto,
-                        model: mpath.clone(),
-                        components: k,
-                        fit_components: ReconstructOptions::default().fit_components,
-                        landmarks: if landmarks {
-                            [
-                                Some(d.join("front_landmarks.json")),
-                                Some(d.join("back_landmarks.json")),
-                            ]
-                        } else {
-                            [None, None]
-                        },
-                        out: run.join("fit"),
-                    })?;
-                    let secs = rep["timings_s"]["protocol_total"]
-                        .as_f64()
-                        .unwrap_or(f64::NAN);
-                    let ev = run_evaluate(&EvalInputs {
-                        fit: run.join("fit"),
-                        scan: d.join("laser/scan.ply"),
-                        scan_landmarks: Some(d.join("laser/scan.lnd")),
-                        truth: Some(d.join("truth_rest.ply")),
-                        model: None,
-                        out: run.join("eval"),
-                    })?;
-                    Ok(DemoRow {
-                        id: id.clone(),
-                        model: mname.clone(),
-                        components: k,
-                        mean_mm: ev["mean_mm"].as_f64().unwrap_or(f64::NAN),
-                        fraction_below_mm: serde_json::from_value(ev["fraction_below_mm"].clone())
-                            .unwrap_or_default(),
-                        independent_front_mean_mm: ev["independent_front"]["mean_mm"]
-                            .as_f64()
-                            .unwrap_or(f64::NAN),
-                        independent_back_mean_mm: ev["independent_back"]["mean_mm"]
-                            .as_f64()
-                            .unwrap_or(f64::NAN),
-                        truth_mean_mm: ev["truth"]["mean_mm"].as_f64(),
-                        seconds: secs,
-                    })
-                })();
+                let result = demo_subject(&d, mpath, k, landmarks, &run).map(|mut r| {
+                    r.id = id.clone();
+                    r.model = mname.clone();
+                    r
+                });
                 match result {
                     Ok(r) => {
                         println!(

@@ -14,6 +14,7 @@ pub mod io;
 pub mod landmarks;
 pub mod learn;
 pub mod makehuman;
+pub mod measure;
 pub mod model;
 pub mod population;
 pub mod register;

@@ -5,9 +5,11 @@ use bodyfit::model::{self, humanshape, Pose, SScape};
 use clap::{Parser, Subcommand};
 
 mod cmd_experiment;
+mod cmd_measure;
 mod cmd_population;
 mod cmd_reconstruct;
 mod cmd_register;
+mod cmd_validate;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -169,8 +171,10 @@ enum Cmd {
         /// Model file.
         #[arg(long, default_value = "fixtures/models/broad.npz")]
         model: PathBuf,
-        /// Shape components of the result.
-        #[arg(long, default_value_t = 20)]
+        /// Shape components of the result (0: every component the fit runs with, the most
+        /// accurate body, or 20 with --fit-components 0; the paper's protocol reports 20,
+        /// 30, 40, 50).
+        #[arg(long, default_value_t = 0)]
         components: usize,
         /// Shape components the fits run with (at least --components, at most the model's);
         /// the result keeps the first --components: pose is estimated against the richer
@@ -201,13 +205,20 @@ enum Cmd {
         /// Its landmarks (CAESAR .lnd or JSON).
         #[arg(long)]
         scan_landmarks: Option<PathBuf>,
-        /// The true body in the model's topology (e.g. a fixture's truth_rest.ply): also
-        /// report the error against it.
+        /// The true body in the model's topology in its standard posture (e.g. a fixture's
+        /// truth_rest.ply): also report the errors against it (per vertex; surface distance
+        /// both ways against truth_front.ply and truth_back.ply when they lie beside it,
+        /// volume, stature, torso sections, measurements, each beside the trivial baseline).
         #[arg(long)]
         truth: Option<PathBuf>,
         /// Model (default: the one named in the fit's params.json).
         #[arg(long)]
         model: Option<PathBuf>,
+        /// Components of the paper's per-vertex comparison with the laser-scan fit (the first
+        /// K of the fit; default: as reconstructed). The truth metrics are of the body as
+        /// reconstructed.
+        #[arg(long)]
+        components: Option<usize>,
         #[arg(long)]
         out: PathBuf,
     },
@@ -233,6 +244,45 @@ enum Cmd {
         #[arg(long)]
         landmarks: bool,
     },
+    /// Body measurements after ISO 7250-1 (stature, girths, lengths; docs/measurements.md)
+    /// of a body in the template topology in its standard posture.
+    Measure {
+        /// A reconstruct or register result directory, a mesh in the template topology, or a
+        /// model .npz (its mean).
+        path: PathBuf,
+        /// Model (default: the one a reconstruct result names, else the broad fixture model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Write measurements.json here too.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write a picture of the body with the measured curves (PNG).
+        #[arg(long)]
+        picture: Option<PathBuf>,
+    },
+    /// The main job on generated subjects nothing was tuned on (seed used nowhere else),
+    /// in five postures, at 2.0-3.5 m, Kinect v1 and v2, some turning 150-210 degrees:
+    /// each against its true body beside the trivial baseline (needs the anny wheel).
+    Validate {
+        /// Number of subjects (postures in turn: a-pose, arms-down, hands-on-hips,
+        /// arms-forward, feet-apart).
+        #[arg(long, default_value_t = 30)]
+        n: usize,
+        /// Population seed.
+        #[arg(long, default_value_t = cmd_validate::VALIDATION_SEED)]
+        seed: u64,
+        /// Model file.
+        #[arg(long, default_value = "fixtures/models/broad.npz")]
+        model: PathBuf,
+        /// Use the 14 landmarks recorded on each frame.
+        #[arg(long)]
+        landmarks: bool,
+        /// The anny 0.6.2 wheel (default: $BODYFIT_ANNY_WHEEL or target/anny/).
+        #[arg(long)]
+        wheel: Option<PathBuf>,
+        #[arg(long, default_value = "target/validate")]
+        out: PathBuf,
+    },
     /// Regenerate the recorded fixtures: Kinect front/back frames and laser scans of
     /// kinect/{F1,F2,F3,M1,M2,M3}, and the raw scans of scans/ (needs the anny wheel).
     Record {
@@ -249,7 +299,7 @@ enum Cmd {
         #[arg(long, default_value_t = 2500.0)]
         distance_mm: f64,
         /// Number of raw scans under scans/.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, default_value_t = 16)]
         scans: usize,
         /// Points of each raw scan under scans/ (0: 12 times the template's vertex count).
         #[arg(long, default_value_t = 0)]
@@ -856,6 +906,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             scan_landmarks,
             truth,
             model,
+            components,
             out,
         } => {
             let r = cmd_reconstruct::run_evaluate(&cmd_reconstruct::EvalInputs {
@@ -864,6 +915,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 scan_landmarks,
                 truth,
                 model,
+                components,
                 out: out.clone(),
             })?;
             println!(
@@ -874,7 +926,14 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             );
             println!("fraction below (mm): {}", r["fraction_below_mm"]);
             if let Some(t) = r["truth"]["mean_mm"].as_f64() {
-                println!("against the true body: mean {t:.2} mm");
+                println!("against the true body: mean {t:.2} mm per vertex (standard posture)");
+            }
+            if let Ok(t) = serde_json::from_value::<bodyfit::fit::truth::TruthReport>(
+                r["truth_metrics"].clone(),
+            ) {
+                print_truth_header();
+                print_truth_row("fit", &t.fit);
+                print_truth_row("baseline", &t.baseline);
             }
             println!("wrote {}", out.display());
             Ok(())
@@ -912,9 +971,80 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             };
             let rows = cmd_reconstruct::run_demo(&fixtures, &models, &comps, landmarks, &out)?;
             print_demo_summary(&rows);
+            print_demo_truth(&rows);
             let json = serde_json::json!({"subjects": rows, "units": "mm; fraction_below_mm: fraction of vertices below each threshold; seconds: whole protocol per subject"});
             bodyfit::io::atomic::write_json_atomic(&out.join("report.json"), &json)?;
             println!("wrote {}", out.join("report.json").display());
+            Ok(())
+        }
+        Cmd::Measure {
+            path,
+            model,
+            json,
+            picture,
+        } => {
+            let (body_model, body) = cmd_measure::body_at(
+                &path,
+                model.as_deref(),
+                std::path::Path::new("fixtures/models/broad.npz"),
+            )?;
+            let m = bodyfit::measure::measure(&bodyfit::measure::Topology::of(&body_model), &body)?;
+            if let Some(p) = &picture {
+                bodyfit::render::pictures::measurement_picture(
+                    &body_model,
+                    &body,
+                    &m.lines,
+                    "measurements, iso 7250-1 (mm)",
+                )
+                .write_png(p)?;
+                println!("wrote {}", p.display());
+            }
+            for (name, v) in m.measurements.entries() {
+                println!("{:<26} {:>8.1} mm", name.trim_end_matches("_mm"), v);
+            }
+            for (name, s) in [
+                ("chest", &m.sections.chest),
+                ("waist", &m.sections.waist),
+                ("hip", &m.sections.hip),
+            ] {
+                println!(
+                    "{name:<5} section at {:>6.1} mm: width {:>6.1} mm, depth {:>6.1} mm",
+                    s.height_mm, s.width_mm, s.depth_mm
+                );
+            }
+            if let Some(j) = json {
+                cmd_reconstruct::write_measurements(&j, &m)?;
+                println!("wrote {}", j.display());
+            }
+            Ok(())
+        }
+        Cmd::Validate {
+            n,
+            seed,
+            model,
+            landmarks,
+            wheel,
+            out,
+        } => {
+            let g = bodyfit::population::dataset::Generator::load(&wheel_path(wheel))?;
+            let t0 = std::time::Instant::now();
+            let rep = cmd_validate::run_validate(
+                &g,
+                &cmd_validate::ValidateOptions {
+                    n,
+                    seed,
+                    model,
+                    landmarks,
+                    out: out.clone(),
+                },
+            )?;
+            print_validation(&rep);
+            println!(
+                "{} subjects in {:.1} s; wrote {}",
+                rep.subjects.len(),
+                t0.elapsed().as_secs_f64(),
+                out.join("validation.json").display()
+            );
             Ok(())
         }
         Cmd::Record {
@@ -1132,6 +1262,126 @@ fn print_demo_summary(rows: &[cmd_reconstruct::DemoRow]) {
             avg(&|r| r.truth_mean_mm.unwrap_or(f64::NAN)),
             avg(&|r| r.seconds)
         );
+    }
+}
+
+fn print_truth_header() {
+    println!(
+        "{:<10} {:>9} {:>9} {:>7} {:>7} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "against",
+        "fit->tru",
+        "tru->fit",
+        "p90",
+        "p90'",
+        "volume",
+        "stature",
+        "chest",
+        "waist",
+        "hip",
+        "waist w",
+        "waist d"
+    );
+    println!(
+        "{:<10} {:>9} {:>9} {:>7} {:>7} {:>8} {:>9} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "truth", "mm", "mm", "mm", "mm", "%", "mm", "girth mm", "girth mm", "girth mm", "mm", "mm"
+    );
+}
+
+fn print_truth_row(name: &str, e: &bodyfit::fit::truth::TruthErrors) {
+    let s = |x: Option<bodyfit::fit::truth::SurfaceStats>| {
+        x.map_or((f64::NAN, f64::NAN), |s| (s.mean_mm, s.p90_mm))
+    };
+    let (a, ap) = s(e.fit_to_truth);
+    let (b, bp) = s(e.truth_to_fit);
+    println!(
+        "{:<10} {:>9.2} {:>9.2} {:>7.2} {:>7.2} {:>+8.2} {:>+9.1} {:>+8.1} {:>+8.1} {:>+8.1} {:>+8.1} {:>+8.1}",
+        name,
+        a,
+        b,
+        ap,
+        bp,
+        e.volume_error_percent,
+        e.stature_error_mm,
+        e.chest.girth_mm,
+        e.waist.girth_mm,
+        e.hip.girth_mm,
+        e.waist.width_mm,
+        e.waist.depth_mm
+    );
+}
+
+/// The demo's truth table: each subject's reconstructed body (first model and component
+/// count) and the trivial baseline against the true body.
+fn print_demo_truth(rows: &[cmd_reconstruct::DemoRow]) {
+    let Some(first) = rows.first() else {
+        return;
+    };
+    println!(
+        "against the true body ({}, the body as reconstructed; baseline: the mean body at the true stature):",
+        first.model
+    );
+    print_truth_header();
+    let mine: Vec<&cmd_reconstruct::DemoRow> = rows
+        .iter()
+        .filter(|r| r.model == first.model && r.components == first.components)
+        .collect();
+    for r in &mine {
+        if let Some(t) = &r.truth_metrics {
+            print_truth_row(&r.id, &t.fit);
+        }
+    }
+    let fits: Vec<&bodyfit::fit::truth::TruthErrors> = mine
+        .iter()
+        .filter_map(|r| r.truth_metrics.as_ref().map(|t| &t.fit))
+        .collect();
+    let bases: Vec<&bodyfit::fit::truth::TruthErrors> = mine
+        .iter()
+        .filter_map(|r| r.truth_metrics.as_ref().map(|t| &t.baseline))
+        .collect();
+    print_truth_row("mean", &bodyfit::fit::truth::mean_errors(&fits));
+    print_truth_row("|mean|", &bodyfit::fit::truth::mean_abs_errors(&fits));
+    print_truth_row("baseline", &bodyfit::fit::truth::mean_errors(&bases));
+    print_truth_row("|baseline|", &bodyfit::fit::truth::mean_abs_errors(&bases));
+}
+
+fn print_validation(rep: &cmd_validate::ValidationReport) {
+    println!("per subject (fit against the true body):");
+    println!(
+        "{:<4} {:<14} {:<3} {:>6} {:>5}",
+        "id", "posture", "kin", "dist m", "turn"
+    );
+    print_truth_header();
+    for s in &rep.subjects {
+        let r = &s.recording;
+        let head = format!(
+            "{} {} {:?} {:.2} m {:.0} deg",
+            r.id,
+            r.posture.name(),
+            r.kinect,
+            r.distance_mm / 1000.0,
+            r.back_turn_deg
+        );
+        match (&s.result, &s.error) {
+            (Some(d), _) => {
+                if let Some(t) = &d.truth_metrics {
+                    print_truth_row(&r.id, &t.fit);
+                    println!("           {head}; paper's measure {:.2} mm", d.mean_mm);
+                }
+            }
+            (None, e) => println!("{head}: failed: {}", e.as_deref().unwrap_or("?")),
+        }
+    }
+    for g in rep.groups.iter().chain(rep.overall.iter()) {
+        println!(
+            "group {} ({} subjects; paper's measure {:.2} mm): mean signed, mean absolute, baseline absolute",
+            g.group, g.subjects, g.paper_mean_mm
+        );
+        print_truth_row("bias", &g.fit_mean);
+        print_truth_row("|error|", &g.fit_abs);
+        print_truth_row("|baseline|", &g.baseline_abs);
+        if let Some(o) = &g.oracle_abs {
+            print_truth_row("|floor|", o);
+        }
     }
 }
 

@@ -394,6 +394,8 @@ fn evaluate_fits_the_laser_scan_with_the_reconstructions_components() {
             s(&root.join("intrinsics.json")),
             "--fit-components",
             fc,
+            "--components",
+            "20",
             "--out",
             s(&fit),
         ]);
@@ -453,4 +455,88 @@ fn output_into_a_closed_pipe_ends_quietly() {
         "{:?} {err}",
         o.status
     );
+}
+
+#[test]
+fn validate_judges_unseen_subjects_against_their_true_bodies() {
+    // The first three validation subjects (the same as in the full 30-subject run): an
+    // A-pose at 3.13 m, arms down at 2.56 m, hands on hips at 3.02 m, Kinect v1. Measured
+    // (2026-12-17): fit->truth 6.84 / 5.16 / 6.37 mm, truth->fit 7.06 / 5.09 / 6.44 mm,
+    // volume -5.7 / -0.4 / -2.9%, the baseline 30.2 / 14.1 / 22.8 mm fit->truth.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("val");
+    let text = ok(&["validate", "--n", "3", "--out", s(&out)]);
+    assert!(text.contains("group all (3 subjects"), "{text}");
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("validation.json")).unwrap()).unwrap();
+    let subjects = r["subjects"].as_array().unwrap();
+    assert_eq!(subjects.len(), 3);
+    for (s, posture) in subjects
+        .iter()
+        .zip(["a-pose", "arms-down", "hands-on-hips"])
+    {
+        assert_eq!(s["recording"]["posture"], posture);
+        let t = &s["result"]["truth_metrics"];
+        let f = |k: &str, w: &str| t["fit"][k][w].as_f64().unwrap();
+        let b = |k: &str, w: &str| t["baseline"][k][w].as_f64().unwrap();
+        for k in ["fit_to_truth", "truth_to_fit"] {
+            assert!(f(k, "mean_mm") < 9.0, "{posture}: {k} {}", f(k, "mean_mm"));
+            assert!(
+                f(k, "p90_mm") < 20.0,
+                "{posture}: {k} p90 {}",
+                f(k, "p90_mm")
+            );
+        }
+        // At least twice as close to the true surface as the mean body at the true stature.
+        assert!(2.0 * f("fit_to_truth", "mean_mm") < b("fit_to_truth", "mean_mm"));
+        let vol = t["fit"]["volume_error_percent"].as_f64().unwrap();
+        assert!(vol.abs() < 9.0, "{posture}: volume {vol}%");
+        // The floor: the truth projected onto the model is within 1% in volume.
+        assert!(s["oracle"]["volume_error_percent"].as_f64().unwrap().abs() < 1.0);
+        // reconstruct's measurements.json beside the fit has exactly the documented keys.
+        let id = s["recording"]["id"].as_str().unwrap();
+        let m: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(out.join(id).join("fit/measurements.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(m["units"], "mm");
+        let keys: Vec<&String> = m["measurements"].as_object().unwrap().keys().collect();
+        assert_eq!(keys.len(), 13, "{keys:?}");
+        for k in [
+            "stature_mm",
+            "chest_girth_mm",
+            "waist_girth_mm",
+            "hip_girth_mm",
+            "shoulder_breadth_mm",
+        ] {
+            assert!(m["measurements"][k].as_f64().unwrap() > 0.0, "{k}");
+        }
+    }
+}
+
+#[test]
+fn measure_reads_a_reconstruction_a_mesh_and_a_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let json = dir.path().join("m.json");
+    let png = dir.path().join("m.png");
+    let text = ok(&[
+        "measure",
+        s(&root.join("kinect/F1/truth_rest.ply")),
+        "--json",
+        s(&json),
+        "--picture",
+        s(&png),
+    ]);
+    assert!(text.contains("waist_girth"), "{text}");
+    assert!(png.exists());
+    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let stature = m["measurements"]["stature_mm"].as_f64().unwrap();
+    assert!(
+        (stature - 1564.3).abs() < 0.5,
+        "F1's true stature {stature}"
+    );
+    ok(&["measure", s(&root.join("models/broad.npz"))]);
+    let err = fails(&["measure", s(&root.join("scans/S01/scan.ply"))]);
+    assert!(err.contains("template topology"), "{err}");
 }

@@ -130,6 +130,10 @@ pub struct FitOptions {
     /// foot vertices (within [`FLOOR_BAND_MM`] of the lowest) are pulled onto the frame's
     /// floor plane, from above or below, when the frame has one. 0: no floor term.
     pub floor_weight: f64,
+    /// Share of point-to-point in each pair's residual (the rest is point-to-plane along the
+    /// data normal, or the model normal for data-to-model pairs). More point-to-point makes
+    /// depth fits thinner (docs/true-body.md).
+    pub point_to_point: f64,
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -157,6 +161,7 @@ impl Default for FitOptions {
             effective_pairs: 1000.0,
             include_hands: false,
             floor_weight: 0.0,
+            point_to_point: 0.1,
         }
     }
 }
@@ -217,6 +222,8 @@ struct Quad {
     a: nalgebra::Matrix3<f64>,
     b: Vec3,
     c: f64,
+    /// The summed weight of its pairs.
+    w: f64,
 }
 
 impl Quad {
@@ -225,6 +232,7 @@ impl Quad {
             a: nalgebra::Matrix3::zeros(),
             b: Vec3::zeros(),
             c: 0.0,
+            w: 0.0,
         }
     }
     fn add(&mut self, w: f64, q: &Vec3, n: &Vec3, alpha: f64) {
@@ -233,14 +241,12 @@ impl Quad {
         self.a += m;
         self.b += mq;
         self.c += q.dot(&mq);
+        self.w += w;
     }
     fn eval(&self, v: &Vec3) -> f64 {
         v.dot(&(self.a * v)) - 2.0 * self.b.dot(v) + self.c
     }
 }
-
-/// Share of point-to-point in each pair's residual.
-const POINT_TO_POINT: f64 = 0.1;
 
 struct Pairs {
     /// Per used vertex: its quadratic data term.
@@ -260,7 +266,7 @@ pub fn usable_vertices(model: &SScape, stride: usize, hands: bool) -> Vec<u32> {
 
 /// Visibility of posed vertices from a sensor at the origin looking along +z: facing the
 /// sensor and within 25 mm of the nearest vertex depth in their cell of an angular grid.
-fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
+pub fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
     const CELL: f64 = 1.0 / 150.0; // about 4 pixels of a Kinect v1 at 2.5 m
     let key = |p: &Vec3| {
         (
@@ -316,7 +322,7 @@ fn correspondences(
                 robust(d),
                 &frame.points[j],
                 &frame.normals[j],
-                POINT_TO_POINT,
+                opts.point_to_point,
             );
             sum_d += d;
             count += 1;
@@ -335,22 +341,23 @@ fn correspondences(
                         w,
                         &frame.points[j],
                         &normals[i as usize],
-                        POINT_TO_POINT,
+                        opts.point_to_point,
                     );
                 }
             }
         }
     }
-    let total: f64 = acc
-        .values()
-        .map(|q| q.a.trace() / (3.0 * POINT_TO_POINT + (1.0 - POINT_TO_POINT)))
-        .sum();
+    // Ordered by vertex, so that the sums (and so the fit) do not depend on hashing.
+    let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
+    targets.sort_unstable_by_key(|t| t.0);
+    let total: f64 = targets.iter().map(|t| t.1.w).sum();
     if total > 0.0 {
         let f = opts.effective_pairs / total;
-        for q in acc.values_mut() {
+        for (_, q) in targets.iter_mut() {
             q.a *= f;
             q.b *= f;
             q.c *= f;
+            q.w *= f;
         }
     }
     // The person stands on the floor: the soles touch it. Depth frames see little of the
@@ -365,16 +372,18 @@ fn correspondences(
         let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
         for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
             let on_floor = pos[i as usize] - n * h;
-            acc.entry(i).or_insert_with(Quad::zero).add(
-                opts.floor_weight,
-                &on_floor,
-                &n,
-                POINT_TO_POINT,
-            );
+            let k = match targets.binary_search_by_key(&i, |t| t.0) {
+                Ok(k) => k,
+                Err(k) => {
+                    targets.insert(k, (i, Quad::zero()));
+                    k
+                }
+            };
+            targets[k]
+                .1
+                .add(opts.floor_weight, &on_floor, &n, opts.point_to_point);
         }
     }
-    let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
-    targets.sort_by_key(|t| t.0);
     Pairs {
         targets,
         mean_mm: if count > 0 {

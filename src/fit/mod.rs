@@ -9,7 +9,9 @@
 //! - [`reconstruct`]: the Helten et al. protocol (front and back frame, independent fits,
 //!   then a joint fit with one shared shape);
 //! - [`evaluate`]: the ground truth (the same model fitted to a laser scan) and per-vertex
-//!   errors, with reports and pictures.
+//!   errors, with reports and pictures;
+//! - [`truth`]: the fit against the true body (surface distance, volume, girths) beside a
+//!   trivial baseline.
 
 pub mod engine;
 pub mod evaluate;
@@ -17,3 +19,4 @@ pub mod landmarks;
 pub mod reconstruct;
 pub mod segment;
 pub mod solvers;
+pub mod truth;

@@ -63,6 +63,9 @@ pub struct ReconstructOptions {
     /// 8, 6.59 with 16; the six fixtures at 3.2 m 8.70, 7.33, 7.72; four held-out subjects
     /// (seeds 101-404) at 2.5 and 3.2 m 6.72, 6.04, 6.45.
     pub smooth_neighbours: usize,
+    /// Postures the pose stage of each independent fit starts from when a frame has no
+    /// landmarks (see [`fit_frame`]); one or none: the starting pose as it is.
+    pub posture_starts: Vec<crate::population::posture::Posture>,
     pub fit: FitOptions,
 }
 
@@ -77,6 +80,15 @@ impl Default for ReconstructOptions {
             landmark_weight: 1.0,
             noise_reference_mm: 5.5,
             smooth_neighbours: 8,
+            // Measured on `bodyfit validate` (30 subjects; and on 30 of seed 31337 as a check
+            // nothing was tuned on): hands-on-hips subjects 12.4 -> 6.7 mm fit->truth, all
+            // 8.4 / 8.0 -> 7.3 / 7.8 mm (31337: 8.6 / 9.9 -> 7.7 / 9.3); the six fixtures
+            // unchanged. Arms-down and arms-forward starts gained nothing (the A-pose start
+            // reaches them) and cost time.
+            posture_starts: vec![
+                crate::population::posture::Posture::APose,
+                crate::population::posture::Posture::HandsOnHips,
+            ],
             // Data-to-model pairs weigh 3 (they are what a partial view has: every data
             // point must lie on the model, while model vertices may see data only where the
             // view covers them); a gate that ends at 60 mm and a wider robust loss keep the
@@ -184,13 +196,110 @@ pub fn target(s: &Segmented, sensor_view: bool, smooth: usize) -> Result<FrameTa
     Ok(t)
 }
 
-/// Fit one frame: pose first, then pose, shape and scale.
+/// How much of a frame a posed model (in the frame's camera coordinates) leaves unexplained
+/// (mm²): the mean squared distance, capped at 60 mm, from every 4th data point to the
+/// nearest model vertex plus that from each model vertex the sensor would see to the nearest
+/// data point. Unlike a fit's energy it does not let a limb escape its data through the
+/// distance gate.
+pub fn unexplained_mm2(posed: &[Vec3], faces: &[[u32; 3]], t: &FrameTarget) -> Result<f64> {
+    const CAP: f64 = 60.0;
+    let normals = crate::geometry::mesh::vertex_normals(posed, faces);
+    let index = crate::geometry::nearest::PointIndex::new(posed)?;
+    let data = t.points.iter().step_by(4);
+    let n_data = t.points.len().div_ceil(4).max(1) as f64;
+    let d2m: f64 = data
+        .map(|q| index.nearest(q).1.min(CAP).powi(2))
+        .sum::<f64>()
+        / n_data;
+    let seen = super::engine::visible_from_origin(posed, &normals);
+    let facing: Vec<&Vec3> = posed
+        .iter()
+        .zip(&seen)
+        .filter(|(_, &v)| v)
+        .map(|(p, _)| p)
+        .collect();
+    let points = crate::geometry::nearest::PointIndex::new(&t.points)?;
+    let m2d = facing
+        .iter()
+        .map(|p| points.nearest(p).1.min(CAP).powi(2))
+        .sum::<f64>()
+        / facing.len().max(1) as f64;
+    Ok(d2m + m2d)
+}
+
+/// An alternative starting posture is kept when it leaves at most this fraction of the
+/// first start's unexplained data ([`unexplained_mm2`]).
+pub const ALTERNATIVE_START_GAIN: f64 = 0.8;
+
+/// Alternative starting postures are tried only when the first start leaves more than this
+/// unexplained (mm²; [`unexplained_mm2`]). On the 30 validation subjects every frame whose
+/// alternative won read above 740 after the first start; well-fitted frames read 440-700.
+pub const ALTERNATIVE_START_ABOVE_MM2: f64 = 700.0;
+
+/// Fit one frame: pose first, then pose, shape and scale. Without landmarks, when the pose
+/// stage from the starting pose leaves much of the frame unexplained, it is tried again from
+/// each other posture of `opts.posture_starts` (arms and legs set to that posture, a shorter
+/// pose stage), and the one that explains the frame clearly better ([`unexplained_mm2`]) is
+/// refined and kept.
 pub fn fit_frame(
     model: &SScape,
     t: &FrameTarget,
     init: Pose,
     opts: &ReconstructOptions,
 ) -> Result<(FitState, FitReport, FitReport)> {
+    let (mut st, mut r1) = fit_frame_pose(model, t, init.clone(), opts, opts.pose_iterations)?;
+    let alternatives =
+        t.landmarks.len() < 4 && opts.posture_starts.len() > 1 && model.n_joints() == 25;
+    if alternatives {
+        let first = unexplained_mm2(&posed_frame(model, &st, 0), &model.faces, t)?;
+        if first > ALTERNATIVE_START_ABOVE_MM2 {
+            let mut best = first;
+            for &p in &opts.posture_starts[1..] {
+                let mut q = init.clone();
+                let a =
+                    crate::population::posture::apply(p, &[0.0; 25], &mut crate::rng::Rng::new(0));
+                q.angles.copy_from_slice(&a[1..]);
+                let (alt, _) = fit_frame_pose(model, t, q, opts, opts.pose_iterations / 2)?;
+                let score = unexplained_mm2(&posed_frame(model, &alt, 0), &model.faces, t)?;
+                // A limb the frame does not show (arms behind the body in a back view) is no
+                // evidence: another posture must explain the frame clearly better.
+                if score < ALTERNATIVE_START_GAIN * best {
+                    best = score;
+                    st = alt;
+                }
+            }
+            if best < first {
+                let po = FitOptions {
+                    iterations: opts.pose_iterations - opts.pose_iterations / 2,
+                    gate_start_mm: 60.0,
+                    gate_end_mm: 60.0,
+                    landmark_weight: opts.landmark_weight,
+                    ..opts.fit.clone()
+                };
+                r1 = fit(model, std::slice::from_ref(t), &mut st, &po, Free::Pose)?;
+            }
+        }
+    }
+    let so = FitOptions {
+        iterations: opts.shape_iterations,
+        gate_start_mm: 60.0,
+        gate_end_mm: opts.fit.gate_end_mm,
+        landmark_weight: 0.1 * opts.landmark_weight,
+        ..opts.fit.clone()
+    };
+    let r2 = fit(model, std::slice::from_ref(t), &mut st, &so, Free::All)?;
+    Ok((st, r1, r2))
+}
+
+/// The rigid and pose stages of [`fit_frame`] from one start, `pose_iterations` of the pose
+/// stage.
+fn fit_frame_pose(
+    model: &SScape,
+    t: &FrameTarget,
+    init: Pose,
+    opts: &ReconstructOptions,
+    pose_iterations: usize,
+) -> Result<(FitState, FitReport)> {
     let mut st = FitState {
         shape: vec![0.0; opts.components.min(model.n_components())],
         scale: 1.0,
@@ -206,22 +315,14 @@ pub fn fit_frame(
     };
     fit(model, frames, &mut st, &ro, Free::Rigid)?;
     let po = FitOptions {
-        iterations: opts.pose_iterations,
+        iterations: pose_iterations,
         gate_start_mm: 150.0,
         gate_end_mm: 60.0,
         landmark_weight: opts.landmark_weight,
         ..opts.fit.clone()
     };
     let r1 = fit(model, frames, &mut st, &po, Free::Pose)?;
-    let so = FitOptions {
-        iterations: opts.shape_iterations,
-        gate_start_mm: 60.0,
-        gate_end_mm: opts.fit.gate_end_mm,
-        landmark_weight: 0.1 * opts.landmark_weight,
-        ..opts.fit.clone()
-    };
-    let r2 = fit(model, frames, &mut st, &so, Free::All)?;
-    Ok((st, r1, r2))
+    Ok((st, r1))
 }
 
 /// The whole protocol on two segmented frames (no landmarks).

@@ -197,9 +197,28 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
         let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
             - xs.iter().cloned().fold(f64::INFINITY, f64::min);
-        // Not a plane: walls and doors split by the person are flat.
-        let thin = principal_axes(&pts, 4).1.eigenvalues.min().max(0.0).sqrt();
-        (800.0..2500.0).contains(&extent) && width < 1600.0 && thin > 30.0
+        // Not a plane: walls and doors split by the person are flat. The region's distances
+        // from its best plane, averaged over 8 x 8 pixel blocks: sensor noise averages out
+        // (a Kinect v1's lattice noise is 20-25 mm at 3.5-4 m, as much as a slim person's
+        // back view spreads about its plane), a body's relief does not.
+        let (c, ax) = principal_axes(&pts, 4);
+        let n = axis(&ax, true);
+        let mut blocks: std::collections::HashMap<(usize, usize), (f64, usize)> =
+            std::collections::HashMap::new();
+        for (&pix, q) in m.iter().zip(&pts) {
+            let e = blocks
+                .entry(((pix % w) / 8, (pix / w) / 8))
+                .or_insert((0.0, 0));
+            e.0 += n.dot(&(q - c));
+            e.1 += 1;
+        }
+        let relief = (blocks
+            .values()
+            .map(|&(sum, k)| sum * sum / k as f64)
+            .sum::<f64>()
+            / m.len() as f64)
+            .sqrt();
+        (800.0..2500.0).contains(&extent) && width < 1600.0 && relief > 12.0
     };
     let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
         (0..regions.len())

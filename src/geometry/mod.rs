@@ -6,5 +6,6 @@ pub mod bvh;
 pub mod mesh;
 pub mod nearest;
 pub mod rotation;
+pub mod section;
 
 pub use mesh::{Mesh, Vec3};

@@ -2,5 +2,6 @@
 //! seeded population samplers, and exactly registered template-topology bodies.
 
 pub mod dataset;
+pub mod posture;
 pub mod sampler;
 pub mod template;

@@ -33,6 +33,9 @@ pub struct CaptureSettings {
     pub wall_behind_mm: f64,
     /// S.d. of the per-frame change of arm and leg angles (radians).
     pub pose_change_rad: f64,
+    /// How far the person turns between the front and the back frame (degrees; about 180,
+    /// with 0.05 rad of noise on top).
+    pub back_turn_deg: f64,
 }
 
 impl Default for CaptureSettings {
@@ -44,6 +47,7 @@ impl Default for CaptureSettings {
             look_at_height_mm: 700.0,
             wall_behind_mm: 1200.0,
             pose_change_rad: 0.06,
+            back_turn_deg: 180.0,
         }
     }
 }
@@ -229,7 +233,7 @@ pub fn record_subject(
     };
     let planes = Scene::room(set.wall_behind_mm);
     let mut frames = serde_json::Map::new();
-    for (name, base_yaw) in [("front", 0.0), ("back", std::f64::consts::PI)] {
+    for (name, base_yaw) in [("front", 0.0), ("back", set.back_turn_deg.to_radians())] {
         let angles = frame_angles(&mut rng);
         let yaw = base_yaw + 0.05 * rng.normal();
         let offset = Vec3::new(60.0 * rng.normal(), 60.0 * rng.normal(), 0.0);

@@ -1,0 +1,245 @@
+//! `bodyfit validate`: the main job on generated subjects that nothing was tuned on, judged
+//! against their true bodies.
+//!
+//! Subjects come from the broad population with a seed used nowhere else; each stands in one
+//! of five postures (the A-pose and four others, in turn), 2.4-3.5 m from a Kinect v1 (v2
+//! for every fourth subject, 2.0-3.5 m), the sensor aimed at the middle of the body, and every
+//! sixth turns by 150-210 degrees instead of 180 between the frames. Each is recorded like a fixture, reconstructed, and compared with its true body
+//! and with the trivial baseline (the mean body at the true stature).
+
+use crate::cmd_reconstruct::{demo_subject, DemoRow};
+use bodyfit::error::{Error, Result};
+use bodyfit::fit::truth::{mean_abs_errors, mean_errors, TruthErrors};
+use bodyfit::population::dataset::Generator;
+use bodyfit::population::posture::{self, Posture};
+use bodyfit::population::sampler::{sample, Population};
+use bodyfit::rng::Rng;
+use bodyfit::sensor::capture::{record_subject, CaptureSettings};
+use bodyfit::sensor::kinect::KinectVersion;
+use std::path::PathBuf;
+
+/// The validation set's default seed: used by nothing else in the project.
+pub const VALIDATION_SEED: u64 = 20_261_217;
+
+/// Settings of a validation run.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ValidateOptions {
+    pub n: usize,
+    pub seed: u64,
+    pub model: PathBuf,
+    /// Use the 14 landmarks recorded on each frame.
+    pub landmarks: bool,
+    pub out: PathBuf,
+}
+
+/// How one validation subject was recorded.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Recording {
+    pub id: String,
+    pub sex: String,
+    pub posture: Posture,
+    pub kinect: KinectVersion,
+    pub distance_mm: f64,
+    pub back_turn_deg: f64,
+    pub stature_mm: f64,
+}
+
+/// One subject's result.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ValidationSubject {
+    pub recording: Recording,
+    /// The paper's measure (per vertex against the laser-scan fit at 20 components) and the
+    /// truth metrics (see [`DemoRow`]).
+    pub result: Option<DemoRow>,
+    /// The floor: the true body projected onto the model's components (no pose, no data),
+    /// against the truth (standard-posture figures only).
+    pub oracle: Option<TruthErrors>,
+    pub error: Option<String>,
+}
+
+/// Means over a group of subjects.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct GroupSummary {
+    pub group: String,
+    pub subjects: usize,
+    /// Mean signed errors (bias) of the fit.
+    pub fit_mean: TruthErrors,
+    /// Mean absolute errors of the fit.
+    pub fit_abs: TruthErrors,
+    pub baseline_abs: TruthErrors,
+    /// Mean absolute errors of the floor (see [`ValidationSubject::oracle`]).
+    pub oracle_abs: Option<TruthErrors>,
+    /// Mean of the paper's measure (mm).
+    pub paper_mean_mm: f64,
+}
+
+/// The validation report (`validation.json`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct ValidationReport {
+    pub options: ValidateOptions,
+    pub subjects: Vec<ValidationSubject>,
+    pub groups: Vec<GroupSummary>,
+    pub overall: Option<GroupSummary>,
+    pub units: String,
+}
+
+/// The recording plan of subject `k` (posture, sensor, distance, turn), drawn from `rng`.
+fn plan(k: usize, rng: &mut Rng) -> (Posture, KinectVersion, f64, f64) {
+    let posture = Posture::ALL[k % Posture::ALL.len()];
+    let kinect = if k % 4 == 3 {
+        KinectVersion::V2
+    } else {
+        KinectVersion::V1
+    };
+    // A Kinect v1 (43 degrees vertical field of view) sees a whole adult only from about
+    // 2.4 m; a v2 (60 degrees) from 2 m.
+    let distance = match kinect {
+        KinectVersion::V1 => rng.range(2400.0, 3500.0),
+        KinectVersion::V2 => rng.range(2000.0, 3500.0),
+    };
+    let turn = if k % 6 == 5 {
+        let off = rng.range(15.0, 30.0);
+        if rng.uniform() < 0.5 {
+            180.0 - off
+        } else {
+            180.0 + off
+        }
+    } else {
+        180.0
+    };
+    (posture, kinect, distance, turn)
+}
+
+fn summary(group: &str, rows: &[&ValidationSubject]) -> Option<GroupSummary> {
+    let ok: Vec<&DemoRow> = rows.iter().filter_map(|r| r.result.as_ref()).collect();
+    let fits: Vec<&TruthErrors> = ok
+        .iter()
+        .filter_map(|r| r.truth_metrics.as_ref().map(|t| &t.fit))
+        .collect();
+    let bases: Vec<&TruthErrors> = ok
+        .iter()
+        .filter_map(|r| r.truth_metrics.as_ref().map(|t| &t.baseline))
+        .collect();
+    if fits.is_empty() {
+        return None;
+    }
+    let oracles: Vec<&TruthErrors> = rows.iter().filter_map(|r| r.oracle.as_ref()).collect();
+    Some(GroupSummary {
+        group: group.to_string(),
+        subjects: fits.len(),
+        fit_mean: mean_errors(&fits),
+        fit_abs: mean_abs_errors(&fits),
+        baseline_abs: mean_abs_errors(&bases),
+        oracle_abs: (!oracles.is_empty()).then(|| mean_abs_errors(&oracles)),
+        paper_mean_mm: ok.iter().map(|r| r.mean_mm).sum::<f64>() / ok.len() as f64,
+    })
+}
+
+/// The floor of one subject: its true body projected onto all the model's components.
+fn oracle(model: &std::path::Path, truth_rest: &std::path::Path) -> Result<TruthErrors> {
+    use bodyfit::fit::truth::{compare, oracle_projection, Body, Truth};
+    let m = bodyfit::model::read_model(model)?;
+    let top = bodyfit::measure::Topology::of(&m);
+    let t = bodyfit::io::read_mesh(truth_rest)?;
+    let proj = oracle_projection(&m, &t.positions, m.n_components())?;
+    let truth = Truth::new(
+        &top,
+        Body {
+            rest: &t.positions,
+            posed: Vec::new(),
+        },
+    )?;
+    compare(
+        &top,
+        &Body {
+            rest: &proj,
+            posed: Vec::new(),
+        },
+        &truth,
+    )
+}
+
+/// Generate, record, reconstruct and judge the validation subjects; writes
+/// `OUT/validation.json` and each subject's recording and results under `OUT/<id>/`. A
+/// subject that fails is reported and the run goes on.
+pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationReport> {
+    if opts.n == 0 {
+        return Err(Error::invalid("validate --n must be at least 1"));
+    }
+    let subjects = sample(Population::Broad, opts.n, opts.seed, &g.assets, &g.rig)?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
+    use rayon::prelude::*;
+    let results: Vec<ValidationSubject> = subjects
+        .into_par_iter()
+        .enumerate()
+        .map(|(k, mut s)| {
+            let mut rng = Rng::new(opts.seed ^ 0x5a11d ^ ((k as u64) << 8));
+            let (posture, kinect, distance_mm, back_turn_deg) = plan(k, &mut rng);
+            s.angles = posture::apply(posture, &s.angles, &mut rng);
+            let id = format!("V{:02}", k + 1);
+            let rec = Recording {
+                id: id.clone(),
+                sex: s.sex.clone(),
+                posture,
+                kinect,
+                distance_mm,
+                back_turn_deg,
+                stature_mm: s.target_stature_mm,
+            };
+            let dir = opts.out.join(&id);
+            // The sensor aimed at the middle of the body, as a user frames a person.
+            let set = CaptureSettings {
+                kinect,
+                distance_mm,
+                back_turn_deg,
+                look_at_height_mm: 0.5 * s.target_stature_mm,
+                ..Default::default()
+            };
+            let sensor_seed = rng.next_u64();
+            let run = || -> Result<DemoRow> {
+                record_subject(g, &s, &id, &set, &dir.join("data"), sensor_seed)?;
+                let mut r = demo_subject(&dir.join("data"), &opts.model, 20, opts.landmarks, &dir)?;
+                r.id = id.clone();
+                r.model = opts.model.display().to_string();
+                Ok(r)
+            };
+            match run()
+                .and_then(|r| Ok((oracle(&opts.model, &dir.join("data/truth_rest.ply"))?, r)))
+            {
+                Ok((o, r)) => ValidationSubject {
+                    recording: rec,
+                    result: Some(r),
+                    oracle: Some(o),
+                    error: None,
+                },
+                Err(e) => ValidationSubject {
+                    recording: rec,
+                    result: None,
+                    oracle: None,
+                    error: Some(e.to_string()),
+                },
+            }
+        })
+        .collect();
+    let groups = Posture::ALL
+        .iter()
+        .filter_map(|p| {
+            let rows: Vec<&ValidationSubject> = results
+                .iter()
+                .filter(|r| r.recording.posture == *p)
+                .collect();
+            summary(p.name(), &rows)
+        })
+        .collect();
+    let all: Vec<&ValidationSubject> = results.iter().collect();
+    let overall = summary("all", &all);
+    let report = ValidationReport {
+        options: opts.clone(),
+        subjects: results,
+        groups,
+        overall,
+        units: "mm; volumes in litres, volume errors in percent; signed errors are the candidate minus the truth; fit_abs: mean absolute errors; the paper's measure at 20 components, the truth metrics of the body as reconstructed".into(),
+    };
+    bodyfit::io::atomic::write_json_atomic(&opts.out.join("validation.json"), &report)?;
+    Ok(report)
+}

@@ -1,0 +1,286 @@
+//! The fit against the true body (which the generator knows exactly), beside a trivial
+//! baseline: surface distance both ways in each frame's camera frame, enclosed volume,
+//! stature, the torso's chest, waist and hip sections, and the body measurements.
+//!
+//! The trivial baseline is the model's mean body scaled to the true stature and placed with
+//! the fit's poses: what a user gets who knows only the person's height. A fit that is not
+//! clearly better than it has learned little from the depth frames.
+//!
+//! Every figure is mm except volumes (litres, and their error in percent).
+
+use crate::error::{Error, Result};
+use crate::geometry::nearest::distances_to_surface;
+use crate::geometry::section::enclosed_volume;
+use crate::geometry::Vec3;
+use crate::measure::{measure, BodyMeasures, Measurements, Topology};
+
+/// Distances from one surface to another (mm): mean and 90th percentile.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SurfaceStats {
+    pub mean_mm: f64,
+    pub p90_mm: f64,
+}
+
+impl SurfaceStats {
+    fn of(mut d: Vec<f64>) -> SurfaceStats {
+        if d.is_empty() {
+            return SurfaceStats {
+                mean_mm: f64::NAN,
+                p90_mm: f64::NAN,
+            };
+        }
+        d.sort_by(f64::total_cmp);
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        SurfaceStats {
+            mean_mm: mean,
+            p90_mm: d[((d.len() - 1) as f64 * 0.9).round() as usize],
+        }
+    }
+}
+
+/// Signed errors (candidate minus truth, mm) of the torso sections.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SectionErrors {
+    pub girth_mm: f64,
+    pub width_mm: f64,
+    pub depth_mm: f64,
+}
+
+/// One candidate body (the fit, or the baseline) against the truth.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TruthErrors {
+    /// Candidate vertices to the true surface, pooled over the posed frames (None without
+    /// posed truth meshes).
+    pub fit_to_truth: Option<SurfaceStats>,
+    /// True vertices to the candidate's surface, pooled over the posed frames.
+    pub truth_to_fit: Option<SurfaceStats>,
+    pub volume_l: f64,
+    /// (candidate - truth) / truth, percent.
+    pub volume_error_percent: f64,
+    pub stature_error_mm: f64,
+    pub chest: SectionErrors,
+    pub waist: SectionErrors,
+    pub hip: SectionErrors,
+    /// Signed error of each measurement (candidate - truth, mm), by the names of
+    /// [`Measurements`].
+    pub measurements: Measurements,
+    pub measurements_of_candidate: Measurements,
+}
+
+/// A body to compare: its standard-posture vertices and, optionally, its posed vertices in
+/// each frame's camera frame (template topology, mm).
+pub struct Body<'a> {
+    pub rest: &'a [Vec3],
+    pub posed: Vec<&'a [Vec3]>,
+}
+
+/// The truth, measured once: its measures, volume and posed meshes.
+pub struct Truth<'a> {
+    pub body: Body<'a>,
+    pub measures: BodyMeasures,
+    pub volume_l: f64,
+}
+
+impl<'a> Truth<'a> {
+    /// Measure the true body (`top`: the template both share).
+    pub fn new(top: &Topology, body: Body<'a>) -> Result<Truth<'a>> {
+        let measures = measure(top, body.rest)?;
+        let volume_l = enclosed_volume(body.rest, top.faces) * 1e-6;
+        Ok(Truth {
+            body,
+            measures,
+            volume_l,
+        })
+    }
+}
+
+fn section_errors(
+    a: &crate::measure::TorsoSection,
+    t: &crate::measure::TorsoSection,
+) -> SectionErrors {
+    SectionErrors {
+        girth_mm: a.girth_mm - t.girth_mm,
+        width_mm: a.width_mm - t.width_mm,
+        depth_mm: a.depth_mm - t.depth_mm,
+    }
+}
+
+/// Compare `cand` with `truth` (both in the template topology `top`). The posed
+/// comparisons need as many posed meshes in the candidate as in the truth.
+pub fn compare(top: &Topology, cand: &Body, truth: &Truth) -> Result<TruthErrors> {
+    let n = top.parts.len();
+    if cand.rest.len() != n || truth.body.rest.len() != n {
+        return Err(Error::invalid(format!(
+            "the true body has {} vertices, the fit {}, the template {n}: compare bodies in the template topology",
+            truth.body.rest.len(),
+            cand.rest.len()
+        )));
+    }
+    let m = measure(top, cand.rest)?;
+    let volume_l = enclosed_volume(cand.rest, top.faces) * 1e-6;
+    let (mut ab, mut ba) = (Vec::new(), Vec::new());
+    let posed = !truth.body.posed.is_empty() && truth.body.posed.len() == cand.posed.len();
+    if posed {
+        for (c, t) in cand.posed.iter().zip(&truth.body.posed) {
+            ab.extend(distances_to_surface(c, t, top.faces, 16)?);
+            ba.extend(distances_to_surface(t, c, top.faces, 16)?);
+        }
+    }
+    let tm = &truth.measures;
+    let diff = |a: &Measurements, b: &Measurements| {
+        let d: Vec<f64> = a
+            .entries()
+            .iter()
+            .zip(&b.entries())
+            .map(|(x, y)| x.1 - y.1)
+            .collect();
+        Measurements::from_values(&d)
+    };
+    Ok(TruthErrors {
+        fit_to_truth: posed.then(|| SurfaceStats::of(ab)),
+        truth_to_fit: posed.then(|| SurfaceStats::of(ba)),
+        volume_l,
+        volume_error_percent: 100.0 * (volume_l - truth.volume_l) / truth.volume_l,
+        stature_error_mm: m.measurements.stature_mm - tm.measurements.stature_mm,
+        chest: section_errors(&m.sections.chest, &tm.sections.chest),
+        waist: section_errors(&m.sections.waist, &tm.sections.waist),
+        hip: section_errors(&m.sections.hip, &tm.sections.hip),
+        measurements: diff(&m.measurements, &tm.measurements),
+        measurements_of_candidate: m.measurements,
+    })
+}
+
+/// The fit and the trivial baseline against the truth.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TruthReport {
+    pub fit: TruthErrors,
+    pub baseline: TruthErrors,
+    pub truth_measurements: Measurements,
+    pub truth_volume_l: f64,
+    pub units: String,
+}
+
+impl TruthReport {
+    /// The report of `fit` and `baseline` against `truth`.
+    pub fn new(top: &Topology, fit: &Body, baseline: &Body, truth: &Truth) -> Result<TruthReport> {
+        Ok(TruthReport {
+            fit: compare(top, fit, truth)?,
+            baseline: compare(top, baseline, truth)?,
+            truth_measurements: truth.measures.measurements.clone(),
+            truth_volume_l: truth.volume_l,
+            units: "mm; volumes in litres, volume errors in percent; signed errors are candidate minus truth; surface distances pooled over the posed frames (camera frames)".into(),
+        })
+    }
+}
+
+/// The trivial baseline's state: the model's mean shape, scaled so that its standard
+/// posture has `true_stature_mm`, with the poses of `fit`.
+pub fn baseline_state(
+    model: &crate::model::SScape,
+    fit: &super::engine::FitState,
+    true_stature_mm: f64,
+) -> super::engine::FitState {
+    let mean = model.posed(&[], &model.zero_pose());
+    let s = crate::model::SScape::stature(&mean);
+    super::engine::FitState {
+        shape: Vec::new(),
+        scale: if s > 0.0 { true_stature_mm / s } else { 1.0 },
+        poses: fit.poses.clone(),
+    }
+}
+
+/// The mean over `errs` of `f` of each figure (`f` the identity: mean signed errors, bias;
+/// `abs`: mean absolute errors). Surface statistics are averaged as they are (they are
+/// distances); `volume_l` and the candidate's measurements are averaged as they are too.
+pub fn mean_with(errs: &[&TruthErrors], f: fn(f64) -> f64) -> TruthErrors {
+    let n = errs.len().max(1) as f64;
+    let avg = |g: &dyn Fn(&TruthErrors) -> f64, apply: bool| {
+        errs.iter()
+            .map(|e| if apply { f(g(e)) } else { g(e) })
+            .sum::<f64>()
+            / n
+    };
+    let surf = |g: &dyn Fn(&TruthErrors) -> Option<SurfaceStats>| {
+        let s: Vec<SurfaceStats> = errs.iter().filter_map(|e| g(e)).collect();
+        (!s.is_empty()).then(|| SurfaceStats {
+            mean_mm: s.iter().map(|x| x.mean_mm).sum::<f64>() / s.len() as f64,
+            p90_mm: s.iter().map(|x| x.p90_mm).sum::<f64>() / s.len() as f64,
+        })
+    };
+    let sec = |g: &dyn Fn(&TruthErrors) -> SectionErrors| SectionErrors {
+        girth_mm: avg(&|e| g(e).girth_mm, true),
+        width_mm: avg(&|e| g(e).width_mm, true),
+        depth_mm: avg(&|e| g(e).depth_mm, true),
+    };
+    let meas = |g: &dyn Fn(&TruthErrors) -> &Measurements, apply: bool| {
+        let v: Vec<f64> = (0..13)
+            .map(|k| avg(&|e| g(e).entries()[k].1, apply))
+            .collect();
+        Measurements::from_values(&v)
+    };
+    TruthErrors {
+        fit_to_truth: surf(&|e| e.fit_to_truth),
+        truth_to_fit: surf(&|e| e.truth_to_fit),
+        volume_l: avg(&|e| e.volume_l, false),
+        volume_error_percent: avg(&|e| e.volume_error_percent, true),
+        stature_error_mm: avg(&|e| e.stature_error_mm, true),
+        chest: sec(&|e| e.chest),
+        waist: sec(&|e| e.waist),
+        hip: sec(&|e| e.hip),
+        measurements: meas(&|e| &e.measurements, true),
+        measurements_of_candidate: meas(&|e| &e.measurements_of_candidate, false),
+    }
+}
+
+/// Mean signed errors over subjects (the bias).
+pub fn mean_errors(errs: &[&TruthErrors]) -> TruthErrors {
+    mean_with(errs, |x| x)
+}
+
+/// Mean absolute errors over subjects.
+pub fn mean_abs_errors(errs: &[&TruthErrors]) -> TruthErrors {
+    mean_with(errs, f64::abs)
+}
+
+/// The floor of what the model can express: the true standard-posture body `truth`
+/// (template topology) rigidly aligned onto the model's mean and projected onto its first
+/// `k` components (the orthogonal projection: known correspondences, no pose error), back in
+/// the truth's frame. Its errors against the truth are what a perfect fit would still show.
+pub fn oracle_projection(
+    model: &crate::model::SScape,
+    truth: &[Vec3],
+    k: usize,
+) -> Result<Vec<Vec3>> {
+    let mean = model.posed(&[], &model.zero_pose());
+    if truth.len() != mean.len() {
+        return Err(Error::invalid(format!(
+            "the true body has {} vertices, the model {}",
+            truth.len(),
+            mean.len()
+        )));
+    }
+    let to_model = crate::learn::procrustes::absolute_orientation(truth, &mean, None, false)?;
+    let aligned: Vec<Vec3> = truth.iter().map(|p| to_model.apply(p)).collect();
+    let n3 = 3 * mean.len();
+    let k = k.min(model.n_components());
+    let phi: Vec<f64> = (0..k)
+        .map(|d| {
+            let row = &model.basis[d * n3..(d + 1) * n3];
+            aligned
+                .iter()
+                .enumerate()
+                .map(|(i, p)| {
+                    (0..3)
+                        .map(|c| row[3 * i + c] as f64 * (p[c] - model.mean[3 * i + c]))
+                        .sum::<f64>()
+                })
+                .sum()
+        })
+        .collect();
+    let back = crate::learn::procrustes::absolute_orientation(&aligned, truth, None, false)?;
+    Ok(model
+        .posed(&phi, &model.zero_pose())
+        .iter()
+        .map(|p| back.apply(p))
+        .collect())
+}

@@ -1,0 +1,358 @@
+//! Body measurements after ISO 7250-1, read off a body in the template topology in its
+//! standard posture (model frame: mm, z up, x the body's left, the body faces -y).
+//!
+//! Each girth is what a tape measure reads: the perimeter of the convex hull of one section
+//! curve of the body (or, for the hips below the crotch, both legs' curves). Section curves
+//! follow the mesh's connectivity ([`plane_section`]), so an arm or a hand touching the torso
+//! is a curve of its own and is left out. Levels come from the model's landmarks (the same
+//! template vertices on every body) and, for the waist and hips, from a search over the
+//! levels between two landmarks. Definitions, one by one, in `docs/measurements.md`.
+
+use crate::error::{Error, Result};
+use crate::geometry::section::{
+    convex_hull_2d, plane_section, polygon_perimeter, SectionLoop, SectionPlane,
+};
+use crate::geometry::Vec3;
+use crate::model::{Region, SScape};
+
+/// Which part of the body a template vertex moves with (from its dominant skinning joint).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    Trunk,
+    LeftArm,
+    RightArm,
+    LeftLeg,
+    RightLeg,
+}
+
+impl Part {
+    fn is_arm(self) -> bool {
+        matches!(self, Part::LeftArm | Part::RightArm)
+    }
+}
+
+/// The measurements of one body (mm), by the names `measurements.json` uses.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Measurements {
+    pub stature_mm: f64,
+    pub chest_girth_mm: f64,
+    pub waist_girth_mm: f64,
+    pub hip_girth_mm: f64,
+    pub thigh_girth_left_mm: f64,
+    pub thigh_girth_right_mm: f64,
+    pub neck_girth_mm: f64,
+    pub upper_arm_girth_left_mm: f64,
+    pub upper_arm_girth_right_mm: f64,
+    pub crotch_height_mm: f64,
+    pub arm_length_left_mm: f64,
+    pub arm_length_right_mm: f64,
+    pub shoulder_breadth_mm: f64,
+}
+
+impl Measurements {
+    /// From 13 values in the order of [`Measurements::entries`].
+    pub fn from_values(d: &[f64]) -> Measurements {
+        let g = |k: usize| d.get(k).copied().unwrap_or(f64::NAN);
+        Measurements {
+            stature_mm: g(0),
+            chest_girth_mm: g(1),
+            waist_girth_mm: g(2),
+            hip_girth_mm: g(3),
+            thigh_girth_left_mm: g(4),
+            thigh_girth_right_mm: g(5),
+            neck_girth_mm: g(6),
+            upper_arm_girth_left_mm: g(7),
+            upper_arm_girth_right_mm: g(8),
+            crotch_height_mm: g(9),
+            arm_length_left_mm: g(10),
+            arm_length_right_mm: g(11),
+            shoulder_breadth_mm: g(12),
+        }
+    }
+
+    /// `(name, value mm)` in the order of the struct.
+    pub fn entries(&self) -> [(&'static str, f64); 13] {
+        [
+            ("stature_mm", self.stature_mm),
+            ("chest_girth_mm", self.chest_girth_mm),
+            ("waist_girth_mm", self.waist_girth_mm),
+            ("hip_girth_mm", self.hip_girth_mm),
+            ("thigh_girth_left_mm", self.thigh_girth_left_mm),
+            ("thigh_girth_right_mm", self.thigh_girth_right_mm),
+            ("neck_girth_mm", self.neck_girth_mm),
+            ("upper_arm_girth_left_mm", self.upper_arm_girth_left_mm),
+            ("upper_arm_girth_right_mm", self.upper_arm_girth_right_mm),
+            ("crotch_height_mm", self.crotch_height_mm),
+            ("arm_length_left_mm", self.arm_length_left_mm),
+            ("arm_length_right_mm", self.arm_length_right_mm),
+            ("shoulder_breadth_mm", self.shoulder_breadth_mm),
+        ]
+    }
+}
+
+/// A horizontal torso section: its height above the floor, the tape-measure girth, and the
+/// width (x, side to side) and depth (y, front to back) of the section's convex hull (mm).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TorsoSection {
+    pub height_mm: f64,
+    pub girth_mm: f64,
+    pub width_mm: f64,
+    pub depth_mm: f64,
+}
+
+/// The torso sections at the chest (bust points), natural waist and hips.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TorsoSections {
+    pub chest: TorsoSection,
+    pub waist: TorsoSection,
+    pub hip: TorsoSection,
+}
+
+/// Everything [`measure`] reads off a body: the measurements, the torso sections, and the
+/// measured curves (closed polylines, mm, model frame) for pictures and the viewer.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct BodyMeasures {
+    pub measurements: Measurements,
+    pub sections: TorsoSections,
+    /// `(measurement name, hull outline in 3D)`.
+    #[serde(skip)]
+    pub lines: Vec<(String, Vec<Vec3>)>,
+}
+
+/// The template's knowledge a measurement needs: faces, landmarks, each vertex's part.
+pub struct Topology<'a> {
+    pub faces: &'a [[u32; 3]],
+    pub landmarks: &'a [(String, u32)],
+    pub parts: Vec<Part>,
+}
+
+impl<'a> Topology<'a> {
+    /// From a model: parts by each vertex's dominant joint (the release skeleton's names;
+    /// hands count as arms).
+    pub fn of(model: &'a SScape) -> Topology<'a> {
+        let parts = (0..model.n_vertices())
+            .map(|i| {
+                let name = model.skeleton.joints[model.weights.dominant(i)]
+                    .name
+                    .as_str();
+                let arm = ["shoulder", "elbow", "wrist"]
+                    .iter()
+                    .any(|k| name.contains(k));
+                let leg = ["hip", "knee", "ankle"].iter().any(|k| name.contains(k));
+                let left = name.starts_with("left");
+                match (arm || model.regions[i] == Region::Hands, leg, left) {
+                    (true, _, true) => Part::LeftArm,
+                    (true, _, false) => Part::RightArm,
+                    (false, true, true) => Part::LeftLeg,
+                    (false, true, false) => Part::RightLeg,
+                    _ => Part::Trunk,
+                }
+            })
+            .collect();
+        Topology {
+            faces: &model.faces,
+            landmarks: &model.landmarks,
+            parts,
+        }
+    }
+
+    fn landmark(&self, p: &[Vec3], name: &str) -> Result<Vec3> {
+        self.landmarks
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| p[*v as usize])
+            .ok_or_else(|| {
+                Error::invalid(format!(
+                    "the model has no landmark {name:?}, which the measurements need"
+                ))
+            })
+    }
+
+    /// The part most of a curve's edge end points belong to.
+    fn part_of(&self, l: &SectionLoop) -> Part {
+        let mut count = [0usize; 5];
+        for &(a, b) in &l.edges {
+            for v in [a, b] {
+                count[self.parts[v as usize] as usize] += 1;
+            }
+        }
+        let best = (0..5).max_by_key(|&k| count[k]).unwrap_or(0);
+        [
+            Part::Trunk,
+            Part::LeftArm,
+            Part::RightArm,
+            Part::LeftLeg,
+            Part::RightLeg,
+        ][best]
+    }
+}
+
+/// The hull outline of `loops` in `plane`, its perimeter, and the hull in 3D.
+fn hull_of(plane: &SectionPlane, loops: &[&SectionLoop]) -> (Vec<[f64; 2]>, f64, Vec<Vec3>) {
+    let pts: Vec<[f64; 2]> = loops
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| plane.project(p)))
+        .collect();
+    let hull = convex_hull_2d(&pts);
+    let (u, v) = plane.axes();
+    let o = plane.normal * plane.offset;
+    let outline = hull.iter().map(|q| o + u * q[0] + v * q[1]).collect();
+    let per = polygon_perimeter(&hull);
+    (hull, per, outline)
+}
+
+/// The torso section at height `z` (absolute): every curve but the arms', hulled together.
+fn torso_at(top: &Topology, p: &[Vec3], z: f64, floor: f64) -> (TorsoSection, Vec<Vec3>) {
+    let plane = SectionPlane::horizontal(z);
+    let loops = plane_section(p, top.faces, &plane);
+    let keep: Vec<&SectionLoop> = loops.iter().filter(|l| !top.part_of(l).is_arm()).collect();
+    let (hull, girth, outline) = hull_of(&plane, &keep);
+    let ext = |k: usize| {
+        let lo = hull.iter().map(|q| q[k]).fold(f64::INFINITY, f64::min);
+        let hi = hull.iter().map(|q| q[k]).fold(f64::NEG_INFINITY, f64::max);
+        if hi >= lo {
+            hi - lo
+        } else {
+            0.0
+        }
+    };
+    (
+        TorsoSection {
+            height_mm: z - floor,
+            girth_mm: girth,
+            width_mm: ext(0),
+            depth_mm: ext(1),
+        },
+        outline,
+    )
+}
+
+/// The girth of the curve of `part` in `plane` nearest to `near` (0 when there is none).
+fn limb_girth(
+    top: &Topology,
+    p: &[Vec3],
+    plane: &SectionPlane,
+    part: Part,
+    near: &Vec3,
+) -> (f64, Vec<Vec3>) {
+    let loops = plane_section(p, top.faces, plane);
+    let dist = |l: &SectionLoop| {
+        l.points
+            .iter()
+            .map(|q| (q - near).norm())
+            .fold(f64::INFINITY, f64::min)
+    };
+    let best = loops
+        .iter()
+        .filter(|l| l.closed && top.part_of(l) == part)
+        .min_by(|a, b| dist(a).total_cmp(&dist(b)));
+    match best {
+        Some(l) => {
+            let (_, g, outline) = hull_of(plane, &[l]);
+            (g, outline)
+        }
+        None => (0.0, Vec::new()),
+    }
+}
+
+/// Levels tried between two heights for the waist's smallest and the hips' largest girth.
+const SEARCH_LEVELS: usize = 24;
+
+/// Measure a body in the template topology in its standard posture (see the module doc).
+/// `p`: the body's N vertices (mm). Errors when the model lacks a landmark the definitions
+/// use.
+pub fn measure(top: &Topology, p: &[Vec3]) -> Result<BodyMeasures> {
+    if p.len() != top.parts.len() {
+        return Err(Error::invalid(format!(
+            "a body of {} vertices measured with a template of {}",
+            p.len(),
+            top.parts.len()
+        )));
+    }
+    let lm = |n: &str| top.landmark(p, n);
+    let pair = |n: &str| -> Result<(Vec3, Vec3)> {
+        Ok((lm(&format!("Lt. {n}"))?, lm(&format!("Rt. {n}"))?))
+    };
+    let floor = p.iter().map(|q| q.z).fold(f64::INFINITY, f64::min);
+    let head = p.iter().map(|q| q.z).fold(f64::NEG_INFINITY, f64::max);
+    let mut lines = Vec::new();
+    // Chest: the bust points' level.
+    let bust = pair("Thelion/Bustpoint")?;
+    let (chest, chest_line) = torso_at(top, p, 0.5 * (bust.0.z + bust.1.z), floor);
+    lines.push(("chest_girth_mm".to_string(), chest_line));
+    // Waist: the smallest torso girth between the iliac crest and the lowest (10th) rib.
+    let crest = pair("Iliocristale")?;
+    let rib = pair("10th Rib")?;
+    let (crest_z, rib_z) = (0.5 * (crest.0.z + crest.1.z), 0.5 * (rib.0.z + rib.1.z));
+    let levels = |a: f64, b: f64| {
+        (0..SEARCH_LEVELS).map(move |k| a + (b - a) * k as f64 / (SEARCH_LEVELS - 1) as f64)
+    };
+    let (waist, waist_line) = levels(crest_z.min(rib_z), crest_z.max(rib_z))
+        .map(|z| torso_at(top, p, z, floor))
+        .min_by(|a, b| a.0.girth_mm.total_cmp(&b.0.girth_mm))
+        .expect("levels");
+    lines.push(("waist_girth_mm".to_string(), waist_line));
+    // Hips: the largest girth (the buttocks' greatest protrusion) between the crotch and the
+    // iliac crest.
+    let crotch = lm("Crotch")?;
+    let (hip, hip_line) = levels(crotch.z + 10.0, crest_z.max(crotch.z + 20.0))
+        .map(|z| torso_at(top, p, z, floor))
+        .max_by(|a, b| a.0.girth_mm.total_cmp(&b.0.girth_mm))
+        .expect("levels");
+    lines.push(("hip_girth_mm".to_string(), hip_line));
+    // Thighs: horizontal, just below the gluteal fold (30 mm below the crotch).
+    let thigh_plane = SectionPlane::horizontal(crotch.z - 30.0);
+    let troch = pair("Trochanterion")?;
+    let (tl, tl_line) = limb_girth(top, p, &thigh_plane, Part::LeftLeg, &troch.0);
+    let (tr, tr_line) = limb_girth(top, p, &thigh_plane, Part::RightLeg, &troch.1);
+    lines.push(("thigh_girth_left_mm".to_string(), tl_line));
+    lines.push(("thigh_girth_right_mm".to_string(), tr_line));
+    // Neck: perpendicular to the neck's axis (base: between Cervicale and Suprasternale; top:
+    // between the ears), a third of the way up.
+    let base = 0.5 * (lm("Cervicale")? + lm("Suprasternale")?);
+    let tragion = pair("Tragion")?;
+    let ears = 0.5 * (tragion.0 + tragion.1);
+    let at = base + (ears - base) / 3.0;
+    let (neck, neck_line) = limb_girth(
+        top,
+        p,
+        &SectionPlane::through(&at, &(ears - base)),
+        Part::Trunk,
+        &at,
+    );
+    lines.push(("neck_girth_mm".to_string(), neck_line));
+    // Upper arms: perpendicular to acromion -> radiale, midway; arm lengths: acromion ->
+    // radiale -> radial styloid, along the arm.
+    let acr = pair("Acromion")?;
+    let rad = pair("Radiale")?;
+    let sty = pair("Radial Styloid")?;
+    let mut arm = |a: Vec3, r: Vec3, part: Part, name: &str| {
+        let mid = 0.5 * (a + r);
+        let (g, line) = limb_girth(top, p, &SectionPlane::through(&mid, &(r - a)), part, &mid);
+        lines.push((name.to_string(), line));
+        g
+    };
+    let ual = arm(acr.0, rad.0, Part::LeftArm, "upper_arm_girth_left_mm");
+    let uar = arm(acr.1, rad.1, Part::RightArm, "upper_arm_girth_right_mm");
+    lines.push(("shoulder_breadth_mm".to_string(), vec![acr.0, acr.1]));
+    let measurements = Measurements {
+        stature_mm: head - floor,
+        chest_girth_mm: chest.girth_mm,
+        waist_girth_mm: waist.girth_mm,
+        hip_girth_mm: hip.girth_mm,
+        thigh_girth_left_mm: tl,
+        thigh_girth_right_mm: tr,
+        neck_girth_mm: neck,
+        upper_arm_girth_left_mm: ual,
+        upper_arm_girth_right_mm: uar,
+        crotch_height_mm: crotch.z - floor,
+        arm_length_left_mm: (rad.0 - acr.0).norm() + (sty.0 - rad.0).norm(),
+        arm_length_right_mm: (rad.1 - acr.1).norm() + (sty.1 - rad.1).norm(),
+        shoulder_breadth_mm: (acr.0 - acr.1).norm(),
+    };
+    Ok(BodyMeasures {
+        measurements,
+        sections: TorsoSections { chest, waist, hip },
+        lines,
+    })
+}

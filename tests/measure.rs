@@ -1,0 +1,369 @@
+//! Tape-measure girths, volumes and surface distances on shapes with known answers, and the
+//! body measurements on real template bodies (arms kept out of torso girths).
+
+use bodyfit::fit::truth::{compare, oracle_projection, Body, Truth};
+use bodyfit::geometry::nearest::distances_to_surface;
+use bodyfit::geometry::section::{
+    convex_hull_2d, enclosed_volume, plane_section, polygon_perimeter, SectionPlane,
+};
+use bodyfit::geometry::Vec3;
+use bodyfit::measure::{measure, Topology};
+use bodyfit::population::posture::{apply, Posture};
+use bodyfit::rng::Rng;
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// A closed prism along z from 0 to `h` over the polygon `ring` (counter-clockwise), with
+/// capped ends, outward-facing triangles.
+fn prism(ring: &[[f64; 2]], h: f64, layers: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let n = ring.len();
+    let mut p = Vec::new();
+    for l in 0..=layers {
+        let z = h * l as f64 / layers as f64;
+        p.extend(ring.iter().map(|q| Vec3::new(q[0], q[1], z)));
+    }
+    let mut f = Vec::new();
+    for l in 0..layers {
+        for i in 0..n {
+            let (a, b) = ((l * n + i) as u32, (l * n + (i + 1) % n) as u32);
+            let (c, d) = (a + n as u32, b + n as u32);
+            f.push([a, b, d]);
+            f.push([a, d, c]);
+        }
+    }
+    let (bottom, top) = (p.len() as u32, p.len() as u32 + 1);
+    p.push(Vec3::new(0.0, 0.0, 0.0));
+    p.push(Vec3::new(0.0, 0.0, h));
+    let last = (layers * n) as u32;
+    for i in 0..n as u32 {
+        let j = (i + 1) % n as u32;
+        f.push([bottom, j, i]);
+        f.push([top, last + i, last + j]);
+    }
+    (p, f)
+}
+
+fn ellipse(a: f64, b: f64, n: usize) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|i| {
+            let t = 2.0 * PI * i as f64 / n as f64;
+            [a * t.cos(), b * t.sin()]
+        })
+        .collect()
+}
+
+fn uv_sphere(r: f64, n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut p = vec![Vec3::new(0.0, 0.0, r)];
+    for i in 1..n {
+        let th = PI * i as f64 / n as f64;
+        for j in 0..2 * n {
+            let ph = PI * j as f64 / n as f64;
+            p.push(Vec3::new(
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ));
+        }
+    }
+    p.push(Vec3::new(0.0, 0.0, -r));
+    let m = 2 * n as u32;
+    let ring = |i: u32, j: u32| 1 + (i - 1) * m + (j % m);
+    let mut f = Vec::new();
+    for j in 0..m {
+        f.push([0, ring(1, j), ring(1, j + 1)]);
+    }
+    for i in 1..n as u32 - 1 {
+        for j in 0..m {
+            f.push([ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)]);
+            f.push([ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)]);
+        }
+    }
+    let last = p.len() as u32 - 1;
+    for j in 0..m {
+        f.push([last, ring(n as u32 - 1, j + 1), ring(n as u32 - 1, j)]);
+    }
+    (p, f)
+}
+
+#[test]
+fn a_sphere_inside_a_sphere_has_known_distances_and_volumes() {
+    let (outer, fo) = uv_sphere(100.0, 64);
+    let (inner, fi) = uv_sphere(95.0, 64);
+    let (vo, vi) = (enclosed_volume(&outer, &fo), enclosed_volume(&inner, &fi));
+    let exact = |r: f64| 4.0 / 3.0 * PI * r * r * r;
+    assert!((vo / exact(100.0) - 1.0).abs() < 0.002, "outer volume {vo}");
+    assert!(
+        (vi / vo - (0.95f64).powi(3)).abs() < 1e-3,
+        "volume ratio {}",
+        vi / vo
+    );
+    for (a, b, fb) in [(&inner, &outer, &fo), (&outer, &inner, &fi)] {
+        let d = distances_to_surface(a, b, fb, 16).unwrap();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        assert!(
+            (mean - 5.0).abs() < 0.1,
+            "mean distance {mean} mm, 5 expected"
+        );
+        assert!(d.iter().all(|&x| (x - 5.0).abs() < 0.2));
+    }
+}
+
+#[test]
+fn girths_of_a_cylinder_and_an_elliptic_prism() {
+    // A cylinder of radius 100: its section is a 256-gon, perimeter 2 pi r to 1e-4.
+    let (p, f) = prism(&ellipse(100.0, 100.0, 256), 400.0, 8);
+    let loops = plane_section(&p, &f, &SectionPlane::horizontal(123.0));
+    assert_eq!(loops.len(), 1);
+    assert!(loops[0].closed);
+    let hull = convex_hull_2d(
+        &loops[0]
+            .points
+            .iter()
+            .map(|q| [q.x, q.y])
+            .collect::<Vec<_>>(),
+    );
+    assert!((polygon_perimeter(&hull) / (2.0 * PI * 100.0) - 1.0).abs() < 1e-4);
+    // An elliptic prism (150 x 100 mm semi-axes): Ramanujan's perimeter.
+    let (a, b) = (150.0, 100.0);
+    let (p, f) = prism(&ellipse(a, b, 512), 400.0, 8);
+    let loops = plane_section(&p, &f, &SectionPlane::horizontal(250.0));
+    let hull = convex_hull_2d(
+        &loops[0]
+            .points
+            .iter()
+            .map(|q| [q.x, q.y])
+            .collect::<Vec<_>>(),
+    );
+    let h = ((a - b) / (a + b)).powi(2);
+    let ramanujan = PI * (a + b) * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()));
+    assert!((polygon_perimeter(&hull) / ramanujan - 1.0).abs() < 1e-4);
+    // A tilted plane through the cylinder: an ellipse with semi-axes r and r / cos(t).
+    let (p, f) = prism(&ellipse(100.0, 100.0, 512), 1000.0, 20);
+    let t = 30f64.to_radians();
+    let plane = SectionPlane::through(
+        &Vec3::new(0.0, 0.0, 500.0),
+        &Vec3::new(t.sin(), 0.0, t.cos()),
+    );
+    let loops = plane_section(&p, &f, &plane);
+    let hull = convex_hull_2d(
+        &loops[0]
+            .points
+            .iter()
+            .map(|q| plane.project(q))
+            .collect::<Vec<_>>(),
+    );
+    let (a, b) = (100.0 / t.cos(), 100.0);
+    let h = ((a - b) / (a + b)).powi(2);
+    let ramanujan = PI * (a + b) * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()));
+    assert!((polygon_perimeter(&hull) / ramanujan - 1.0).abs() < 1e-3);
+}
+
+#[test]
+fn a_concave_section_reads_its_convex_hull_and_separate_bodies_separate_curves() {
+    // A 200 x 200 mm square with a 100 x 100 mm notch: the tape spans the notch.
+    let ring = [
+        [0.0, 0.0],
+        [200.0, 0.0],
+        [200.0, 200.0],
+        [150.0, 200.0],
+        [150.0, 100.0],
+        [50.0, 100.0],
+        [50.0, 200.0],
+        [0.0, 200.0],
+    ];
+    let shifted: Vec<[f64; 2]> = ring.iter().map(|q| [q[0] - 100.0, q[1] - 100.0]).collect();
+    let (p, f) = prism(&shifted, 300.0, 3);
+    let loops = plane_section(&p, &f, &SectionPlane::horizontal(150.0));
+    assert_eq!(loops.len(), 1);
+    let pts: Vec<[f64; 2]> = loops[0].points.iter().map(|q| [q.x, q.y]).collect();
+    assert!((polygon_perimeter(&convex_hull_2d(&pts)) - 800.0).abs() < 1e-6);
+    assert!(
+        (loops[0].length() - 1000.0).abs() < 1e-6,
+        "the curve itself follows the notch"
+    );
+    // Two cylinders side by side (a leg each): two curves.
+    let (mut p, mut f) = prism(&ellipse(60.0, 60.0, 64), 300.0, 3);
+    let (q, g) = prism(&ellipse(60.0, 60.0, 64), 300.0, 3);
+    let off = p.len() as u32;
+    p.extend(q.iter().map(|v| v + Vec3::new(200.0, 0.0, 0.0)));
+    f.extend(g.iter().map(|t| t.map(|i| i + off)));
+    assert_eq!(
+        plane_section(&p, &f, &SectionPlane::horizontal(100.0)).len(),
+        2
+    );
+}
+
+fn broad() -> bodyfit::model::SScape {
+    bodyfit::model::read_model(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/models/broad.npz"),
+    )
+    .unwrap()
+}
+
+#[test]
+fn measurements_of_true_bodies_are_an_adults_and_the_floor_is_small() {
+    let model = broad();
+    let top = Topology::of(&model);
+    for id in ["F1", "M2"] {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fixtures/kinect")
+            .join(id);
+        let t = bodyfit::io::read_mesh(&dir.join("truth_rest.ply")).unwrap();
+        let m = measure(&top, &t.positions).unwrap().measurements;
+        let subject: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("subject.json")).unwrap()).unwrap();
+        let stature = subject["stature_mm"].as_f64().unwrap();
+        // The template keeps the generated body's top of the head and soles to a few mm.
+        assert!(
+            (m.stature_mm - stature).abs() < 15.0,
+            "{id}: stature {} vs {stature}",
+            m.stature_mm
+        );
+        for (name, v, lo, hi) in [
+            // Measured: F1 (a slim 1.56 m woman) chest 635, waist 651, hip 820, thigh 487,
+            // neck 265, upper arm 244, crotch 628, arm 439, shoulders 347 mm.
+            ("chest", m.chest_girth_mm, 600.0, 1400.0),
+            ("waist", m.waist_girth_mm, 550.0, 1300.0),
+            ("hip", m.hip_girth_mm, 750.0, 1400.0),
+            ("thigh", m.thigh_girth_left_mm, 380.0, 800.0),
+            ("neck", m.neck_girth_mm, 240.0, 480.0),
+            ("upper arm", m.upper_arm_girth_left_mm, 200.0, 450.0),
+            ("crotch height", m.crotch_height_mm, 580.0, 950.0),
+            ("arm length", m.arm_length_left_mm, 380.0, 700.0),
+            ("shoulder breadth", m.shoulder_breadth_mm, 300.0, 480.0),
+        ] {
+            assert!(
+                (lo..hi).contains(&v),
+                "{id}: {name} {v} mm outside {lo}-{hi}"
+            );
+        }
+        assert!(
+            m.waist_girth_mm < m.hip_girth_mm,
+            "{id}: waist {} hip {}",
+            m.waist_girth_mm,
+            m.hip_girth_mm
+        );
+        assert!((m.thigh_girth_left_mm / m.thigh_girth_right_mm - 1.0).abs() < 0.1);
+        assert!((m.arm_length_left_mm / m.arm_length_right_mm - 1.0).abs() < 0.1);
+        // The floor: the truth projected onto the model's 50 components (measured on the six
+        // fixtures: volume within 0.9%, chest / waist / hip within 24 mm).
+        let proj = oracle_projection(&model, &t.positions, model.n_components()).unwrap();
+        let truth = Truth::new(
+            &top,
+            Body {
+                rest: &t.positions,
+                posed: Vec::new(),
+            },
+        )
+        .unwrap();
+        let e = compare(
+            &top,
+            &Body {
+                rest: &proj,
+                posed: Vec::new(),
+            },
+            &truth,
+        )
+        .unwrap();
+        assert!(
+            e.volume_error_percent.abs() < 1.5,
+            "{id}: floor volume {}",
+            e.volume_error_percent
+        );
+        assert!(
+            e.chest.girth_mm.abs() < 30.0
+                && e.waist.girth_mm.abs() < 30.0
+                && e.hip.girth_mm.abs() < 30.0
+        );
+        // And the truth against itself is exact.
+        let z = compare(
+            &top,
+            &Body {
+                rest: &t.positions,
+                posed: Vec::new(),
+            },
+            &truth,
+        )
+        .unwrap();
+        assert_eq!(z.volume_error_percent, 0.0);
+        assert_eq!(z.waist.girth_mm, 0.0);
+    }
+}
+
+#[test]
+fn arms_are_kept_out_of_torso_girths_in_every_posture() {
+    let model = broad();
+    let top = Topology::of(&model);
+    let rest = measure(&top, &model.posed(&[], &model.zero_pose())).unwrap();
+    for posture in Posture::ALL {
+        let mut pose = model.zero_pose();
+        let a = apply(posture, &[0.0; 25], &mut Rng::new(3));
+        pose.angles.copy_from_slice(&a[1..]);
+        let p = model.posed(&[], &pose);
+        let m = measure(&top, &p).unwrap();
+        // A hand on the hip would add 100-300 mm to the hip or waist girth; what changes is
+        // the torso's own skinning near the shoulders and hips (measured: at most 15 mm).
+        for (name, a, b) in [
+            (
+                "chest",
+                m.sections.chest.girth_mm,
+                rest.sections.chest.girth_mm,
+            ),
+            (
+                "waist",
+                m.sections.waist.girth_mm,
+                rest.sections.waist.girth_mm,
+            ),
+            ("hip", m.sections.hip.girth_mm, rest.sections.hip.girth_mm),
+        ] {
+            assert!(
+                (a - b).abs() < 40.0,
+                "{}: {name} girth {a:.1} vs {b:.1} mm in the A-pose",
+                posture.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn postures_put_the_limbs_where_they_say() {
+    let model = broad();
+    let lm = |p: &[Vec3], n: &str| p[model.landmark(n).unwrap() as usize];
+    let wrist = |p: &[Vec3], side: &str| {
+        0.5 * (lm(p, &format!("{side} Radial Styloid")) + lm(p, &format!("{side} Ulnar Styloid")))
+    };
+    let posed = |posture: Posture| {
+        let mut pose = model.zero_pose();
+        let a = apply(posture, &[0.0; 25], &mut Rng::new(1));
+        pose.angles.copy_from_slice(&a[1..]);
+        model.posed(&[], &pose)
+    };
+    let a = posed(Posture::APose);
+    let down = posed(Posture::ArmsDown);
+    let fwd = posed(Posture::ArmsForward);
+    let hips = posed(Posture::HandsOnHips);
+    let feet = posed(Posture::FeetApart);
+    for side in ["Lt.", "Rt."] {
+        // Arms down: the wrists come 150+ mm closer to the body's midline.
+        assert!(
+            wrist(&down, side).x.abs() < wrist(&a, side).x.abs() - 150.0,
+            "{side} arms down"
+        );
+        // Arms forward: the wrists move forward (-y) and up.
+        assert!(
+            wrist(&fwd, side).y < wrist(&a, side).y - 80.0,
+            "{side} arms forward"
+        );
+        // Hands on hips: wrists within 90 mm of the iliac crest, elbows out to the side.
+        let crest = lm(&hips, &format!("{side} Iliocristale"));
+        let d = (wrist(&hips, side) - crest).norm();
+        assert!(
+            d < 90.0,
+            "{side} hands on hips: wrist {d:.0} mm from the iliac crest"
+        );
+        assert!(lm(&hips, &format!("{side} Olecranon")).x.abs() > crest.x.abs() + 100.0);
+        // Feet apart: the ankles go out by 60+ mm.
+        let ankle = |p: &[Vec3]| lm(p, &format!("{side} Lateral Malleolus")).x.abs();
+        assert!(ankle(&feet) > ankle(&a) + 60.0, "{side} feet apart");
+    }
+}
