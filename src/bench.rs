@@ -132,6 +132,21 @@ fn model_cases(reps: usize, results: &mut Vec<BenchResult>) {
             std::hint::black_box(model.posed_with_jacobian_into(&shape, &pose, &mut jac));
         },
     ));
+    // The body measurements need a template with landmarks: the fixture model's mean.
+    if let Ok(broad) = crate::model::read_model(std::path::Path::new("fixtures/models/broad.npz")) {
+        let top = crate::measure::Topology::of(&broad);
+        let body = broad.posed(&[], &broad.zero_pose());
+        results.push(measure(
+            &format!(
+                "body measurements, 13 ISO 7250-1 measures ({} vertices)",
+                broad.n_vertices()
+            ),
+            reps,
+            || {
+                std::hint::black_box(crate::measure::measure(&top, &body).ok());
+            },
+        ));
+    }
 }
 
 fn sensor_cases(
