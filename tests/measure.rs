@@ -108,35 +108,32 @@ fn a_sphere_inside_a_sphere_has_known_distances_and_volumes() {
     }
 }
 
+/// The tape-measure girth of a section curve: its hull's perimeter in the plane.
+fn girth(l: &bodyfit::geometry::section::SectionLoop, plane: &SectionPlane) -> f64 {
+    let pts: Vec<[f64; 2]> = l.points.iter().map(|q| plane.project(q)).collect();
+    polygon_perimeter(&convex_hull_2d(&pts))
+}
+
+/// Ramanujan's perimeter of an ellipse with semi-axes `a`, `b`.
+fn ramanujan(a: f64, b: f64) -> f64 {
+    let h = ((a - b) / (a + b)).powi(2);
+    PI * (a + b) * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()))
+}
+
 #[test]
 fn girths_of_a_cylinder_and_an_elliptic_prism() {
     // A cylinder of radius 100: its section is a 256-gon, perimeter 2 pi r to 1e-4.
     let (p, f) = prism(&ellipse(100.0, 100.0, 256), 400.0, 8);
-    let loops = plane_section(&p, &f, &SectionPlane::horizontal(123.0));
+    let plane = SectionPlane::horizontal(123.0);
+    let loops = plane_section(&p, &f, &plane);
     assert_eq!(loops.len(), 1);
     assert!(loops[0].closed);
-    let hull = convex_hull_2d(
-        &loops[0]
-            .points
-            .iter()
-            .map(|q| [q.x, q.y])
-            .collect::<Vec<_>>(),
-    );
-    assert!((polygon_perimeter(&hull) / (2.0 * PI * 100.0) - 1.0).abs() < 1e-4);
+    assert!((girth(&loops[0], &plane) / (2.0 * PI * 100.0) - 1.0).abs() < 1e-4);
     // An elliptic prism (150 x 100 mm semi-axes): Ramanujan's perimeter.
-    let (a, b) = (150.0, 100.0);
-    let (p, f) = prism(&ellipse(a, b, 512), 400.0, 8);
-    let loops = plane_section(&p, &f, &SectionPlane::horizontal(250.0));
-    let hull = convex_hull_2d(
-        &loops[0]
-            .points
-            .iter()
-            .map(|q| [q.x, q.y])
-            .collect::<Vec<_>>(),
-    );
-    let h = ((a - b) / (a + b)).powi(2);
-    let ramanujan = PI * (a + b) * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()));
-    assert!((polygon_perimeter(&hull) / ramanujan - 1.0).abs() < 1e-4);
+    let (p, f) = prism(&ellipse(150.0, 100.0, 512), 400.0, 8);
+    let plane = SectionPlane::horizontal(250.0);
+    let loops = plane_section(&p, &f, &plane);
+    assert!((girth(&loops[0], &plane) / ramanujan(150.0, 100.0) - 1.0).abs() < 1e-4);
     // A tilted plane through the cylinder: an ellipse with semi-axes r and r / cos(t).
     let (p, f) = prism(&ellipse(100.0, 100.0, 512), 1000.0, 20);
     let t = 30f64.to_radians();
@@ -145,17 +142,7 @@ fn girths_of_a_cylinder_and_an_elliptic_prism() {
         &Vec3::new(t.sin(), 0.0, t.cos()),
     );
     let loops = plane_section(&p, &f, &plane);
-    let hull = convex_hull_2d(
-        &loops[0]
-            .points
-            .iter()
-            .map(|q| plane.project(q))
-            .collect::<Vec<_>>(),
-    );
-    let (a, b) = (100.0 / t.cos(), 100.0);
-    let h = ((a - b) / (a + b)).powi(2);
-    let ramanujan = PI * (a + b) * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()));
-    assert!((polygon_perimeter(&hull) / ramanujan - 1.0).abs() < 1e-3);
+    assert!((girth(&loops[0], &plane) / ramanujan(100.0 / t.cos(), 100.0) - 1.0).abs() < 1e-3);
 }
 
 #[test]
