@@ -1293,13 +1293,21 @@ fn print_truth_row(name: &str, e: &bodyfit::fit::truth::TruthErrors) {
     };
     let (a, ap) = s(e.fit_to_truth);
     let (b, bp) = s(e.truth_to_fit);
+    // The floor has no posed surfaces: "-" rather than NaN.
+    let f = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.2}")
+        } else {
+            "-".into()
+        }
+    };
     println!(
-        "{:<10} {:>9.2} {:>9.2} {:>7.2} {:>7.2} {:>+8.2} {:>+9.1} {:>+8.1} {:>+8.1} {:>+8.1} {:>+8.1} {:>+8.1}",
+        "{:<10} {:>9} {:>9} {:>7} {:>7} {:>+8.2} {:>+9.1} {:>+8.1} {:>+8.1} {:>+8.1} {:>+8.1} {:>+8.1}",
         name,
-        a,
-        b,
-        ap,
-        bp,
+        f(a),
+        f(b),
+        f(ap),
+        f(bp),
         e.volume_error_percent,
         e.stature_error_mm,
         e.chest.girth_mm,
