@@ -136,21 +136,23 @@ fn summary(group: &str, rows: &[&ValidationSubject]) -> Option<GroupSummary> {
 }
 
 /// The floor of one subject: its true body projected onto all the model's components.
-fn oracle(model: &std::path::Path, truth_rest: &std::path::Path) -> Result<TruthErrors> {
+fn oracle(
+    m: &bodyfit::model::SScape,
+    top: &bodyfit::measure::Topology,
+    truth_rest: &std::path::Path,
+) -> Result<TruthErrors> {
     use bodyfit::fit::truth::{compare, oracle_projection, Body, Truth};
-    let m = bodyfit::model::read_model(model)?;
-    let top = bodyfit::measure::Topology::of(&m);
     let t = bodyfit::io::read_mesh(truth_rest)?;
-    let proj = oracle_projection(&m, &t.positions, m.n_components())?;
+    let proj = oracle_projection(m, &t.positions, m.n_components())?;
     let truth = Truth::new(
-        &top,
+        top,
         Body {
             rest: &t.positions,
             posed: Vec::new(),
         },
     )?;
     compare(
-        &top,
+        top,
         &Body {
             rest: &proj,
             posed: Vec::new(),
@@ -167,6 +169,9 @@ pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationR
         return Err(Error::invalid("validate --n must be at least 1"));
     }
     let subjects = sample(Population::Broad, opts.n, opts.seed, &g.assets, &g.rig)?;
+    // The model once, for every subject's floor (the reconstructions read it themselves).
+    let model = bodyfit::model::read_model(&opts.model)?;
+    let top = bodyfit::measure::Topology::of(&model);
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
     use rayon::prelude::*;
     let results: Vec<ValidationSubject> = subjects
@@ -204,7 +209,7 @@ pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationR
                 Ok(r)
             };
             match run()
-                .and_then(|r| Ok((oracle(&opts.model, &dir.join("data/truth_rest.ply"))?, r)))
+                .and_then(|r| Ok((oracle(&model, &top, &dir.join("data/truth_rest.ply"))?, r)))
             {
                 Ok((o, r)) => ValidationSubject {
                     recording: rec,

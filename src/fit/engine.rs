@@ -58,6 +58,11 @@ impl FrameTarget {
         })
     }
 
+    /// The data point nearest to `q`: its index and distance (mm).
+    pub fn nearest(&self, q: &Vec3) -> (usize, f64) {
+        self.index.nearest(q)
+    }
+
     /// The data's surface noise (mm): the median, over every 7th point, of the RMS distance
     /// of its 32 nearest neighbours from their best-fitting plane. Close below the s.d. of
     /// noise along the normal while that is small against the neighbourhood (3 mm on a 4 mm

@@ -218,10 +218,9 @@ pub fn unexplained_mm2(posed: &[Vec3], faces: &[[u32; 3]], t: &FrameTarget) -> R
         .filter(|(_, &v)| v)
         .map(|(p, _)| p)
         .collect();
-    let points = crate::geometry::nearest::PointIndex::new(&t.points)?;
     let m2d = facing
         .iter()
-        .map(|p| points.nearest(p).1.min(CAP).powi(2))
+        .map(|p| t.nearest(p).1.min(CAP).powi(2))
         .sum::<f64>()
         / facing.len().max(1) as f64;
     Ok(d2m + m2d)
