@@ -139,6 +139,8 @@ pub struct FitOptions {
     /// data normal, or the model normal for data-to-model pairs). More point-to-point makes
     /// depth fits thinner (docs/true-body.md).
     pub point_to_point: f64,
+    /// Point-to-point share of the data-to-model pairs (see `point_to_point`).
+    pub point_to_point_data: f64,
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -167,6 +169,7 @@ impl Default for FitOptions {
             include_hands: false,
             floor_weight: 0.0,
             point_to_point: 0.1,
+            point_to_point_data: 0.1,
         }
     }
 }
@@ -346,7 +349,7 @@ fn correspondences(
                         w,
                         &frame.points[j],
                         &normals[i as usize],
-                        opts.point_to_point,
+                        opts.point_to_point_data,
                     );
                 }
             }

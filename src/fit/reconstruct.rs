@@ -41,6 +41,11 @@ pub struct ReconstructOptions {
     /// F1 read 10.17 mm with 12, 9.30 with 24, 8.34 with 40 (5.84 clean); `bodyfit demo`
     /// 6.44 -> 6.34 mm. About 12 ms an iteration (0.5 s for 40).
     pub joint_iterations: usize,
+    /// Point-to-point share of the joint fit's pairs (both directions; the independent fits
+    /// keep `fit.point_to_point`). Nearest-point pairs pull the surface inwards; once the
+    /// independent fits have placed both frames, the joint fit needs less of their sliding
+    /// resistance (docs/true-body.md).
+    pub joint_point_to_point: f64,
     /// Weight of a landmark residual (per mm²; a model-to-data pair weighs about 1) in the
     /// rigid and pose stages, when landmarks are given; a tenth of it in the shape stages.
     pub landmark_weight: f64,
@@ -77,6 +82,7 @@ impl Default for ReconstructOptions {
             pose_iterations: 12,
             shape_iterations: 20,
             joint_iterations: 40,
+            joint_point_to_point: 0.03,
             landmark_weight: 1.0,
             noise_reference_mm: 5.5,
             smooth_neighbours: 8,
@@ -406,6 +412,8 @@ pub fn reconstruct_with_landmarks(
         gate_end_mm: opts.fit.gate_end_mm,
         landmark_weight: 0.1 * opts.landmark_weight,
         data_sigma_mm: sigmas[2],
+        point_to_point: opts.joint_point_to_point,
+        point_to_point_data: opts.joint_point_to_point,
         ..opts.fit.clone()
     };
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
