@@ -420,3 +420,74 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
     assert!(wsx <= 15.0, "WSX mean vertex error {wsx:.2} mm");
     assert!(wsx_lap < m0, "the Laplacian form moves towards the body");
 }
+
+/// The template's landmarks follow the CAESAR / ISO 7250-1 definitions (docs/template.md):
+/// relations that hold on real adults, checked on 20 generated broad bodies in the rest
+/// posture. The mean over the bodies must lie in the anatomical range and every body within
+/// 30 mm of it: the rules place each landmark
+/// on the default body, and a fixed vertex drifts with MakeHuman's shape morphs (measured,
+/// seed 2207: sternum 145-223 mm, mean 184; axilla folds 70-129, mean 99; ASIS breadth
+/// 184-292, mean 239; bustpoints 176-258, mean 212; 10th Rib Midspine 10 mm below to 37 mm
+/// above the 10th ribs, mean 11). The old rules read 290, 192, 197, 226 mm.
+#[test]
+fn landmarks_hold_anatomical_relations_on_generated_bodies() {
+    let g = gen();
+    let t = &g.template;
+    let subjects = sample(Population::Broad, 20, 2207, &g.assets, &g.rig).unwrap();
+    let (bodies, _) = g.template_bodies_with_joints(&subjects).unwrap();
+    let idx = |n: &str| {
+        t.landmarks
+            .iter()
+            .find(|l| l.0 == n)
+            .unwrap_or_else(|| panic!("no {n}"))
+            .1 as usize
+    };
+    let mut rows: Vec<(&str, Vec<f64>, f64, f64)> = vec![
+        ("Suprasternale-Substernale (mm)", vec![], 150.0, 220.0),
+        ("Axilla Ant-Post, right (mm)", vec![], 70.0, 130.0),
+        ("Axilla Ant-Post, left (mm)", vec![], 70.0, 130.0),
+        ("ASIS breadth (mm)", vec![], 210.0, 290.0),
+        ("bustpoint to bustpoint (mm)", vec![], 150.0, 250.0),
+        ("Substernale above the 10th ribs (mm)", vec![], 0.0, f64::INFINITY),
+        ("10th ribs above the ASIS (mm)", vec![], 0.0, f64::INFINITY),
+        ("Iliocristale above the ASIS (mm)", vec![], 0.0, f64::INFINITY),
+        ("ASIS in front of the Iliocristale (mm)", vec![], 0.0, f64::INFINITY),
+        ("10th Rib Midspine - 10th ribs, height (mm)", vec![], -20.0, 20.0),
+        ("10th Rib Midspine behind the 10th ribs (mm)", vec![], 0.0, f64::INFINITY),
+    ];
+    for p in &bodies {
+        let at = |n: &str| p[idx(n)];
+        let both = |n: &str| 0.5 * (at(&format!("Rt. {n}")) + at(&format!("Lt. {n}")));
+        let rib = both("10th Rib");
+        let asis = both("ASIS");
+        let ilio = both("Iliocristale");
+        let v = [
+            (at("Suprasternale") - at("Substernale")).norm(),
+            (at("Rt. Axilla, Ant") - at("Rt. Axilla, Post.")).norm(),
+            (at("Lt. Axilla, Ant") - at("Lt. Axilla, Post.")).norm(),
+            (at("Rt. ASIS") - at("Lt. ASIS")).norm(),
+            (at("Rt. Thelion/Bustpoint") - at("Lt. Thelion/Bustpoint")).norm(),
+            at("Substernale").z - rib.z,
+            rib.z - asis.z,
+            ilio.z - asis.z,
+            ilio.y - asis.y,
+            at("10th Rib Midspine").z - rib.z,
+            at("10th Rib Midspine").y - rib.y,
+        ];
+        for (r, x) in rows.iter_mut().zip(v) {
+            r.1.push(x);
+        }
+    }
+    let mut bad = Vec::new();
+    for (name, xs, lo, hi) in &rows {
+        let min = xs.iter().cloned().fold(f64::INFINITY, f64::min);
+        let max = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+        println!("{name}: mean {mean:.0}, {min:.0} to {max:.0} (allowed {lo} to {hi})");
+        let slack = 30.0;
+        if mean < *lo || mean > *hi || min < lo - slack || max > hi + slack {
+            bad.push(*name);
+        }
+    }
+    assert!(bad.is_empty(), "out of range: {bad:?}");
+}

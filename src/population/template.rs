@@ -103,7 +103,7 @@ impl Template {
             landmarks: Vec::new(),
         };
         let tpos = t.restrict(&body.positions);
-        t.landmarks = landmark_rules(&tpos, &body, &t.regions);
+        t.landmarks = landmark_rules(&tpos, &body, &t.regions, &t.weights, &t.faces);
         Ok(t)
     }
 
@@ -139,7 +139,13 @@ fn unsafe_cast(v: &[f32]) -> &[u8] {
 /// The landmark definitions, applied once to the template on the default body. Each is a
 /// rule "the vertex of a neighbourhood that is extreme in a direction" (model frame: x the
 /// body's left, -y forward, z up; "Rt." is the body's right, -x). Table in docs/template.md.
-pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(String, u32)> {
+pub fn landmark_rules(
+    p: &[Vec3],
+    body: &Body,
+    regions: &[Region],
+    weights: &SkinWeights,
+    faces: &[[u32; 3]],
+) -> Vec<(String, u32)> {
     let skel = body.skeleton();
     let j = |n: &str| body.joints[skel.find(n).expect("release joint")];
     let head: Vec<usize> = (0..p.len())
@@ -149,13 +155,15 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
         .iter()
         .map(|&i| p[i].z)
         .fold(f64::NEG_INFINITY, f64::max);
+    let best = |filter: &dyn Fn(&Vec3, usize) -> bool, score: &dyn Fn(&Vec3) -> f64| {
+        (0..p.len())
+            .filter(|&i| filter(&p[i], i))
+            .max_by(|&a, &b| score(&p[a]).total_cmp(&score(&p[b])))
+    };
     let mut out: Vec<(String, u32)> = Vec::new();
     let mut put =
         |name: &str, filter: &dyn Fn(&Vec3, usize) -> bool, score: &dyn Fn(&Vec3) -> f64| {
-            let best = (0..p.len())
-                .filter(|&i| filter(&p[i], i))
-                .max_by(|&a, &b| score(&p[a]).total_cmp(&score(&p[b])));
-            if let Some(b) = best {
+            if let Some(b) = best(filter, score) {
                 out.push((name.to_string(), b as u32));
             }
         };
@@ -164,6 +172,11 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
     let slab =
         |c: Vec3, r: f64| move |q: &Vec3, _: usize| (q - c).norm() < r && (q.y - c.y).abs() < 12.0;
     let is_head = |i: usize| regions[i] == Region::Head;
+    // Vertices that move with an arm (dominant bone a shoulder, elbow or wrist): kept out of
+    // the trunk's lateral-most points, which an arm hanging beside the trunk would win.
+    let on_arm = |i: usize| (12..=21).contains(&weights.dominant(i));
+    let normals = crate::geometry::mesh::vertex_normals(p, faces);
+    let stature = top - p.iter().map(|q| q.z).fold(f64::INFINITY, f64::min);
     // Head.
     put(
         "Sellion",
@@ -189,7 +202,7 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
     );
     put(
         "Nuchale",
-        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 190.0)).abs() < 10.0,
+        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 150.0)).abs() < 10.0,
         &|q| q.y,
     );
     // Neck and trunk.
@@ -204,21 +217,17 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
         &|q, _| q.x.abs() < 8.0 && (q.z - j("neck").z).abs() < 15.0,
         &|q| q.y,
     );
-    put(
-        "Suprasternale",
-        &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0,
-        &|q| -q.y,
-    );
+    let supra = |q: &Vec3, _: usize| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0;
+    put("Suprasternale", &supra, &|q| -q.y);
+    // The sternum's body ends about 0.105 statures below the notch (adults 150-220 mm).
+    let supra_z = best(&supra, &|q| -q.y).map_or(sh_z, |i| p[i].z);
     put(
         "Substernale",
-        &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z - 230.0)).abs() < 10.0,
+        &|q, _| q.x.abs() < 8.0 && (q.z - (supra_z - 0.105 * stature)).abs() < 10.0,
         &|q| -q.y,
     );
-    put(
-        "10th Rib Midspine",
-        &|q, _| q.x.abs() < 8.0 && (q.z - (sh_z - 300.0)).abs() < 10.0,
-        &|q| q.y,
-    );
+    // The 10th ribs' lowest points: half way from the shoulder joints to the hip joints.
+    let rib_z = sh_z - 0.5 * (sh_z - 0.5 * (hip_l.z + hip_r.z));
     put(
         "Waist, Preferred, Post.",
         &|q, _| q.x.abs() < 8.0 && (q.z - waist.z).abs() < 10.0,
@@ -244,21 +253,42 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
         put(&format!("{side} Acromion"), &near(sh, 90.0), &|q| {
             q.z + 0.6 * s * q.x
         });
+        // The most forward point of the breast: on the chest beside the sternum, the most
+        // anterior, ties (a flat chest) going to the typical 95 mm from the midline.
         put(
             &format!("{side} Thelion/Bustpoint"),
-            &near(Vec3::new(s * 95.0, sh.y, sh_z - 190.0), 90.0),
-            &|q| -q.y,
+            &|q, i| {
+                !on_arm(i)
+                    && s * q.x > 60.0
+                    && s * q.x < 130.0
+                    && q.z < sh_z - 100.0
+                    && q.z > sh_z - 210.0
+            },
+            &|q| -q.y - 0.25 * (s * q.x - 95.0).abs(),
         );
         put(
             &format!("{side} 10th Rib"),
-            &|q, _| (q.z - (sh_z - 300.0)).abs() < 10.0 && s * q.x > 0.0 && s * q.x < s * sh.x,
+            &|q, i| !on_arm(i) && (q.z - rib_z).abs() < 10.0 && s * q.x > 0.0,
             &|q| s * q.x,
         );
+        // The front tip of the hip bone (Bell et al.'s relation to the hip joint centre: 30%
+        // of the ASIS breadth above it) at 0.72 of the trunk's half-width there, the most
+        // forward point of that column.
+        let half_width = |z: f64| {
+            best(&|q, i| !on_arm(i) && (q.z - z).abs() < 10.0 && s * q.x > 0.0, &|q| {
+                s * q.x
+            })
+            .map_or(s * hip.x * 1.8, |i| s * p[i].x)
+        };
+        let asis_x = 0.72 * half_width(hip.z + 75.0);
+        let asis_z = hip.z + 0.3 * 2.0 * asis_x;
         put(
             &format!("{side} ASIS"),
-            &near(Vec3::new(hip.x * 1.1, hip.y, hip.z + 70.0), 110.0),
+            &|q, i| !on_arm(i) && (q.z - asis_z).abs() < 15.0 && (s * q.x - asis_x).abs() < 10.0,
             &|q| -q.y,
         );
+        // The iliac crest's top, on the side: between the ASIS and the 10th rib.
+        let ilio_z = asis_z + 0.45 * (rib_z - asis_z);
         put(
             &format!("{side} PSIS"),
             &near(Vec3::new(hip.x * 0.6, hip.y, hip.z + 80.0), 130.0),
@@ -266,7 +296,7 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
         );
         put(
             &format!("{side} Iliocristale"),
-            &|q, _| (q.z - (hip.z + 110.0)).abs() < 10.0 && s * q.x > 0.0 && s * q.x < s * sh.x,
+            &|q, i| !on_arm(i) && (q.z - ilio_z).abs() < 10.0 && s * q.x > 0.0,
             &|q| s * q.x,
         );
         put(
@@ -274,17 +304,30 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
             &|q, _| (q.z - hip.z).abs() < 15.0 && s * q.x > 0.0 && s * q.x < s * sh.x * 1.2,
             &|q| s * q.x,
         );
+        // The armpit's apex: the highest downward-facing point under the shoulder joint.
+        // The folds' lowest points lie 45 mm in front of and behind it (adults: 70-130 mm
+        // apart), where the arm meets the chest and the back.
+        let apex = (0..p.len())
+            .filter(|&i| {
+                let q = p[i];
+                normals[i].z < -0.5
+                    && (q.y - sh.y).abs() < 20.0
+                    && (s * (q.x - sh.x)).abs() < 60.0
+                    && q.z < sh.z - 30.0
+                    && q.z > sh.z - 200.0
+            })
+            .max_by(|&a, &b| p[a].z.total_cmp(&p[b].z))
+            .map(|i| p[i])
+            .unwrap_or(sh - Vec3::new(0.0, 0.0, 90.0));
+        for (name, dy) in [("Axilla, Ant", -45.0), ("Axilla, Post.", 45.0)] {
+            let c = apex + Vec3::new(0.0, dy, -10.0);
+            put(&format!("{side} {name}"), &|_, _| true, &|q| -(q - c).norm());
+        }
         put(
-            &format!("{side} Axilla, Ant"),
-            &near(sh - Vec3::new(s * 25.0, 50.0, 90.0), 60.0),
-            &|q| -q.y - q.z,
+            &format!("{side} Olecranon"),
+            &|q, _| (q - elbow).norm() < 45.0,
+            &|q| q.y,
         );
-        put(
-            &format!("{side} Axilla, Post."),
-            &near(sh - Vec3::new(s * 25.0, -50.0, 90.0), 60.0),
-            &|q| q.y - q.z,
-        );
-        put(&format!("{side} Olecranon"), &near(elbow, 60.0), &|q| q.y);
         put(
             &format!("{side} Humeral Lateral Epicn"),
             &slab(elbow, 50.0),
@@ -357,6 +400,18 @@ pub fn landmark_rules(p: &[Vec3], body: &Body, regions: &[Region]) -> Vec<(Strin
             &|q, i| foot(i) && q.y < ankle.y - 80.0 && q.y > ankle.y - 120.0,
             &|q| s * q.x,
         );
+    }
+    // The back midline at the height of the two 10th Rib points.
+    let ribs: Vec<f64> = out
+        .iter()
+        .filter(|l| l.0.ends_with(" 10th Rib"))
+        .map(|l| p[l.1 as usize].z)
+        .collect();
+    let ribs_z = ribs.iter().sum::<f64>() / ribs.len().max(1) as f64;
+    if let Some(b) = best(&|q, _| q.x.abs() < 12.0 && (q.z - ribs_z).abs() < 20.0, &|q| {
+        q.y - 3.0 * (q.z - ribs_z).abs()
+    }) {
+        out.push(("10th Rib Midspine".to_string(), b as u32));
     }
     // Order as in CAESAR files.
     let order = |n: &str| {
