@@ -84,9 +84,10 @@ pub fn load(
     }
 }
 
-/// Scale a mesh or point cloud read from `path` to millimetres (`units`, or a guess from
-/// its extent: under 10 units tall is metres), warning when the extent is not a person's.
-/// Returns the factor applied (1000 or 1).
+/// Scale a mesh or point cloud read from `path` to millimetres: `units`, else the unit the
+/// file states (PLY `comment units: m`, OBJ `# units: m`), else a guess from its extent
+/// (under 10 units tall is metres), warning when the extent is not a person's. Returns the
+/// factor applied (1000 or 1).
 pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
     let (lo, hi) = m
         .bounds()
@@ -95,16 +96,27 @@ pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
     let metres = match units {
         Units::M => true,
         Units::Mm => false,
-        Units::Auto => {
-            let m = extent < 10.0;
-            if m {
-                eprintln!(
-                    "note: {} looks like metres (extent {extent:.3}); pass --units to override",
-                    path.display()
-                );
+        Units::Auto => match bodyfit::io::stated_units(path).as_deref() {
+            Some("mm" | "millimetre" | "millimeter" | "millimetres" | "millimeters") => false,
+            Some("m" | "metre" | "meter" | "metres" | "meters") => true,
+            Some(u) => return Err(Error::parse(
+                path,
+                0,
+                format!(
+                    "the file states units {u:?}: bodyfit reads mm or m (pass --units to override)"
+                ),
+            )),
+            None => {
+                let m = extent < 10.0;
+                if m {
+                    eprintln!(
+                        "note: {} looks like metres (extent {extent:.3}); pass --units to override",
+                        path.display()
+                    );
+                }
+                m
             }
-            m
-        }
+        },
     };
     if metres {
         m.positions.iter_mut().for_each(|p| *p *= 1000.0);

@@ -10,7 +10,7 @@ use bodyfit::io::{read_mesh, write_mesh};
 use bodyfit::model::{self, SScape};
 use bodyfit::register::batch::{self, read_manifest, ItemResult, Job, Outcome, Shard};
 use bodyfit::register::{quality, register, RegisterOptions, Registration, Scan, Template};
-use bodyfit::sensor::lnd::read_landmarks;
+use bodyfit::sensor::lnd::read_landmarks_stating_units;
 use std::path::Path;
 
 /// A loaded template: a model or a plain mesh with its landmark table.
@@ -57,16 +57,19 @@ pub fn read_template_landmarks(path: &Path, n_vertices: usize) -> Result<Vec<(St
     bodyfit::register::pipeline::parse_template_landmarks(path, &bytes, n_vertices)
 }
 
-/// Read a scan (mm after `units`) and its landmarks (scaled with it).
+/// Read a scan (mm after `units`) and its landmarks: a landmark file that states its units
+/// is already in mm; one that does not (`.lnd`, JSON without `"units"`) is in the scan's
+/// units and scaled with it. Points whose normals are not finite get normals from their
+/// neighbours (see [`Scan::new`]); what was repaired is in the returned warnings.
 pub fn read_scan(path: &Path, landmarks: Option<&Path>, units: Units) -> Result<Scan> {
     let mut mesh = read_mesh(path)?;
     let factor = scale_to_mm(path, &mut mesh, units)?;
-    let mut lms = match landmarks {
-        Some(p) => read_landmarks(p)?,
-        None => Vec::new(),
+    let (mut lms, stated) = match landmarks {
+        Some(p) => read_landmarks_stating_units(p)?,
+        None => (Vec::new(), true),
     };
-    for (_, p) in lms.iter_mut() {
-        if let Some(p) = p {
+    if !stated {
+        for p in lms.iter_mut().filter_map(|l| l.1.as_mut()) {
             *p *= factor;
         }
     }

@@ -182,13 +182,20 @@ fn bad_ply_input_gives_clear_errors() {
         "{e}"
     );
 
-    // NaN coordinate, with its line.
-    let nan = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 nan 1\n";
+    // NaN coordinate in a mesh, with its line; a point cloud (no faces) reads it, for its
+    // consumer to drop (scanner output has such points).
+    let nan = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+        element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 nan 1\n0 1 0\n3 0 1 2\n";
     let e = err(parse_ply(Path::new("nan.ply"), nan.as_bytes()));
     assert!(
-        e.contains("nan.ply, line 9") && e.contains("non-finite"),
+        e.contains("nan.ply, line 11") && e.contains("non-finite"),
         "{e}"
     );
+    let cloud = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 nan 1\n";
+    let m = parse_ply(Path::new("cloud.ply"), cloud.as_bytes())
+        .unwrap()
+        .mesh;
+    assert!(m.positions.len() == 2 && m.positions[1].y.is_nan());
 
     // A face pointing past the vertices.
     let face = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\

@@ -448,12 +448,37 @@ fn landmarks_hold_anatomical_relations_on_generated_bodies() {
         ("Axilla Ant-Post, left (mm)", vec![], 70.0, 130.0),
         ("ASIS breadth (mm)", vec![], 210.0, 290.0),
         ("bustpoint to bustpoint (mm)", vec![], 150.0, 250.0),
-        ("Substernale above the 10th ribs (mm)", vec![], 0.0, f64::INFINITY),
+        (
+            "Substernale above the 10th ribs (mm)",
+            vec![],
+            0.0,
+            f64::INFINITY,
+        ),
         ("10th ribs above the ASIS (mm)", vec![], 0.0, f64::INFINITY),
-        ("Iliocristale above the ASIS (mm)", vec![], 0.0, f64::INFINITY),
-        ("ASIS in front of the Iliocristale (mm)", vec![], 0.0, f64::INFINITY),
-        ("10th Rib Midspine - 10th ribs, height (mm)", vec![], -20.0, 20.0),
-        ("10th Rib Midspine behind the 10th ribs (mm)", vec![], 0.0, f64::INFINITY),
+        (
+            "Iliocristale above the ASIS (mm)",
+            vec![],
+            0.0,
+            f64::INFINITY,
+        ),
+        (
+            "ASIS in front of the Iliocristale (mm)",
+            vec![],
+            0.0,
+            f64::INFINITY,
+        ),
+        (
+            "10th Rib Midspine - 10th ribs, height (mm)",
+            vec![],
+            -20.0,
+            20.0,
+        ),
+        (
+            "10th Rib Midspine behind the 10th ribs (mm)",
+            vec![],
+            0.0,
+            f64::INFINITY,
+        ),
     ];
     for p in &bodies {
         let at = |n: &str| p[idx(n)];

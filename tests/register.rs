@@ -114,6 +114,7 @@ fn perturb(scan: &Scan, yaw_deg: f64, holes: f64, noise_mm: f64, keep_landmarks:
         points,
         normals,
         landmarks,
+        warnings: vec![],
     }
 }
 
@@ -209,6 +210,7 @@ fn bad_registration_input_is_a_clear_error() {
             points: scan.points.clone(),
             normals: scan.normals.clone(),
             landmarks: vec![],
+            warnings: vec![],
         }
     };
     assert!(msg(&renamed, &t).contains("no landmark names in common"));
@@ -223,9 +225,10 @@ fn bad_registration_input_is_a_clear_error() {
             .collect(),
         points: scan.points.clone(),
         normals: scan.normals.clone(),
+        warnings: vec![],
     };
     assert!(msg(&few, &t).contains("at least 4"));
-    // Non-finite points are refused when the scan is made.
+    // A few non-finite points are dropped with a warning; beyond 5% the scan is refused.
     let mut bad = Mesh {
         positions: scan.points.clone(),
         normals: None,
@@ -233,11 +236,27 @@ fn bad_registration_input_is_a_clear_error() {
         colors: None,
     };
     bad.positions[17].y = f64::NAN;
+    let s1 = Scan::new("bad.ply", &bad, scan.landmarks.clone()).unwrap();
+    assert_eq!(s1.points.len(), scan.points.len() - 1);
+    assert!(
+        s1.warnings.len() == 1 && s1.warnings[0].contains("bad.ply: dropped 1 of"),
+        "{:?}",
+        s1.warnings
+    );
+    let n = bad.positions.len();
+    for p in bad.positions.iter_mut().step_by(15) {
+        p.x = f64::INFINITY;
+    }
     let e = Scan::new("bad.ply", &bad, scan.landmarks.clone())
         .err()
         .unwrap()
         .to_string();
-    assert!(e.contains("bad.ply") && e.contains("point 17"), "{e}");
+    assert!(
+        e.contains("bad.ply")
+            && e.contains(&format!("of {n} scan points"))
+            && e.contains("non-finite"),
+        "{e}"
+    );
     // A template that is not a manifold: one triangle repeated.
     let mut mesh = t.mesh.clone();
     mesh.faces.push(mesh.faces[0]);
@@ -252,6 +271,7 @@ fn bad_registration_input_is_a_clear_error() {
             .collect(),
         normals: scan.normals.clone(),
         landmarks: scan.landmarks.clone(),
+        warnings: vec![],
     };
     let e = msg(&moved, &t);
     assert!(e.contains("does not overlap the model"), "{e}");

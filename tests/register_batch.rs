@@ -373,3 +373,188 @@ fn bootstrap_passes_apply_review_decisions_and_learn_new_spaces() {
         "{e}"
     );
 }
+
+/// Real scanner output (issue 22): a scan with 1% NaN normals, one with 2% non-finite
+/// points, one with extra holes, and a metres copy (PLY `comment units: m`, landmark JSON
+/// `"units": "m"`) register as the clean one does (quality within 1 percentage point; the
+/// metres copy the same result), with the repairs named in the report's warnings.
+#[test]
+fn messy_scans_register_like_the_clean_one() {
+    use bodyfit::geometry::{Mesh, Vec3};
+    use bodyfit::io::ply::{write_ply, PlyWriteOptions};
+    let tmp = tempfile::tempdir().unwrap();
+    let d = scans().join("S02");
+    let clean = bodyfit::io::read_mesh(&d.join("scan.ply")).unwrap();
+    let lm = bodyfit::sensor::lnd::read_landmarks(&d.join("landmarks.json")).unwrap();
+    let n = clean.len();
+    let normals = clean
+        .normals
+        .clone()
+        .unwrap_or_else(|| bodyfit::fit::segment::estimate_normals(&clean.positions).unwrap());
+    let write = |name: &str, m: &Mesh, units: &str| {
+        let p = tmp.path().join(name);
+        if m.positions.iter().all(|q| q.iter().all(|x| x.is_finite())) {
+            let o = PlyWriteOptions {
+                units: units.into(),
+                ..Default::default()
+            };
+            write_ply(&p, m, &o).unwrap();
+        } else {
+            // As a scanner writes it (bodyfit's writer refuses non-finite points).
+            let mut t = format!(
+                "ply\nformat ascii 1.0\ncomment units: {units}\nelement vertex {}\n\
+                 property float x\nproperty float y\nproperty float z\n\
+                 property float nx\nproperty float ny\nproperty float nz\nend_header\n",
+                m.len()
+            );
+            for (q, v) in m.positions.iter().zip(m.normals.as_ref().unwrap()) {
+                t += &format!("{} {} {} {} {} {}\n", q.x, q.y, q.z, v.x, v.y, v.z);
+            }
+            std::fs::write(&p, t).unwrap();
+        }
+        p
+    };
+    let base = Mesh {
+        normals: Some(normals.clone()),
+        faces: vec![],
+        ..clean.clone()
+    };
+    let mut nan_normals = base.clone();
+    for k in (0..n).step_by(100) {
+        nan_normals.normals.as_mut().unwrap()[k] = Vec3::new(f64::NAN, f64::NAN, f64::NAN);
+    }
+    let mut bad_points = base.clone();
+    for k in (0..n).step_by(50) {
+        bad_points.positions[k] = Vec3::new(f64::NAN, 0.0, f64::INFINITY);
+    }
+    // Holes: every point within 60 mm of eight scan points taken along the cloud.
+    let centres: Vec<Vec3> = (0..8).map(|k| base.positions[k * n / 8 + n / 16]).collect();
+    let keep: Vec<usize> = (0..n)
+        .filter(|&i| {
+            centres
+                .iter()
+                .all(|c| (base.positions[i] - c).norm() > 60.0)
+        })
+        .collect();
+    let holes = Mesh {
+        positions: keep.iter().map(|&i| base.positions[i]).collect(),
+        normals: Some(keep.iter().map(|&i| normals[i]).collect()),
+        faces: vec![],
+        colors: None,
+    };
+    let metres = Mesh {
+        positions: base.positions.iter().map(|p| p / 1000.0).collect(),
+        ..base.clone()
+    };
+    let lm_m = tmp.path().join("landmarks_m.json");
+    let obj: serde_json::Map<String, serde_json::Value> = lm
+        .iter()
+        .filter_map(|(k, p)| {
+            p.map(|p| {
+                (
+                    k.clone(),
+                    serde_json::json!([p.x / 1e3, p.y / 1e3, p.z / 1e3]),
+                )
+            })
+        })
+        .collect();
+    std::fs::write(
+        &lm_m,
+        serde_json::json!({"units": "m", "landmarks": obj}).to_string(),
+    )
+    .unwrap();
+    let lm_mm = d.join("landmarks.json");
+    let cases = [
+        ("clean", write("clean.ply", &base, "mm"), lm_mm.clone()),
+        (
+            "nan-normals",
+            write("nan_normals.ply", &nan_normals, "mm"),
+            lm_mm.clone(),
+        ),
+        (
+            "bad-points",
+            write("bad_points.ply", &bad_points, "mm"),
+            lm_mm.clone(),
+        ),
+        ("holes", write("holes.ply", &holes, "mm"), lm_mm.clone()),
+        ("metres", write("metres.ply", &metres, "m"), lm_m),
+    ];
+    let mut got = Vec::new();
+    for (name, scan, lmk) in &cases {
+        let out = tmp.path().join(name);
+        let o = run(&[
+            "register",
+            "--scan",
+            s(scan),
+            "--scan-landmarks",
+            s(lmk),
+            "--template",
+            s(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/models/narrow.npz")),
+            "--truth",
+            s(&d.join("truth.ply")),
+            "--out",
+            s(&out),
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let r = report(&out);
+        let q = r["quality"]["fraction_below_mm"]["10"].as_f64().unwrap();
+        let warnings: Vec<String> = r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_string())
+            .collect();
+        let te = r["truth_error"]["mean_mm"].as_f64().unwrap();
+        println!(
+            "{name}: {:.2}% < 10 mm, true correspondence {te:.3} mm; warnings {warnings:?}",
+            100.0 * q
+        );
+        got.push((q, r["truth_error"]["mean_mm"].as_f64().unwrap(), warnings));
+    }
+    // Measured (S02): clean 92.00% / 4.18 mm, NaN normals 91.98%, bad points 91.91%,
+    // metres 92.02%. The holed scan's quality is scored against the holed scan (vertices
+    // over a hole find no scan point: 88.9%), so it is held to the true correspondence error.
+    let clean_q = got[0].0;
+    for k in [1, 2, 4] {
+        assert!(
+            (got[k].0 - clean_q).abs() <= 0.01,
+            "{}: {:.4} vs clean {clean_q:.4}",
+            cases[k].0,
+            got[k].0
+        );
+    }
+    assert!(
+        got[3].1 < 1.1 * got[0].1 + 0.2,
+        "holes {} vs clean {}",
+        got[3].1,
+        got[0].1
+    );
+    assert!(
+        got[1]
+            .2
+            .iter()
+            .any(|w| w.contains(&format!("{} of", n.div_ceil(100))) && w.contains("normals")),
+        "{:?}",
+        got[1].2
+    );
+    assert!(
+        got[2]
+            .2
+            .iter()
+            .any(|w| w.contains(&format!("dropped {}", n.div_ceil(50)))),
+        "{:?}",
+        got[2].2
+    );
+    // The metres copy: the same registration (to the rounding of f32 metre coordinates,
+    // which the iterations carry a little further).
+    assert!(
+        (got[4].1 - got[0].1).abs() < 0.05,
+        "metres {} vs mm {}",
+        got[4].1,
+        got[0].1
+    );
+}

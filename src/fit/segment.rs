@@ -404,25 +404,56 @@ fn join_fragments(
 /// An already segmented point cloud (mm, camera frame): normals from the file if it has
 /// them, up from its long axis.
 pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
-    if cloud.len() < 500 {
+    // Scanner output: points with non-finite coordinates are dropped, invalid normals
+    // estimated from the neighbours; beyond 5% of the points the file is refused.
+    let keep: Vec<usize> = (0..cloud.len())
+        .filter(|&i| crate::geometry::mesh::all_finite(&cloud.positions[i]))
+        .collect();
+    let dropped = cloud.len() - keep.len();
+    if dropped as f64 > 0.05 * cloud.len() as f64 {
+        return Err(Error::parse(
+            path,
+            0,
+            format!(
+                "{dropped} of {} points have non-finite coordinates (at most 5% are dropped)",
+                cloud.len()
+            ),
+        ));
+    }
+    let points: Vec<Vec3> = keep.iter().map(|&i| cloud.positions[i]).collect();
+    if points.len() < 500 {
         return Err(Error::parse(
             path,
             0,
             format!(
                 "point cloud has {} points; a person needs at least 500",
-                cloud.len()
+                points.len()
             ),
         ));
     }
-    let up = long_axis(&cloud.positions);
+    let normals = match &cloud.normals {
+        Some(n) if n.len() == cloud.len() => {
+            let mut n: Vec<Vec3> = keep.iter().map(|&i| n[i]).collect();
+            let bad = n
+                .iter()
+                .filter(|m| !crate::geometry::normals::is_valid_normal(m))
+                .count();
+            // Mostly invalid normals: all estimated downstream (towards the sensor).
+            (bad as f64 <= 0.05 * n.len() as f64)
+                .then(|| crate::geometry::normals::repair_normals(&points, &mut n).map(|_| n))
+                .transpose()?
+        }
+        _ => None,
+    };
+    let up = long_axis(&points);
     Ok(Segmented {
-        points: cloud.positions.clone(),
-        normals: cloud.normals.clone(),
+        valid_pixels: points.len(),
+        kept: points.len(),
+        points,
+        normals,
         pixels: Vec::new(),
         floor: None,
         up,
-        valid_pixels: cloud.len(),
-        kept: cloud.len(),
     })
 }
 

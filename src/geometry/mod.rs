@@ -5,6 +5,7 @@
 pub mod bvh;
 pub mod mesh;
 pub mod nearest;
+pub mod normals;
 pub mod rotation;
 pub mod section;
 

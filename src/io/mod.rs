@@ -24,6 +24,38 @@ pub fn read_mesh(path: &Path) -> Result<Mesh> {
     }
 }
 
+/// The length unit a mesh file states in its header, if any: a PLY `comment units: U` (as
+/// bodyfit writes it; `comment units U` too) before `end_header`, or an OBJ `# units: U`
+/// among its leading comments. Reads at most the first 64 KiB.
+pub fn stated_units(path: &Path) -> Option<String> {
+    use std::io::Read;
+    let mut head = Vec::new();
+    std::fs::File::open(path)
+        .ok()?
+        .take(64 << 10)
+        .read_to_end(&mut head)
+        .ok()?;
+    let text = String::from_utf8_lossy(&head);
+    let e = ext(path);
+    for line in text.lines() {
+        let line = line.trim();
+        let rest = match e.as_str() {
+            "ply" if line == "end_header" => return None,
+            "ply" => line.strip_prefix("comment"),
+            "obj" if !line.starts_with('#') && !line.is_empty() => return None,
+            "obj" => line.strip_prefix('#'),
+            _ => return None,
+        };
+        if let Some(u) = rest.map(str::trim).and_then(|r| r.strip_prefix("units")) {
+            let u = u.trim_start_matches([':', ' ', '=']).trim();
+            if !u.is_empty() {
+                return Some(u.to_string());
+            }
+        }
+    }
+    None
+}
+
 /// Write a mesh by extension (`.ply`: binary little endian, or `.obj`), atomically, with a
 /// units comment.
 pub fn write_mesh(path: &Path, mesh: &Mesh, units: &str) -> Result<()> {

@@ -175,10 +175,14 @@ pub fn parse_ply(path: &Path, data: &[u8]) -> Result<PlyFile> {
     };
     let mut mesh = Mesh::default();
     let mut have_vertex = false;
+    // A point cloud (no faces) may hold non-finite points, as scanner output does: they are
+    // read, and the consumer drops them (`register::Scan::new`, `fit::segment::from_cloud`);
+    // in a mesh they are an error here.
+    let cloud = !elements.iter().any(|e| e.name == "face" && e.count > 0);
     for e in &elements {
         match e.name.as_str() {
             "vertex" => {
-                read_vertices(path, e, &mut reader, &mut mesh)?;
+                read_vertices(path, e, &mut reader, &mut mesh, cloud)?;
                 have_vertex = true;
             }
             "face" => read_faces(path, e, &mut reader, &mut mesh)?,
@@ -566,7 +570,13 @@ impl Reader<'_> {
     }
 }
 
-fn read_vertices(path: &Path, e: &Element, r: &mut Reader, mesh: &mut Mesh) -> Result<()> {
+fn read_vertices(
+    path: &Path,
+    e: &Element,
+    r: &mut Reader,
+    mesh: &mut Mesh,
+    cloud: bool,
+) -> Result<()> {
     let find = |n: &str| e.props.iter().position(|p| p.name == n);
     let (Some(ix), Some(iy), Some(iz)) = (find("x"), find("y"), find("z")) else {
         return Err(Error::parse(path, 0, "vertex element lacks x, y or z"));
@@ -596,7 +606,7 @@ fn read_vertices(path: &Path, e: &Element, r: &mut Reader, mesh: &mut Mesh) -> R
         }
         r.end_row()?;
         let p = Vec3::new(vals[ix], vals[iy], vals[iz]);
-        if !crate::geometry::mesh::all_finite(&p) {
+        if !cloud && !crate::geometry::mesh::all_finite(&p) {
             return Err(Error::parse(
                 path,
                 r.line(),
@@ -608,15 +618,9 @@ fn read_vertices(path: &Path, e: &Element, r: &mut Reader, mesh: &mut Mesh) -> R
         }
         positions.push(p);
         if let (Some(ni), Some(ns)) = (normal_idx, normals.as_mut()) {
-            let n = Vec3::new(vals[ni[0]], vals[ni[1]], vals[ni[2]]);
-            if !crate::geometry::mesh::all_finite(&n) {
-                return Err(Error::parse(
-                    path,
-                    r.line(),
-                    format!("vertex {v} has a non-finite normal"),
-                ));
-            }
-            ns.push(n);
+            // A non-finite normal is kept as read: scanners write NaN where they could not
+            // estimate one; consumers repair them (`geometry::normals::repair_normals`).
+            ns.push(Vec3::new(vals[ni[0]], vals[ni[1]], vals[ni[2]]));
         }
         if let (Some(ci), Some(cs)) = (color_idx, colors.as_mut()) {
             let f = |x: f64| {

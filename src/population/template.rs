@@ -275,9 +275,10 @@ pub fn landmark_rules(
         // of the ASIS breadth above it) at 0.72 of the trunk's half-width there, the most
         // forward point of that column.
         let half_width = |z: f64| {
-            best(&|q, i| !on_arm(i) && (q.z - z).abs() < 10.0 && s * q.x > 0.0, &|q| {
-                s * q.x
-            })
+            best(
+                &|q, i| !on_arm(i) && (q.z - z).abs() < 10.0 && s * q.x > 0.0,
+                &|q| s * q.x,
+            )
             .map_or(s * hip.x * 1.8, |i| s * p[i].x)
         };
         let asis_x = 0.72 * half_width(hip.z + 75.0);
@@ -321,7 +322,9 @@ pub fn landmark_rules(
             .unwrap_or(sh - Vec3::new(0.0, 0.0, 90.0));
         for (name, dy) in [("Axilla, Ant", -45.0), ("Axilla, Post.", 45.0)] {
             let c = apex + Vec3::new(0.0, dy, -10.0);
-            put(&format!("{side} {name}"), &|_, _| true, &|q| -(q - c).norm());
+            put(&format!("{side} {name}"), &|_, _| true, &|q| {
+                -(q - c).norm()
+            });
         }
         put(
             &format!("{side} Olecranon"),
@@ -408,9 +411,10 @@ pub fn landmark_rules(
         .map(|l| p[l.1 as usize].z)
         .collect();
     let ribs_z = ribs.iter().sum::<f64>() / ribs.len().max(1) as f64;
-    if let Some(b) = best(&|q, _| q.x.abs() < 12.0 && (q.z - ribs_z).abs() < 20.0, &|q| {
-        q.y - 3.0 * (q.z - ribs_z).abs()
-    }) {
+    if let Some(b) = best(
+        &|q, _| q.x.abs() < 12.0 && (q.z - ribs_z).abs() < 20.0,
+        &|q| q.y - 3.0 * (q.z - ribs_z).abs(),
+    ) {
         out.push(("10th Rib Midspine".to_string(), b as u32));
     }
     // Order as in CAESAR files.

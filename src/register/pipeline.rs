@@ -172,27 +172,70 @@ pub struct Scan {
     pub points: Vec<Vec3>,
     pub normals: Vec<Vec3>,
     pub landmarks: Landmarks,
+    /// What reading repaired: points dropped for non-finite coordinates, normals estimated
+    /// for non-finite or zero-length ones (carried into the report's warnings).
+    pub warnings: Vec<String>,
 }
 
+/// Largest share of a scan's points that may be unusable (non-finite) before the scan is
+/// refused rather than repaired.
+pub const MAX_BAD_SHARE: f64 = 0.05;
+
 impl Scan {
-    /// From a read mesh or point cloud (mm): normals from the file, else estimated.
+    /// From a read mesh or point cloud (mm): normals from the file, else estimated. Points
+    /// with non-finite coordinates are dropped and invalid normals estimated from their
+    /// neighbours (both reported in `warnings`); more than [`MAX_BAD_SHARE`] of either is
+    /// an error.
     pub fn new(what: &str, mesh: &Mesh, landmarks: Landmarks) -> Result<Scan> {
         if mesh.is_empty() {
             return Err(Error::Invalid(format!("{what}: the scan has no points")));
         }
-        if let Some(i) = mesh
-            .positions
-            .iter()
-            .position(|p| !crate::geometry::mesh::all_finite(p))
-        {
+        let keep: Vec<usize> = (0..mesh.len())
+            .filter(|&i| crate::geometry::mesh::all_finite(&mesh.positions[i]))
+            .collect();
+        let dropped = mesh.len() - keep.len();
+        let share = |k: usize| k as f64 / mesh.len() as f64;
+        if share(dropped) > MAX_BAD_SHARE {
             return Err(Error::Invalid(format!(
-                "{what}: scan point {i} is not finite ({:?})",
-                mesh.positions[i]
+                "{what}: {dropped} of {} scan points ({:.1}%) have non-finite coordinates; at most {:.0}% can be dropped",
+                mesh.len(),
+                100.0 * share(dropped),
+                100.0 * MAX_BAD_SHARE
             )));
         }
+        let points: Vec<Vec3> = keep.iter().map(|&i| mesh.positions[i]).collect();
+        let mut warnings = Vec::new();
+        if dropped > 0 {
+            warnings.push(format!(
+                "{what}: dropped {dropped} of {} points with non-finite coordinates",
+                mesh.len()
+            ));
+        }
         let normals = match &mesh.normals {
-            Some(n) if n.len() == mesh.len() => n.clone(),
-            _ => crate::fit::segment::estimate_normals(&mesh.positions)?,
+            Some(n) if n.len() == mesh.len() => {
+                let mut n: Vec<Vec3> = keep.iter().map(|&i| n[i]).collect();
+                let bad = n
+                    .iter()
+                    .filter(|n| !crate::geometry::normals::is_valid_normal(n))
+                    .count();
+                if share(bad) > MAX_BAD_SHARE {
+                    return Err(Error::Invalid(format!(
+                        "{what}: {bad} of {} normals ({:.1}%) are non-finite or zero; at most {:.0}% are estimated (remove the normals to estimate them all)",
+                        points.len(),
+                        100.0 * share(bad),
+                        100.0 * MAX_BAD_SHARE
+                    )));
+                }
+                let fixed = crate::geometry::normals::repair_normals(&points, &mut n)?;
+                if fixed > 0 {
+                    warnings.push(format!(
+                        "{what}: {fixed} of {} normals were non-finite or zero; estimated from their neighbours",
+                        points.len()
+                    ));
+                }
+                n
+            }
+            _ => crate::fit::segment::estimate_normals(&points)?,
         };
         for (n, p) in &landmarks {
             if let Some(p) = p {
@@ -204,9 +247,10 @@ impl Scan {
             }
         }
         Ok(Scan {
-            points: mesh.positions.clone(),
+            points,
             normals,
             landmarks,
+            warnings,
         })
     }
 }
@@ -568,7 +612,7 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
         seconds_total: t_all.elapsed().as_secs_f64(),
         init_shape,
         init_scale,
-        warnings: Vec::new(),
+        warnings: scan.warnings.clone(),
     };
     let mut report = report;
     // Diagnosis: a registration that matched little of the template is not a result.

@@ -108,11 +108,21 @@ pub fn encode_json(lms: &Landmarks) -> String {
 
 /// Read landmarks from `.lnd` or `.json` (by extension).
 pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
+    Ok(read_landmarks_stating_units(path)?.0)
+}
+
+/// As [`read_landmarks`], and whether the file states its units (a JSON `"units"` key):
+/// such landmarks are already in mm, while those of a file without units are in the units
+/// of the scan they belong to.
+pub fn read_landmarks_stating_units(path: &Path) -> Result<(Landmarks, bool)> {
     let bytes = crate::io::atomic::read_limited(path, 16 << 20)?;
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    parse_landmarks(path, &bytes, json)
+    let stated = json
+        && serde_json::from_slice::<serde_json::Value>(&bytes)
+            .is_ok_and(|v| v.get("units").is_some());
+    Ok((parse_landmarks(path, &bytes, json)?, stated))
 }
 
 /// Parse landmarks held in memory: JSON `{"units": "mm"|"m", "landmarks": {name: [x, y,
