@@ -21,13 +21,19 @@ pub enum LoadedTemplate {
 
 impl LoadedTemplate {
     /// Read `path`: a model `.npz`, or a PLY/OBJ mesh (mm) with landmarks from
-    /// `landmarks` (JSON `{"Sellion": 4121, ...}`, 0-based vertex indices).
+    /// `landmarks` (JSON `{"Sellion": 4121, ...}`, 0-based vertex indices). With a model,
+    /// `landmarks` adds to its own table, replacing those of the same name.
     pub fn read(path: &Path, landmarks: Option<&Path>) -> Result<LoadedTemplate> {
         if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
         {
-            return Ok(LoadedTemplate::Model(Box::new(model::read_model(path)?)));
+            let mut m = model::read_model(path)?;
+            if let Some(p) = landmarks {
+                let extra = read_template_landmarks(p, m.n_vertices())?;
+                merge_landmarks(&mut m.landmarks, extra);
+            }
+            return Ok(LoadedTemplate::Model(Box::new(m)));
         }
         let mesh = read_mesh(path)?;
         let lm = match landmarks {
@@ -47,6 +53,16 @@ impl LoadedTemplate {
         match self {
             LoadedTemplate::Model(m) => Template::from_model(m),
             LoadedTemplate::Mesh(mesh, lm) => Template::from_mesh(mesh.clone(), lm.clone()),
+        }
+    }
+}
+
+/// Add `extra` to `table`: an entry of a name already there replaces it.
+pub fn merge_landmarks(table: &mut Vec<(String, u32)>, extra: Vec<(String, u32)>) {
+    for (name, v) in extra {
+        match table.iter_mut().find(|l| l.0 == name) {
+            Some(l) => l.1 = v,
+            None => table.push((name, v)),
         }
     }
 }

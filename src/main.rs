@@ -357,7 +357,8 @@ enum Cmd {
         /// mesh in mm with --template-landmarks.
         #[arg(long, default_value = "fixtures/models/narrow.npz")]
         template: PathBuf,
-        /// Landmarks of a plain mesh template: JSON {"Sellion": 4121, ...} (0-based vertices).
+        /// Template landmarks: JSON {"Sellion": 4121, ...} (0-based vertices); needed by a
+        /// plain mesh template, and with a model they add to (or replace, by name) its own.
         #[arg(long)]
         template_landmarks: Option<PathBuf>,
         #[command(flatten)]
@@ -576,9 +577,14 @@ enum MeshCmd {
         /// Write ASCII PLY.
         #[arg(long)]
         ascii: bool,
-        /// Unit of the positions, written into the file.
+        /// Unit of the output (mm or m): the positions are converted from the input's unit
+        /// (its `comment units`/`# units` line, else mm, or --from-units) and the unit is
+        /// written into the file.
         #[arg(long, default_value = "mm")]
         units: String,
+        /// Unit of the input when the file does not state one (mm or m).
+        #[arg(long)]
+        from_units: Option<String>,
     },
 }
 
@@ -784,8 +790,24 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 output,
                 ascii,
                 units,
+                from_units,
             } => {
-                let m = read_mesh(&input)?;
+                let mut m = read_mesh(&input)?;
+                let per_mm = |u: &str, what: &std::path::Path| match u {
+                    "mm" => Ok(1.0),
+                    "m" => Ok(1000.0),
+                    _ => Err(bodyfit::Error::Invalid(format!(
+                        "{}: units {u:?}: expected mm or m",
+                        what.display()
+                    ))),
+                };
+                let from = bodyfit::io::stated_units(&input)
+                    .or(from_units)
+                    .unwrap_or_else(|| "mm".into());
+                let f = per_mm(&from, &input)? / per_mm(&units, &output)?;
+                if f != 1.0 {
+                    m.positions.iter_mut().for_each(|p| *p *= f);
+                }
                 if ascii && output.extension().is_some_and(|e| e == "ply") {
                     bodyfit::io::ply::write_ply(
                         &output,
@@ -1410,6 +1432,7 @@ fn model_info(m: &SScape, json: bool) -> bodyfit::Result<()> {
             "joints": m.n_joints(),
             "pose_dof": m.n_pose(),
             "landmarks": m.landmarks.len(),
+            "landmark_names": m.landmarks.iter().map(|l| l.0.clone()).collect::<Vec<_>>(),
             "explained_variance": {"10": ev(10), "20": ev(20), "50": ev(50)},
             "stature_mm": stature,
             "source": m.info.source,
@@ -1424,7 +1447,8 @@ fn model_info(m: &SScape, json: bool) -> bodyfit::Result<()> {
     println!("bones (skinned)     {}", m.n_bones());
     println!("joints              {}", m.n_joints());
     println!("pose DOF            {} (+ scale)", m.n_pose());
-    println!("landmarks           {}", m.landmarks.len());
+    let names: Vec<&str> = m.landmarks.iter().map(|l| l.0.as_str()).collect();
+    println!("landmarks           {}: {}", names.len(), names.join(", "));
     println!(
         "explained variance  {:.1}% at 10, {:.1}% at 20, {:.1}% at 50 components (of the stored variance)",
         100.0 * ev(10),

@@ -540,3 +540,23 @@ fn measure_reads_a_reconstruction_a_mesh_and_a_model() {
     let err = fails(&["measure", s(&root.join("scans/S01/scan.ply"))]);
     assert!(err.contains("template topology"), "{err}");
 }
+
+/// `mesh convert --units m` converts the coordinates (issue 25 item 4), and reading the
+/// result back honours its `comment units: m`: `mesh convert` back to mm restores them.
+#[test]
+fn mesh_convert_converts_units() {
+    let tmp = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scans/S01/truth.ply");
+    let m = tmp.path().join("m.ply");
+    let back = tmp.path().join("mm.obj");
+    ok(&["mesh", "convert", s(&src), s(&m), "--units", "m"]);
+    ok(&["mesh", "convert", s(&m), s(&back)]);
+    let a = bodyfit::io::read_mesh(&src).unwrap();
+    let b = bodyfit::io::read_mesh(&m).unwrap();
+    let c = bodyfit::io::read_mesh(&back).unwrap();
+    assert_eq!(bodyfit::io::stated_units(&m).as_deref(), Some("m"));
+    assert!((b.positions[10] * 1000.0 - a.positions[10]).norm() < 1e-3);
+    assert!((c.positions[10] - a.positions[10]).norm() < 1e-3);
+    let e = fails(&["mesh", "convert", s(&src), s(&m), "--units", "inch"]);
+    assert!(e.contains("m.ply") && e.contains("inch"), "{e}");
+}

@@ -558,3 +558,73 @@ fn messy_scans_register_like_the_clean_one() {
         got[0].1
     );
 }
+
+/// `--template-landmarks` with a model template adds to its table (issue 22): a landmark the
+/// model lacks, placed on the scan too, is used; `model info` names the model's landmarks.
+#[test]
+fn template_landmarks_extend_a_model_template() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = scans().join("S03");
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/models/narrow.npz");
+    let info = run(&["model", "info", s(&model)]);
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        text.contains("landmarks           65: Sellion,") && text.contains("Lt. Digit II"),
+        "{text}"
+    );
+    // The scan's landmarks plus one at the true position of template vertex 3000.
+    let truth = bodyfit::io::read_mesh(&d.join("truth.ply")).unwrap();
+    let mut lm: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("landmarks.json")).unwrap()).unwrap();
+    let p = truth.positions[3000];
+    lm["landmarks"]["Extra Point"] = serde_json::json!([p.x, p.y, p.z]);
+    let scan_lm = tmp.path().join("scan_landmarks.json");
+    std::fs::write(&scan_lm, lm.to_string()).unwrap();
+    let tpl_lm = tmp.path().join("template_landmarks.json");
+    std::fs::write(&tpl_lm, r#"{"Extra Point": 3000}"#).unwrap();
+    let scan = d.join("scan.ply");
+    let used = |extra: bool| {
+        let out = tmp.path().join(format!("reg-{extra}"));
+        let mut args = vec![
+            "register",
+            "--scan",
+            s(&scan),
+            "--scan-landmarks",
+            s(&scan_lm),
+            "--template",
+            s(&model),
+            "--out",
+            s(&out),
+        ];
+        if extra {
+            args.extend(["--template-landmarks", s(&tpl_lm)]);
+        }
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        report(&out)["landmarks_used"].as_u64().unwrap()
+    };
+    let (without, with) = (used(false), used(true));
+    assert_eq!(
+        with,
+        without + 1,
+        "landmarks used: {without} without, {with} with"
+    );
+    // A vertex the model does not have is a clear error naming the file.
+    std::fs::write(&tpl_lm, r#"{"Extra Point": 99999}"#).unwrap();
+    let o = run(&[
+        "register",
+        "--scan",
+        s(&d.join("scan.ply")),
+        "--template",
+        s(&model),
+        "--template-landmarks",
+        s(&tpl_lm),
+        "--out",
+        s(&tmp.path().join("bad")),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("template_landmarks.json"),
+        "{e}"
+    );
+}
