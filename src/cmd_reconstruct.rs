@@ -99,13 +99,15 @@ pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
         Units::Auto => match bodyfit::io::stated_units(path).as_deref() {
             Some("mm" | "millimetre" | "millimeter" | "millimetres" | "millimeters") => false,
             Some("m" | "metre" | "meter" | "metres" | "meters") => true,
-            Some(u) => return Err(Error::parse(
-                path,
-                0,
-                format!(
+            Some(u) => {
+                return Err(Error::parse(
+                    path,
+                    0,
+                    format!(
                     "the file states units {u:?}: bodyfit reads mm or m (pass --units to override)"
                 ),
-            )),
+                ))
+            }
             None => {
                 let m = extent < 10.0;
                 if m {
