@@ -135,12 +135,17 @@ pub struct FitOptions {
     /// foot vertices (within [`FLOOR_BAND_MM`] of the lowest) are pulled onto the frame's
     /// floor plane, from above or below, when the frame has one. 0: no floor term.
     pub floor_weight: f64,
-    /// Share of point-to-point in each pair's residual (the rest is point-to-plane along the
-    /// data normal, or the model normal for data-to-model pairs). More point-to-point makes
+    /// Share of point-to-point in each pair's residual (the rest is point-to-plane, along
+    /// the normal `data_normals` chooses). More point-to-point makes
     /// depth fits thinner (docs/true-body.md).
     pub point_to_point: f64,
     /// Point-to-point share of the data-to-model pairs (see `point_to_point`).
     pub point_to_point_data: f64,
+    /// Model-to-data pairs measure along the data point's normal (true) or along the model
+    /// vertex's (false). A depth frame's normals are estimated from noisy neighbours, and
+    /// the plane distance along a noisy normal is partly a point distance, which pulls the
+    /// surface inwards as point-to-point pairs do (docs/true-body.md).
+    pub data_normals: bool,
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -170,6 +175,7 @@ impl Default for FitOptions {
             floor_weight: 0.0,
             point_to_point: 0.1,
             point_to_point_data: 0.1,
+            data_normals: false,
         }
     }
 }
@@ -326,10 +332,15 @@ fn correspondences(
         let v = pos[i as usize];
         let (j, d) = frame.index.nearest(&v);
         if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
+            let n = if opts.data_normals {
+                frame.normals[j]
+            } else {
+                normals[i as usize]
+            };
             acc.entry(i).or_insert_with(Quad::zero).add(
                 robust(d),
                 &frame.points[j],
-                &frame.normals[j],
+                &n,
                 opts.point_to_point,
             );
             sum_d += d;
