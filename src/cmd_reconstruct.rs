@@ -277,6 +277,15 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         .iter()
         .map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds)))
         .collect();
+    let warnings: Vec<&String> = front
+        .seg
+        .warnings
+        .iter()
+        .chain(&back.seg.warnings)
+        .collect();
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
     let report = serde_json::json!({
         "front": inp.front, "back": inp.back, "model": inp.model, "components": components, "fit_components": fit_k,
         "points": {
@@ -284,6 +293,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
         },
         "landmarks_used": {"front": used_f, "back": used_b},
+        "warnings": warnings,
         "surface_noise_mm": {"front": r.surface_noise_mm[0], "back": r.surface_noise_mm[1]},
         "data_sigma_mm": {"front": r.data_sigma_mm[0], "back": r.data_sigma_mm[1], "joint": r.data_sigma_mm[2]},
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},

@@ -560,3 +560,88 @@ fn mesh_convert_converts_units() {
     let e = fails(&["mesh", "convert", s(&src), s(&m), "--units", "inch"]);
     assert!(e.contains("m.ply") && e.contains("inch"), "{e}");
 }
+
+/// A segmented point cloud as scanners write it (issue 22): 1% NaN normals and 1% NaN
+/// points are repaired, named in report.json's `warnings` and on stderr, and the body comes
+/// out as from the clean cloud.
+#[test]
+fn reconstruct_repairs_messy_point_clouds() {
+    use bodyfit::geometry::Vec3;
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let cloud = |name: &str, messy: bool| {
+        let mut m = bodyfit::io::read_mesh(&f1.join(format!("truth_{name}.ply"))).unwrap();
+        m.compute_normals();
+        let normals = m.normals.clone().unwrap();
+        let mut t = format!(
+            "ply\nformat ascii 1.0\ncomment units: mm\nelement vertex {}\n\
+             property float x\nproperty float y\nproperty float z\n\
+             property float nx\nproperty float ny\nproperty float nz\nend_header\n",
+            m.len()
+        );
+        for (i, (p, n)) in m.positions.iter().zip(&normals).enumerate() {
+            let (p, n) = match (messy, i % 100) {
+                (true, 3) => (*p, Vec3::new(f64::NAN, f64::NAN, f64::NAN)),
+                (true, 7) => (Vec3::new(f64::NAN, p.y, p.z), *n),
+                _ => (*p, *n),
+            };
+            t += &format!("{} {} {} {} {} {}\n", p.x, p.y, p.z, n.x, n.y, n.z);
+        }
+        let path = tmp.path().join(format!("{name}_{messy}.ply"));
+        std::fs::write(&path, t).unwrap();
+        path
+    };
+    let run = |messy: bool| {
+        let out = tmp.path().join(format!("out_{messy}"));
+        let o = bodyfit(&[
+            "reconstruct",
+            "--front",
+            s(&cloud("front", messy)),
+            "--back",
+            s(&cloud("back", messy)),
+            "--out",
+            s(&out),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        let w: Vec<String> = r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_str().unwrap().to_string())
+            .collect();
+        (
+            bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap(),
+            w,
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (clean, w0, _) = run(false);
+    let (messy, w1, err) = run(true);
+    assert!(w0.is_empty(), "{w0:?}");
+    let n = clean.len();
+    assert!(
+        w1.iter()
+            .any(|w| w.contains("front_true.ply: dropped 65 of 6500 points"))
+            && w1
+                .iter()
+                .any(|w| w.contains("front_true.ply: 65 of 6435 normals")),
+        "{w1:?}"
+    );
+    assert!(
+        err.contains("warning: ") && err.contains("back_true.ply"),
+        "{err}"
+    );
+    let d = clean
+        .positions
+        .iter()
+        .zip(&messy.positions)
+        .map(|(a, b)| (a - b).norm())
+        .sum::<f64>()
+        / n as f64;
+    assert!(
+        d < 2.0,
+        "messy clouds moved the body by {d:.2} mm on average"
+    );
+}

@@ -25,6 +25,9 @@ pub struct Segmented {
     /// Pixels with a reading, and pixels kept for the person.
     pub valid_pixels: usize,
     pub kept: usize,
+    /// What reading the input repaired (a point cloud's non-finite points dropped, invalid
+    /// normals estimated), for the report.
+    pub warnings: Vec<String>,
 }
 
 /// Points within this distance of the floor (mm) are removed with it.
@@ -332,6 +335,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         up,
         valid_pixels: valid,
         kept,
+        warnings: Vec::new(),
     })
 }
 
@@ -431,6 +435,14 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
             ),
         ));
     }
+    let mut warnings = Vec::new();
+    if dropped > 0 {
+        warnings.push(format!(
+            "{}: dropped {dropped} of {} points with non-finite coordinates",
+            path.display(),
+            cloud.len()
+        ));
+    }
     let normals = match &cloud.normals {
         Some(n) if n.len() == cloud.len() => {
             let mut n: Vec<Vec3> = keep.iter().map(|&i| n[i]).collect();
@@ -438,10 +450,25 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
                 .iter()
                 .filter(|m| !crate::geometry::normals::is_valid_normal(m))
                 .count();
-            // Mostly invalid normals: all estimated downstream (towards the sensor).
-            (bad as f64 <= 0.05 * n.len() as f64)
-                .then(|| crate::geometry::normals::repair_normals(&points, &mut n).map(|_| n))
-                .transpose()?
+            if bad == 0 {
+                Some(n)
+            } else if bad as f64 <= 0.05 * n.len() as f64 {
+                crate::geometry::normals::repair_normals(&points, &mut n)?;
+                warnings.push(format!(
+                    "{}: {bad} of {} normals were non-finite or zero; estimated from their neighbours",
+                    path.display(),
+                    n.len()
+                ));
+                Some(n)
+            } else {
+                // Mostly invalid: all estimated downstream (oriented towards the sensor).
+                warnings.push(format!(
+                    "{}: {bad} of {} normals are non-finite or zero; all normals estimated from the points",
+                    path.display(),
+                    n.len()
+                ));
+                None
+            }
         }
         _ => None,
     };
@@ -454,6 +481,7 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
         pixels: Vec::new(),
         floor: None,
         up,
+        warnings,
     })
 }
 
