@@ -427,7 +427,7 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
 /// 30 mm of it: the rules place each landmark
 /// on the default body, and a fixed vertex drifts with MakeHuman's shape morphs (measured,
 /// seed 2207: sternum 145-223 mm, mean 184; axilla folds 70-129, mean 99; ASIS breadth
-/// 184-292, mean 239; bustpoints 176-258, mean 212; 10th Rib Midspine 10 mm below to 37 mm
+/// 184-292, mean 239; bustpoints 142-227, mean 177; 10th Rib Midspine 10 mm below to 37 mm
 /// above the 10th ribs, mean 11). The old rules read 290, 192, 197, 226 mm.
 #[test]
 fn landmarks_hold_anatomical_relations_on_generated_bodies() {
@@ -515,4 +515,47 @@ fn landmarks_hold_anatomical_relations_on_generated_bodies() {
         }
     }
     assert!(bad.is_empty(), "out of range: {bad:?}");
+}
+
+/// The point landmarks whose definition is an extreme (CAESAR): on the default body the
+/// bust points are the most anterior points of their side of the chest (no vertex within
+/// 40 mm and at least 60 mm from the midline, beside the sternum, is more than 3 mm further
+/// forward: the rule breaks near-ties towards 95 mm out) and the Olecranon is the elbow's most
+/// posterior point (behind the elbow joint, and no vertex within 30 mm of it more than 3 mm
+/// further back; measured 1.3 mm, a point up the arm beyond the rule's 45 mm sphere).
+#[test]
+fn bust_points_and_olecranon_are_the_extremes_they_name() {
+    let g = gen();
+    let t = &g.template;
+    let b = generate(&g.assets, &g.rig, &Phenotype::default(), &[]).unwrap();
+    let p = t.restrict(&b.positions);
+    let at = |n: &str| p[t.landmarks.iter().find(|l| l.0 == n).unwrap().1 as usize];
+    for side in ["Rt.", "Lt."] {
+        let bust = at(&format!("{side} Thelion/Bustpoint"));
+        let ahead = p
+            .iter()
+            .filter(|q| (*q - bust).norm() < 40.0 && q.x.abs() >= 60.0 && q.x * bust.x > 0.0)
+            .map(|q| bust.y - q.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            ahead < 3.0,
+            "{side}: a chest point {ahead:.1} mm ahead of the bust point"
+        );
+        let ole = at(&format!("{side} Olecranon"));
+        let arm = if side == "Rt." { "right" } else { "left" };
+        let elbow = b.joints[b.skeleton().find(&format!("{arm}_elbow")).unwrap()];
+        assert!(
+            ole.y > elbow.y + 10.0 && (ole - elbow).norm() < 60.0,
+            "{side}: {ole:?} vs {elbow:?}"
+        );
+        let behind = p
+            .iter()
+            .filter(|q| (*q - ole).norm() < 30.0)
+            .map(|q| q.y - ole.y)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            behind < 3.0,
+            "{side}: a point {behind:.1} mm behind the Olecranon"
+        );
+    }
 }

@@ -254,7 +254,7 @@ pub fn landmark_rules(
             q.z + 0.6 * s * q.x
         });
         // The most forward point of the breast: on the chest beside the sternum, the most
-        // anterior, ties (a flat chest) going to the typical 95 mm from the midline.
+        // anterior, near-ties (a flat chest) going to the typical 95 mm from the midline.
         put(
             &format!("{side} Thelion/Bustpoint"),
             &|q, i| {
@@ -264,7 +264,7 @@ pub fn landmark_rules(
                     && q.z < sh_z - 100.0
                     && q.z > sh_z - 210.0
             },
-            &|q| -q.y - 0.25 * (s * q.x - 95.0).abs(),
+            &|q| -q.y - 0.1 * (s * q.x - 95.0).abs(),
         );
         put(
             &format!("{side} 10th Rib"),
