@@ -410,10 +410,9 @@ fn join_fragments(
 pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
     // Scanner output: points with non-finite coordinates are dropped, invalid normals
     // estimated from the neighbours; beyond 5% of the points the file is refused.
-    let keep: Vec<usize> = (0..cloud.len())
-        .filter(|&i| crate::geometry::mesh::all_finite(&cloud.positions[i]))
-        .collect();
-    let dropped = cloud.len() - keep.len();
+    let what = path.display().to_string();
+    let c = crate::geometry::normals::finite_cloud(&cloud.positions, cloud.normals.as_deref());
+    let dropped = c.dropped;
     if dropped as f64 > 0.05 * cloud.len() as f64 {
         return Err(Error::parse(
             path,
@@ -424,53 +423,38 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
             ),
         ));
     }
-    let points: Vec<Vec3> = keep.iter().map(|&i| cloud.positions[i]).collect();
-    if points.len() < 500 {
+    if c.points.len() < 500 {
         return Err(Error::parse(
             path,
             0,
             format!(
                 "point cloud has {} points; a person needs at least 500",
-                points.len()
+                c.points.len()
             ),
         ));
     }
-    let mut warnings = Vec::new();
-    if dropped > 0 {
-        warnings.push(format!(
-            "{}: dropped {dropped} of {} points with non-finite coordinates",
-            path.display(),
-            cloud.len()
-        ));
-    }
-    let normals = match &cloud.normals {
-        Some(n) if n.len() == cloud.len() => {
-            let mut n: Vec<Vec3> = keep.iter().map(|&i| n[i]).collect();
-            let bad = n
-                .iter()
-                .filter(|m| !crate::geometry::normals::is_valid_normal(m))
-                .count();
-            if bad == 0 {
-                Some(n)
-            } else if bad as f64 <= 0.05 * n.len() as f64 {
-                crate::geometry::normals::repair_normals(&points, &mut n)?;
-                warnings.push(format!(
-                    "{}: {bad} of {} normals were non-finite or zero; estimated from their neighbours",
-                    path.display(),
-                    n.len()
-                ));
-                Some(n)
-            } else {
-                // Mostly invalid: all estimated downstream (oriented towards the sensor).
-                warnings.push(format!(
-                    "{}: {bad} of {} normals are non-finite or zero; all normals estimated from the points",
-                    path.display(),
-                    n.len()
-                ));
-                None
-            }
+    let mut warnings: Vec<String> = c.dropped_warning(&what).into_iter().collect();
+    let bad = c.invalid_normals;
+    let points = c.points;
+    let normals = match c.normals {
+        Some(n) if bad == 0 => Some(n),
+        Some(mut n) if bad as f64 <= 0.05 * n.len() as f64 => {
+            crate::geometry::normals::repair_normals(&points, &mut n)?;
+            warnings.push(format!(
+                "{what}: {bad} of {} normals were non-finite or zero; estimated from their neighbours",
+                n.len()
+            ));
+            Some(n)
         }
-        _ => None,
+        Some(n) => {
+            // Mostly invalid: all estimated downstream (oriented towards the sensor).
+            warnings.push(format!(
+                "{what}: {bad} of {} normals are non-finite or zero; all normals estimated from the points",
+                n.len()
+            ));
+            None
+        }
+        None => None,
     };
     let up = long_axis(&points);
     Ok(Segmented {

@@ -5,6 +5,48 @@ use super::nearest::PointIndex;
 use super::Vec3;
 use crate::error::Result;
 
+/// A point cloud with its non-finite points taken out (see [`finite_cloud`]).
+pub struct FiniteCloud {
+    pub points: Vec<Vec3>,
+    /// The normals of the kept points, when the input had one per point (not repaired).
+    pub normals: Option<Vec<Vec3>>,
+    /// Points dropped for a non-finite coordinate, and kept points whose normal is invalid.
+    pub dropped: usize,
+    pub invalid_normals: usize,
+}
+
+/// Drop the points of `positions` with a non-finite coordinate (and their normals), and count
+/// the invalid normals among the rest; `normals` is used only with one per point.
+pub fn finite_cloud(positions: &[Vec3], normals: Option<&[Vec3]>) -> FiniteCloud {
+    let keep: Vec<usize> = (0..positions.len())
+        .filter(|&i| positions[i].iter().all(|x| x.is_finite()))
+        .collect();
+    let normals: Option<Vec<Vec3>> = normals
+        .filter(|n| n.len() == positions.len())
+        .map(|n| keep.iter().map(|&i| n[i]).collect());
+    FiniteCloud {
+        points: keep.iter().map(|&i| positions[i]).collect(),
+        invalid_normals: normals
+            .as_ref()
+            .map_or(0, |n| n.iter().filter(|m| !is_valid_normal(m)).count()),
+        normals,
+        dropped: positions.len() - keep.len(),
+    }
+}
+
+impl FiniteCloud {
+    /// The warning for the dropped points (`what` names the input), if any were dropped.
+    pub fn dropped_warning(&self, what: &str) -> Option<String> {
+        (self.dropped > 0).then(|| {
+            format!(
+                "{what}: dropped {} of {} points with non-finite coordinates",
+                self.dropped,
+                self.dropped + self.points.len()
+            )
+        })
+    }
+}
+
 /// True when `n` is usable as a normal: finite and not (near) zero-length.
 pub fn is_valid_normal(n: &Vec3) -> bool {
     n.iter().all(|x| x.is_finite()) && n.norm() > 1e-9

@@ -190,10 +190,9 @@ impl Scan {
         if mesh.is_empty() {
             return Err(Error::Invalid(format!("{what}: the scan has no points")));
         }
-        let keep: Vec<usize> = (0..mesh.len())
-            .filter(|&i| crate::geometry::mesh::all_finite(&mesh.positions[i]))
-            .collect();
-        let dropped = mesh.len() - keep.len();
+        let cloud =
+            crate::geometry::normals::finite_cloud(&mesh.positions, mesh.normals.as_deref());
+        let dropped = cloud.dropped;
         let share = |k: usize| k as f64 / mesh.len() as f64;
         if share(dropped) > MAX_BAD_SHARE {
             return Err(Error::Invalid(format!(
@@ -203,21 +202,11 @@ impl Scan {
                 100.0 * MAX_BAD_SHARE
             )));
         }
-        let points: Vec<Vec3> = keep.iter().map(|&i| mesh.positions[i]).collect();
-        let mut warnings = Vec::new();
-        if dropped > 0 {
-            warnings.push(format!(
-                "{what}: dropped {dropped} of {} points with non-finite coordinates",
-                mesh.len()
-            ));
-        }
-        let normals = match &mesh.normals {
-            Some(n) if n.len() == mesh.len() => {
-                let mut n: Vec<Vec3> = keep.iter().map(|&i| n[i]).collect();
-                let bad = n
-                    .iter()
-                    .filter(|n| !crate::geometry::normals::is_valid_normal(n))
-                    .count();
+        let mut warnings: Vec<String> = cloud.dropped_warning(what).into_iter().collect();
+        let bad = cloud.invalid_normals;
+        let points = cloud.points;
+        let normals = match cloud.normals {
+            Some(mut n) => {
                 if share(bad) > MAX_BAD_SHARE {
                     return Err(Error::Invalid(format!(
                         "{what}: {bad} of {} normals ({:.1}%) are non-finite or zero; at most {:.0}% are estimated (remove the normals to estimate them all)",
@@ -226,16 +215,15 @@ impl Scan {
                         100.0 * MAX_BAD_SHARE
                     )));
                 }
-                let fixed = crate::geometry::normals::repair_normals(&points, &mut n)?;
-                if fixed > 0 {
+                if crate::geometry::normals::repair_normals(&points, &mut n)? > 0 {
                     warnings.push(format!(
-                        "{what}: {fixed} of {} normals were non-finite or zero; estimated from their neighbours",
+                        "{what}: {bad} of {} normals were non-finite or zero; estimated from their neighbours",
                         points.len()
                     ));
                 }
                 n
             }
-            _ => crate::fit::segment::estimate_normals(&points)?,
+            None => crate::fit::segment::estimate_normals(&points)?,
         };
         for (n, p) in &landmarks {
             if let Some(p) = p {
