@@ -3,6 +3,8 @@
 //! one region of human size in front of the sensor.
 
 use crate::error::{Error, Result};
+pub use crate::geometry::pca::principal_axes;
+use crate::geometry::pca::principal_axis;
 use crate::geometry::{Mesh, Vec3};
 use crate::rng::Rng;
 use crate::sensor::camera::Intrinsics;
@@ -83,47 +85,16 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
         .filter(|p| (n.dot(p) - d).abs() < 20.0)
         .collect();
     let (c, e) = principal_axes(&inl, 1);
-    let mut m = axis(&e, true);
+    let mut m = principal_axis(&e, true);
     if m.dot(&n) < 0.0 {
         m = -m;
     }
     Some((m, m.dot(&c)))
 }
 
-/// Centroid and principal axes of `points` (every `step`-th): eigenvalues (variances, mm²)
-/// and unit eigenvectors as columns.
-pub fn principal_axes(
-    points: &[Vec3],
-    step: usize,
-) -> (Vec3, nalgebra::SymmetricEigen<f64, nalgebra::U3>) {
-    let sel: Vec<&Vec3> = points.iter().step_by(step.max(1)).collect();
-    let n = sel.len().max(1) as f64;
-    let c = sel.iter().fold(Vec3::zeros(), |a, p| a + *p) / n;
-    let mut cov = nalgebra::Matrix3::zeros();
-    for p in &sel {
-        let q = *p - c;
-        cov += q * q.transpose();
-    }
-    (c, nalgebra::SymmetricEigen::new(cov / n))
-}
-
-/// The eigenvector of the smallest (`smallest`) or largest eigenvalue.
-fn axis(e: &nalgebra::SymmetricEigen<f64, nalgebra::U3>, smallest: bool) -> Vec3 {
-    let k = (0..3)
-        .min_by(|&a, &b| {
-            if smallest {
-                e.eigenvalues[a].total_cmp(&e.eigenvalues[b])
-            } else {
-                e.eigenvalues[b].total_cmp(&e.eigenvalues[a])
-            }
-        })
-        .unwrap_or(0);
-    e.eigenvectors.column(k).into()
-}
-
 /// The long axis of a point set, oriented towards image-up.
 pub fn long_axis(points: &[Vec3]) -> Vec3 {
-    let v = axis(&principal_axes(points, 1).1, false);
+    let v = principal_axis(&principal_axes(points, 1).1, false);
     if v.y > 0.0 {
         -v
     } else {
@@ -205,7 +176,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         // (a Kinect v1's lattice noise is 20-25 mm at 3.5-4 m, as much as a slim person's
         // back view spreads about its plane), a body's relief does not.
         let (c, ax) = principal_axes(&pts, 4);
-        let n = axis(&ax, true);
+        let n = principal_axis(&ax, true);
         let mut blocks: std::collections::HashMap<(usize, usize), (f64, usize)> =
             std::collections::HashMap::new();
         for (&pix, q) in m.iter().zip(&pts) {
@@ -507,7 +478,7 @@ fn local_planes(points: &[Vec3], k: usize) -> Result<Vec<(Vec3, Vec3)>> {
                 .map(|(i, _)| points[i])
                 .collect();
             let (c, e) = principal_axes(&nb, 1);
-            let n = axis(&e, true);
+            let n = principal_axis(&e, true);
             (c, if n.dot(p) > 0.0 { -n } else { n })
         })
         .collect())

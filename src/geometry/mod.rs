@@ -6,6 +6,7 @@ pub mod bvh;
 pub mod mesh;
 pub mod nearest;
 pub mod normals;
+pub mod pca;
 pub mod rotation;
 pub mod section;
 

@@ -1,7 +1,9 @@
 //! Normals read from files: invalid ones (non-finite or zero-length, as real scanner output
 //! often has) replaced by estimates from the neighbouring points.
 
+use super::mesh::all_finite;
 use super::nearest::PointIndex;
+use super::pca::{principal_axes, principal_axis};
 use super::Vec3;
 use crate::error::Result;
 
@@ -19,7 +21,7 @@ pub struct FiniteCloud {
 /// the invalid normals among the rest; `normals` is used only with one per point.
 pub fn finite_cloud(positions: &[Vec3], normals: Option<&[Vec3]>) -> FiniteCloud {
     let keep: Vec<usize> = (0..positions.len())
-        .filter(|&i| positions[i].iter().all(|x| x.is_finite()))
+        .filter(|&i| all_finite(&positions[i]))
         .collect();
     let normals: Option<Vec<Vec3>> = normals
         .filter(|n| n.len() == positions.len())
@@ -72,17 +74,8 @@ pub fn repair_normals(points: &[Vec3], normals: &mut [Vec3]) -> Result<usize> {
         .iter()
         .map(|&i| {
             let nb = index.nearest_n(&points[i], 16);
-            let c = nb.iter().fold(Vec3::zeros(), |a, &(j, _)| a + points[j]) / nb.len() as f64;
-            let mut cov = nalgebra::Matrix3::zeros();
-            for &(j, _) in &nb {
-                let q = points[j] - c;
-                cov += q * q.transpose();
-            }
-            let e = nalgebra::SymmetricEigen::new(cov);
-            let k = (0..3)
-                .min_by(|&a, &b| e.eigenvalues[a].total_cmp(&e.eigenvalues[b]))
-                .unwrap_or(0);
-            let n: Vec3 = e.eigenvectors.column(k).into();
+            let near: Vec<Vec3> = nb.iter().map(|&(j, _)| points[j]).collect();
+            let n = principal_axis(&principal_axes(&near, 1).1, true);
             let agree: Vec3 = nb
                 .iter()
                 .map(|&(j, _)| normals[j])

@@ -46,11 +46,8 @@ pub fn stated_units(path: &Path) -> Option<String> {
             "obj" => line.strip_prefix('#'),
             _ => return None,
         };
-        if let Some(u) = rest.map(str::trim).and_then(|r| r.strip_prefix("units")) {
-            let u = u.trim_start_matches([':', ' ', '=']).trim();
-            if !u.is_empty() {
-                return Some(u.to_string());
-            }
+        if let Some(u) = rest.and_then(ply::units_in_comment) {
+            return Some(u.to_string());
         }
     }
     None

@@ -114,12 +114,18 @@ pub struct PlyFile {
 }
 
 impl PlyFile {
-    /// The unit named by a `comment units: X` line, if any.
+    /// The unit named by a `comment units: X` line, if any (see [`units_in_comment`]).
     pub fn units(&self) -> Option<&str> {
-        self.comments
-            .iter()
-            .find_map(|c| c.strip_prefix("units:").map(str::trim))
+        self.comments.iter().find_map(|c| units_in_comment(c))
     }
+}
+
+/// The unit a header comment's text names: `units: X` (as bodyfit writes it), `units X` or
+/// `units = X`; None for any other comment.
+pub fn units_in_comment(text: &str) -> Option<&str> {
+    let u = text.trim().strip_prefix("units")?;
+    let u = u.trim_start_matches([':', ' ', '=']).trim();
+    (!u.is_empty()).then_some(u)
 }
 
 /// Read a PLY file (see the module docs for what is understood).
