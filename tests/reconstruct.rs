@@ -499,3 +499,73 @@ fn the_soles_stand_on_the_floor() {
         "{on:.1} mm with, {off:.1} mm without"
     );
 }
+
+/// Fit the broad model from its mean to the mean's own surface, sampled at the centroids
+/// of its triangles (every point between vertices, where a data-to-model pair's vertex is
+/// some way off; four points a triangle, so that model-to-data pairs are close): the fitted
+/// body's volume against the true one (%), the mean distance of its vertices (hands
+/// excluded) from the true ones (mm) and their mean signed offset along the normal (mm).
+fn self_fit_error(surface_pairs: bool) -> (f64, f64, f64) {
+    use bodyfit::fit::engine::{fit, FitState, FrameTarget, Free};
+    use bodyfit::geometry::section::enclosed_volume;
+    let m = broad();
+    let truth = m.posed(&[], &m.zero_pose());
+    let face_normals = bodyfit::geometry::mesh::face_normals(&truth, &m.faces);
+    let (mut points, mut normals) = (Vec::new(), Vec::new());
+    for (t, n) in m.faces.iter().zip(&face_normals) {
+        let [a, b, c] = t.map(|i| truth[i as usize]);
+        for w in [
+            [1.0, 1.0, 1.0],
+            [4.0, 1.0, 1.0],
+            [1.0, 4.0, 1.0],
+            [1.0, 1.0, 4.0],
+        ] {
+            points.push((a * w[0] + b * w[1] + c * w[2]) / (w[0] + w[1] + w[2]));
+            normals.push(*n);
+        }
+    }
+    let target = FrameTarget::new(points, normals, false).unwrap();
+    let mut opts = bodyfit::fit::reconstruct::ReconstructOptions::default().fit;
+    opts.surface_pairs = surface_pairs;
+    opts.iterations = 10;
+    opts.point_to_point = 0.01;
+    opts.point_to_point_data = 0.01;
+    let mut state = FitState {
+        shape: vec![0.0; 20],
+        scale: 1.0,
+        poses: vec![m.zero_pose()],
+    };
+    fit(m, &[target], &mut state, &opts, Free::All).unwrap();
+    let fitted = m.posed(&state.shape, &state.poses[0]);
+    let v0 = enclosed_volume(&truth, &m.faces);
+    let v = enclosed_volume(&fitted, &m.faces);
+    let vn = bodyfit::geometry::mesh::vertex_normals(&truth, &m.faces);
+    let body: Vec<usize> = (0..truth.len())
+        .filter(|&i| m.regions[i] != bodyfit::model::Region::Hands)
+        .collect();
+    let d = body
+        .iter()
+        .map(|&i| (fitted[i] - truth[i]).norm())
+        .sum::<f64>()
+        / body.len() as f64;
+    let sn = body
+        .iter()
+        .map(|&i| vn[i].dot(&(fitted[i] - truth[i])))
+        .sum::<f64>()
+        / body.len() as f64;
+    (100.0 * (v - v0) / v0, d, sn)
+}
+
+#[test]
+fn data_to_model_pairs_do_not_shrink_a_curved_surface() {
+    // Measured: surface pairs +0.07%, 0.36 mm, +0.02 mm; tangent-plane pairs -1.86%,
+    // 1.41 mm, -0.57 mm (the shrinking they cause).
+    let (vol, dist, offset) = self_fit_error(true);
+    let (vol_plane, dist_plane, offset_plane) = self_fit_error(false);
+    let msg = format!(
+        "surface pairs: volume {vol:+.2}%, {dist:.2} mm, offset {offset:+.2} mm; \
+         tangent planes: {vol_plane:+.2}%, {dist_plane:.2} mm, offset {offset_plane:+.2} mm"
+    );
+    assert!(vol.abs() < 0.3 && dist < 0.6 && offset.abs() < 0.1, "{msg}");
+    assert!(vol_plane < -1.0 && offset_plane < -0.3, "{msg}");
+}

@@ -15,6 +15,7 @@
 //! Pairs sharing a vertex are merged into one weighted residual (exact for the quadratic).
 
 use crate::error::{Error, Result};
+use crate::geometry::mesh::{Adjacency, VertexFaces};
 use crate::geometry::nearest::PointIndex;
 use crate::geometry::Vec3;
 use crate::model::{Jacobian, Pose, Region, SScape};
@@ -146,6 +147,13 @@ pub struct FitOptions {
     /// the plane distance along a noisy normal is partly a point distance, which pulls the
     /// surface inwards as point-to-point pairs do (docs/true-body.md).
     pub data_normals: bool,
+    /// Data-to-model pairs aim at the model's surface, not at the vertex's tangent plane.
+    /// A data point paired with a vertex some way off lies below that vertex's tangent
+    /// plane on a convex surface (by about r²/2R at a distance r on a radius R), so plane
+    /// pairs pull the surface inwards; with this on, each pair's target is moved along the
+    /// vertex normal by the model surface's offset from the tangent plane at the point's
+    /// foot (the closest point of the triangles around the vertex).
+    pub surface_pairs: bool,
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -176,6 +184,7 @@ impl Default for FitOptions {
             point_to_point: 0.1,
             point_to_point_data: 0.1,
             data_normals: false,
+            surface_pairs: true,
         }
     }
 }
@@ -309,6 +318,7 @@ fn correspondences(
     usable: &[u32],
     gate: f64,
     opts: &FitOptions,
+    rings: Option<&Rings>,
 ) -> Pairs {
     let normals = crate::geometry::mesh::vertex_normals(pos, &model.faces);
     let vis = frame
@@ -354,12 +364,20 @@ fn correspondences(
             for j in (0..frame.points.len()).step_by(step) {
                 let (k, d) = mi.nearest(&frame.points[j]);
                 let i = cand[k];
-                if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
+                let n = normals[i as usize];
+                if d < gate && n.dot(&frame.normals[j]) > cos_max {
                     let w = opts.data_to_model * robust(d) * step as f64 * 0.5;
+                    let q = frame.points[j];
+                    let target = match rings {
+                        Some(r) => {
+                            q - n * r.below_tangent_plane(pos, &model.faces, i as usize, &n, &q)
+                        }
+                        None => q,
+                    };
                     acc.entry(i).or_insert_with(Quad::zero).add(
                         w,
-                        &frame.points[j],
-                        &normals[i as usize],
+                        &target,
+                        &n,
                         opts.point_to_point_data,
                     );
                 }
@@ -414,6 +432,66 @@ fn correspondences(
     }
 }
 
+/// The model's triangles around each vertex and its one-ring neighbours, for finding
+/// the surface under a data point (see [`FitOptions::surface_pairs`]).
+struct Rings {
+    faces: VertexFaces,
+    neighbours: Adjacency,
+}
+
+impl Rings {
+    fn new(model: &SScape) -> Rings {
+        Rings {
+            faces: VertexFaces::from_faces(model.n_vertices(), &model.faces),
+            neighbours: Adjacency::from_faces(model.n_vertices(), &model.faces),
+        }
+    }
+
+    /// Signed offset (mm) along `n` of the surface point under `q` from vertex `v`'s
+    /// tangent plane, `n · (p - pos[v])`; negative where the surface curves away from the
+    /// plane. `p` is the closest point to `q` on the triangles around the mesh vertex
+    /// nearest `q`, found by walking from `v` to ever closer neighbours (`v` is the nearest
+    /// of a subset of the vertices, so a step or two).
+    fn below_tangent_plane(
+        &self,
+        pos: &[Vec3],
+        faces: &[[u32; 3]],
+        v: usize,
+        n: &Vec3,
+        q: &Vec3,
+    ) -> f64 {
+        let mut c = v;
+        let mut dc = (pos[c] - q).norm_squared();
+        for _ in 0..8 {
+            let step = self
+                .neighbours
+                .of(c)
+                .iter()
+                .map(|&j| (j as usize, (pos[j as usize] - q).norm_squared()))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            match step {
+                Some((j, d)) if d < dc => (c, dc) = (j, d),
+                _ => break,
+            }
+        }
+        let mut best = (f64::INFINITY, pos[v]);
+        for &f in self.faces.of(c) {
+            let t = faces[f as usize];
+            let p = crate::geometry::nearest::closest_point_on_triangle(
+                q,
+                &pos[t[0] as usize],
+                &pos[t[1] as usize],
+                &pos[t[2] as usize],
+            );
+            let d = (p - q).norm_squared();
+            if d < best.0 {
+                best = (d, p);
+            }
+        }
+        n.dot(&(best.1 - pos[v]))
+    }
+}
+
 /// Column layout of the global parameter vector.
 struct Layout {
     k: usize,
@@ -458,6 +536,7 @@ pub fn fit(
         frames: frames.len(),
     };
     let usable = usable_vertices(model, opts.vertex_stride, opts.include_hands);
+    let rings = opts.surface_pairs.then(|| Rings::new(model));
     let pw = prior_weights(model, k, opts);
     let limits = angle_limits(model, opts);
     let mut report = FitReport::default();
@@ -482,7 +561,7 @@ pub fn fit(
             .enumerate()
             .map(|(f, fr)| {
                 let pos = model.posed(&state.shape, &state.pose_with_scale(f));
-                correspondences(model, &pos, fr, &usable, gate, opts)
+                correspondences(model, &pos, fr, &usable, gate, opts, rings.as_ref())
             })
             .collect();
         if pairs.iter().any(|p| p.targets.len() < 30) {

@@ -204,6 +204,47 @@ impl Adjacency {
     }
 }
 
+/// The faces around each vertex in compressed form: the faces touching vertex `i` are
+/// `faces[offsets[i]..offsets[i + 1]]` (indices into the triangle list), sorted.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VertexFaces {
+    pub offsets: Vec<usize>,
+    pub faces: Vec<u32>,
+}
+
+impl VertexFaces {
+    /// The faces touching each of `n_vertices` vertices (the one-ring's triangles).
+    pub fn from_faces(n_vertices: usize, faces: &[[u32; 3]]) -> VertexFaces {
+        let mut lists = vec![Vec::new(); n_vertices];
+        for (f, t) in faces.iter().enumerate() {
+            for &v in t {
+                lists[v as usize].push(f as u32);
+            }
+        }
+        VertexFaces::from_lists(lists)
+    }
+
+    fn from_lists(mut lists: Vec<Vec<u32>>) -> VertexFaces {
+        let mut offsets = Vec::with_capacity(lists.len() + 1);
+        offsets.push(0);
+        let mut out = Vec::new();
+        for l in lists.iter_mut() {
+            l.sort_unstable();
+            out.extend_from_slice(l);
+            offsets.push(out.len());
+        }
+        VertexFaces {
+            offsets,
+            faces: out,
+        }
+    }
+
+    /// The faces touching vertex `i`.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.faces[self.offsets[i]..self.offsets[i + 1]]
+    }
+}
+
 /// Edge-manifold and closed test: every edge in exactly two triangles, used once in each
 /// direction (consistent orientation). Returns a description of the first problem found.
 pub fn check_closed_manifold(faces: &[[u32; 3]]) -> std::result::Result<(), String> {
