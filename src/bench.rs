@@ -455,7 +455,8 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
             || {
                 run1(&mut || {
                     std::hint::black_box(
-                        crate::fit::reconstruct::fit_frame(&model, &tf, init.clone(), &o).ok(),
+                        crate::fit::reconstruct::fit_frame(&model, &tf, init.clone(), None, &o)
+                            .ok(),
                     );
                 })
             },

@@ -2,7 +2,7 @@
 //! `REPORT.md` that says for each of the paper's five findings whether it is reproduced.
 
 use crate::cmd_reconstruct::{run_demo, Units};
-use crate::cmd_register::{register_item, report, run_bootstrap};
+use crate::cmd_register::{item_options, register_item, report, run_bootstrap};
 use bodyfit::error::{Error, Result};
 use bodyfit::geometry::Vec3;
 use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
@@ -314,9 +314,13 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
                 schedule,
                 ..Default::default()
             };
-            let res = batch::run(&jobs, None, threads, |job| {
-                register_item(&t, job, Units::Auto, &o)
-            })?;
+            let res = batch::run(
+                &jobs,
+                None,
+                threads,
+                &item_options(&t, Units::Auto, &o),
+                |job| register_item(&t, job, Units::Auto, &o),
+            )?;
             let mut band = Vec::new();
             let mut truth = Vec::new();
             let mut b10 = Vec::new();

@@ -396,7 +396,7 @@ pub fn evaluate_model(
     bodyfit::io::atomic::write_json_atomic(
         &out.join("model_stats.json"),
         &serde_json::json!({
-            "model": model_path, "meshes": meshes.len(), "samples": samples, "seed": seed,
+            "model": bodyfit::io::path_for_json(model_path), "meshes": meshes.len(), "samples": samples, "seed": seed,
             "units": "mm, mean per-vertex Euclidean distance; compactness: fraction of variance",
             "compactness": comp, "generalization_mm": gen, "specificity_mm": spec,
             "generalization_index": "entry k = k components (0 = the mean)",
@@ -478,6 +478,7 @@ pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path
     if meshes.is_empty() {
         return Err(Error::invalid("no meshes given"));
     }
+    let names = output_names(meshes)?;
     let model = model::read_model(model_path)?;
     if method == "nh" && !model.regressor_learned {
         eprintln!(
@@ -488,7 +489,7 @@ pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     // WSX: the model's mean mesh gives the common posture.
     let mean_mesh = model.posed(&[], &model.zero_pose());
-    for p in meshes {
+    for (p, name) in meshes.iter().zip(names) {
         let m = read_in_topology(p, model.n_vertices(), "model")?;
         let (rest, what) = match method {
             "wsx" => (
@@ -507,15 +508,52 @@ pub fn normalize(meshes: &[PathBuf], method: &str, model_path: &Path, out: &Path
                 )
             }
         };
-        let name = p
-            .file_name()
-            .map(|n| n.to_os_string())
-            .unwrap_or_else(|| "normalized.ply".into());
         let dst = out.join(name);
         write_mesh(&dst, &model.mesh_from(&rest), "mm")?;
         println!("{} -> {} ({what})", p.display(), dst.display());
     }
     Ok(())
+}
+
+/// Output file names for `normalize`'s inputs: each input's file name, or, where two
+/// inputs share one (`a/scan.ply`, `b/scan.ply`), its folder's name and the file name
+/// (`a_scan.ply`, `b_scan.ply`); an error when that still leaves two alike.
+fn output_names(inputs: &[PathBuf]) -> Result<Vec<std::ffi::OsString>> {
+    let file = |p: &PathBuf| {
+        p.file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_else(|| "normalized.ply".into())
+    };
+    let count = |n: &std::ffi::OsString| inputs.iter().filter(|q| file(q) == *n).count();
+    let names: Vec<std::ffi::OsString> = inputs
+        .iter()
+        .map(|p| {
+            let n = file(p);
+            if count(&n) < 2 {
+                return n;
+            }
+            let dir = p
+                .parent()
+                .and_then(|d| d.file_name())
+                .map(|d| d.to_os_string())
+                .unwrap_or_default();
+            let mut both = dir;
+            both.push("_");
+            both.push(&n);
+            both
+        })
+        .collect();
+    for (i, n) in names.iter().enumerate() {
+        if let Some(j) = names[..i].iter().position(|m| m == n) {
+            return Err(Error::invalid(format!(
+                "{} and {} would both be written as {}: rename one, or normalize them in two runs",
+                inputs[j].display(),
+                inputs[i].display(),
+                n.to_string_lossy()
+            )));
+        }
+    }
+    Ok(names)
 }
 
 /// Read a mesh that must have the `n` vertices of the `what` (template or model) it is

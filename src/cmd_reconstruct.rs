@@ -11,9 +11,8 @@ use bodyfit::fit::reconstruct::{
 use bodyfit::fit::segment::{from_cloud, segment_frame, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
 use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
-use bodyfit::io::{read_mesh, write_mesh};
+use bodyfit::io::{path_for_json, read_mesh, write_mesh};
 use bodyfit::model::{self, SScape};
-use bodyfit::sensor::camera::Intrinsics;
 use bodyfit::sensor::depth::DepthFrame;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -21,9 +20,11 @@ use std::time::Instant;
 /// Units of a point-cloud input.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Units {
-    /// Guess from the extent (under 10 units tall: metres).
+    /// The unit the file states (PLY `comment units: m`), else a guess from the extent
+    /// (under 10 units: metres; 80-300: centimetres; else millimetres).
     Auto,
     M,
+    Cm,
     Mm,
 }
 
@@ -35,7 +36,9 @@ pub struct Inputs {
     pub front: PathBuf,
     pub back: PathBuf,
     pub intrinsics: Option<PathBuf>,
-    pub depth_scale: f64,
+    /// Depth units per metre of PNG frames; `None`: the intrinsics file's `depth_scale`,
+    /// else 1000.
+    pub depth_scale: Option<f64>,
     pub units: Units,
     pub model: PathBuf,
     pub components: usize,
@@ -52,15 +55,11 @@ pub struct Loaded {
     pub size: Option<(usize, usize)>,
 }
 
-fn intrinsics_for(path: &Path, f: &DepthFrame, given: Option<&Path>) -> Result<Intrinsics> {
-    Intrinsics::for_frame(path, f.width, f.height, given)
-}
-
 /// Load and segment one input (16-bit PNG, EXR, or a segmented PLY/OBJ point cloud).
 pub fn load(
     path: &Path,
     intrinsics: Option<&Path>,
-    depth_scale: f64,
+    depth_scale: Option<f64>,
     units: Units,
 ) -> Result<Loaded> {
     let ext = path
@@ -69,10 +68,10 @@ pub fn load(
         .unwrap_or_default();
     match ext.as_str() {
         "png" | "exr" => {
-            let f = DepthFrame::read(path, depth_scale)?;
-            let k = intrinsics_for(path, &f, intrinsics)?;
-            let seg = segment_frame(path, &f, &k)?;
-            Ok(Loaded { seg, size: Some((f.width, f.height)) })
+            let c = DepthFrame::read_with_camera(path, intrinsics, depth_scale)?;
+            let mut seg = segment_frame(path, &c.frame, &c.intrinsics)?;
+            seg.warnings.extend(c.notes);
+            Ok(Loaded { seg, size: Some((c.frame.width, c.frame.height)) })
         }
         "ply" | "obj" => {
             let mut m = read_mesh(path)?;
@@ -86,51 +85,59 @@ pub fn load(
 
 /// Scale a mesh or point cloud read from `path` to millimetres: `units`, else the unit the
 /// file states (PLY `comment units: m`, OBJ `# units: m`), else a guess from its extent
-/// (under 10 units tall is metres), warning when the extent is not a person's. Returns the
-/// factor applied (1000 or 1).
+/// (under 10 units: metres; 80-300: centimetres), warning when the extent is not a
+/// person's. Returns the factor applied (1000, 10 or 1).
 pub fn scale_to_mm(path: &Path, m: &mut Mesh, units: Units) -> Result<f64> {
     let (lo, hi) = m
         .bounds()
         .ok_or_else(|| Error::parse(path, 0, "empty point cloud"))?;
     let extent = (hi - lo).max();
-    let metres = match units {
-        Units::M => true,
-        Units::Mm => false,
+    let factor = match units {
+        Units::M => 1000.0,
+        Units::Cm => 10.0,
+        Units::Mm => 1.0,
         Units::Auto => match bodyfit::io::stated_units(path).as_deref() {
-            Some("mm" | "millimetre" | "millimeter" | "millimetres" | "millimeters") => false,
-            Some("m" | "metre" | "meter" | "metres" | "meters") => true,
+            Some("mm" | "millimetre" | "millimeter" | "millimetres" | "millimeters") => 1.0,
+            Some("cm" | "centimetre" | "centimeter" | "centimetres" | "centimeters") => 10.0,
+            Some("m" | "metre" | "meter" | "metres" | "meters") => 1000.0,
             Some(u) => {
                 return Err(Error::parse(
                     path,
                     0,
                     format!(
-                    "the file states units {u:?}: bodyfit reads mm or m (pass --units to override)"
+                    "the file states units {u:?}: bodyfit reads mm, cm or m (pass --units to override)"
                 ),
                 ))
             }
             None => {
-                let m = extent < 10.0;
-                if m {
+                let (f, name) = if extent < 10.0 {
+                    (1000.0, "metres")
+                } else if (80.0..300.0).contains(&extent) {
+                    (10.0, "centimetres")
+                } else {
+                    (1.0, "")
+                };
+                if f != 1.0 {
                     eprintln!(
-                        "note: {} looks like metres (extent {extent:.3}); pass --units to override",
+                        "note: {} looks like {name} (extent {extent:.3}); pass --units to override",
                         path.display()
                     );
                 }
-                m
+                f
             }
         },
     };
-    if metres {
-        m.positions.iter_mut().for_each(|p| *p *= 1000.0);
+    if factor != 1.0 {
+        m.positions.iter_mut().for_each(|p| *p *= factor);
     }
-    let extent_mm = if metres { extent * 1000.0 } else { extent };
+    let extent_mm = extent * factor;
     if !(300.0..4000.0).contains(&extent_mm) {
         eprintln!(
             "warning: {} spans {extent_mm:.0} mm: is --units right?",
             path.display()
         );
     }
-    Ok(if metres { 1000.0 } else { 1.0 })
+    Ok(factor)
 }
 
 /// Read the landmarks placed on a frame (none without a file) and check them against the
@@ -200,6 +207,9 @@ fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
 
 /// Run the protocol and write every output into `out`.
 pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
+    // The output set is checked before the work and written all or nothing.
+    let set = bodyfit::io::output::OutputSet::begin(&inp.out)?;
+    let dir = set.dir().to_path_buf();
     let t0 = Instant::now();
     let model = model::read_model(&inp.model)?;
     let t_model = t0.elapsed().as_secs_f64();
@@ -244,34 +254,33 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
     let t2 = Instant::now();
     let r = reconstruct_with_landmarks(&model, &front.seg, &back.seg, [&lf, &lb], &opts)?;
     let t_fit = t2.elapsed().as_secs_f64();
-    std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
     write_mesh(
-        &inp.out.join("fit_front.ply"),
+        &dir.join("fit_front.ply"),
         &mesh_of(&model, posed_frame(&model, &r.joint, 0)),
         "mm",
     )?;
     write_mesh(
-        &inp.out.join("fit_back.ply"),
+        &dir.join("fit_back.ply"),
         &mesh_of(&model, posed_frame(&model, &r.joint, 1)),
         "mm",
     )?;
     write_mesh(
-        &inp.out.join("shape.ply"),
+        &dir.join("shape.ply"),
         &mesh_of(&model, standard_posture(&model, &r.joint)),
         "mm",
     )?;
     let params = serde_json::json!({
         "units": {"translation": "mm", "angles": "rad", "shape": "mm along unit eigenvectors", "frames": "camera frame of each depth frame (x right, y down, z forward)"},
-        "model": inp.model, "components": components, "fit_components": fit_k,
+        "model": path_for_json(&inp.model), "components": components, "fit_components": fit_k,
         "shape": r.joint.shape, "scale": r.joint.scale,
         "poses": {"front": r.joint.poses[0], "back": r.joint.poses[1]},
         "independent": {"front": r.front, "back": r.back},
         "pose_layout": "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order",
     });
-    write_json_atomic(&inp.out.join("params.json"), &params)?;
+    write_json_atomic(&dir.join("params.json"), &params)?;
     let top = bodyfit::measure::Topology::of(&model);
     let measures = bodyfit::measure::measure(&top, &standard_posture(&model, &r.joint))?;
-    write_measurements(&inp.out.join("measurements.json"), &measures)?;
+    write_measurements(&dir.join("measurements.json"), &measures)?;
     let fit_secs: serde_json::Map<String, serde_json::Value> = r
         .reports
         .iter()
@@ -282,24 +291,27 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         .warnings
         .iter()
         .chain(&back.seg.warnings)
+        .chain(&r.warnings)
         .collect();
     for w in &warnings {
         eprintln!("warning: {w}");
     }
     let report = serde_json::json!({
-        "front": inp.front, "back": inp.back, "model": inp.model, "components": components, "fit_components": fit_k,
+        "front": path_for_json(&inp.front), "back": path_for_json(&inp.back), "model": path_for_json(&inp.model), "components": components, "fit_components": fit_k,
         "points": {
             "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
         },
         "landmarks_used": {"front": used_f, "back": used_b},
         "warnings": warnings,
+        "frames_disagree_mm": r.frames_disagree_mm,
         "surface_noise_mm": {"front": r.surface_noise_mm[0], "back": r.surface_noise_mm[1]},
         "data_sigma_mm": {"front": r.data_sigma_mm[0], "back": r.data_sigma_mm[1], "joint": r.data_sigma_mm[2]},
         "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
         "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
     });
-    write_json_atomic(&inp.out.join("report.json"), &report)?;
+    write_json_atomic(&dir.join("report.json"), &report)?;
+    set.commit()?;
     Ok(report)
 }
 
@@ -337,6 +349,9 @@ fn state(v: &serde_json::Value, what: &str) -> Result<bodyfit::fit::engine::FitS
 
 /// The evaluation: ground-truth fit to the scan, errors, outputs.
 pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
+    // The output set is checked before the work and written all or nothing.
+    let set = bodyfit::io::output::OutputSet::begin(&inp.out)?;
+    let dir = set.dir().to_path_buf();
     let ppath = inp.fit.join("params.json");
     let bytes = bodyfit::io::atomic::read_limited(&ppath, 16 << 20)?;
     let params: serde_json::Value = serde_json::from_slice(&bytes)
@@ -347,6 +362,26 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         .or_else(|| params["model"].as_str().map(PathBuf::from))
         .ok_or_else(|| Error::parse(&ppath, 0, "no model named; pass --model"))?;
     let model = model::read_model(&model_path)?;
+    // A fit judged with another model than it was made with reads tens of mm off, silently.
+    if let Some(fit_model) = params["model"].as_str().map(PathBuf::from) {
+        let same_file =
+            std::fs::canonicalize(&fit_model).ok() == std::fs::canonicalize(&model_path).ok();
+        if !same_file {
+            if let Ok(m) = model::read_model(&fit_model) {
+                if m.mean != model.mean || m.eigenvalues != model.eigenvalues {
+                    return Err(Error::parse(
+                        &model_path,
+                        0,
+                        format!(
+                            "not the model the fit was made with ({}, named in {}): evaluate with that model",
+                            fit_model.display(),
+                            ppath.display()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     let fitted_k = params["components"]
         .as_u64()
         .ok_or_else(|| Error::parse(&ppath, 0, "no 'components'"))? as usize;
@@ -410,7 +445,6 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         }
         None => (None, None),
     };
-    std::fs::create_dir_all(&inp.out).map_err(|e| Error::io(&inp.out, e))?;
     let mut mesh = model.mesh_from(&std_joint);
     mesh.colors = Some(
         errors
@@ -418,18 +452,18 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
             .map(|&e| bodyfit::sensor::preview::colormap(e / 50.0))
             .collect(),
     );
-    write_mesh(&inp.out.join("errors.ply"), &mesh, "mm")?;
+    write_mesh(&dir.join("errors.ply"), &mesh, "mm")?;
     let mut csv = String::from("vertex,error_mm\n");
     for (i, e) in errors.iter().enumerate() {
         csv += &format!("{i},{e:.4}\n");
     }
-    write_bytes_atomic(&inp.out.join("errors.csv"), csv.as_bytes())?;
+    write_bytes_atomic(&dir.join("errors.csv"), csv.as_bytes())?;
     write_mesh(
-        &inp.out.join("ground_truth_fit.ply"),
+        &dir.join("ground_truth_fit.ply"),
         &model.mesh_from(&gt_std),
         "mm",
     )?;
-    bodyfit::render::pictures::error_pictures(&model, &std_joint, &errors, &inp.out)?;
+    bodyfit::render::pictures::error_pictures(&model, &std_joint, &errors, &dir)?;
     let report = serde_json::json!({
         "mean_mm": stats.mean_mm, "median_mm": stats.median_mm, "p90_mm": stats.p90_mm, "max_mm": stats.max_mm,
         "fraction_below_mm": stats.fraction_below_mm,
@@ -437,13 +471,14 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
         "truth": truth_stats,
         "truth_metrics": truth_report,
         "laser_scan_fit_measurements": gt_measures.measurements,
-        "ground_truth_fit": {"scan": inp.scan, "fit_components": fit_space(k, fit_k, &model), "landmarks_used": landmark_pairs(&model, &lms).len(),
+        "ground_truth_fit": {"scan": path_for_json(&inp.scan), "fit_components": fit_space(k, fit_k, &model), "landmarks_used": landmark_pairs(&model, &lms).len(),
             "seconds": t_gt, "mean_pair_mm": gt_reports.last().map(|r| r.mean_pair_mm.clone()),
             "truth_mean_mm": gt_vs_truth},
-        "model": model_path, "components": k, "fitted_components": fitted_k,
+        "model": path_for_json(&model_path), "components": k, "fitted_components": fitted_k,
         "units": "mm, per-vertex Euclidean distance in the model's standard posture (truth_metrics: see its own units)",
     });
-    write_json_atomic(&inp.out.join("report.json"), &report)?;
+    write_json_atomic(&dir.join("report.json"), &report)?;
+    set.commit()?;
     Ok(report)
 }
 
@@ -527,7 +562,7 @@ pub fn demo_subject(
         front: dir.join("front.png"),
         back: dir.join("back.png"),
         intrinsics: Some(dir.join("intrinsics.json")),
-        depth_scale: 1000.0,
+        depth_scale: None,
         units: Units::Auto,
         model: model.to_path_buf(),
         components: 0,

@@ -99,22 +99,25 @@ pub fn write_registration(
     reg: &Registration,
     scan: &Path,
     truth: Option<&Path>,
+    options: Option<&serde_json::Value>,
 ) -> Result<serde_json::Value> {
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    // All or nothing: a registration killed while writing leaves the earlier one.
+    let set = bodyfit::io::output::OutputSet::begin(out)?;
+    let dir = set.dir().to_path_buf();
     let faces = template.mesh.faces.clone();
     write_mesh(
-        &out.join("registered.ply"),
+        &dir.join("registered.ply"),
         &Mesh::new(reg.positions.clone(), faces.clone()),
         "mm",
     )?;
     write_mesh(
-        &out.join("initial.ply"),
+        &dir.join("initial.ply"),
         &Mesh::new(reg.initial.clone(), faces),
         "mm",
     )?;
     let flat: Vec<f64> = reg.affines.iter().flatten().flatten().copied().collect();
     write_bytes_atomic(
-        &out.join("affines.npy"),
+        &dir.join("affines.npy"),
         &encode_npy(&NpyArray::f64(&[reg.affines.len(), 3, 4], flat)),
     )?;
     let mut report =
@@ -143,7 +146,11 @@ pub fn write_registration(
         report["truth_error"] = serde_json::to_value(error_stats(&e)).unwrap_or_default();
         report["truth_error_init"] = serde_json::to_value(error_stats(&ei)).unwrap_or_default();
     }
-    write_json_atomic(&out.join("report.json"), &report)?;
+    if let Some(o) = options {
+        report["options"] = o.clone();
+    }
+    write_json_atomic(&dir.join("report.json"), &report)?;
+    set.commit()?;
     Ok(report)
 }
 
@@ -159,11 +166,19 @@ pub fn run_register(
     o: &RegisterOptions,
     out: &Path,
 ) -> Result<()> {
+    bodyfit::io::output::check(out)?;
     let lt = LoadedTemplate::read(template, template_landmarks)?;
     let t = lt.template();
     let s = read_scan(scan, scan_landmarks, units)?;
     let reg = register(&t, &s, o)?;
-    let rep = write_registration(out, &t, &reg, scan, truth)?;
+    let rep = write_registration(
+        out,
+        &t,
+        &reg,
+        scan,
+        truth,
+        Some(&item_options(&t, units, o)),
+    )?;
     print_summary(&rep);
     println!("wrote {}", out.display());
     Ok(())
@@ -234,6 +249,28 @@ pub fn run_quality(registered: &Path, scan: &Path, units: Units, out: Option<&Pa
     Ok(())
 }
 
+/// What a registration's result depends on besides its scan, as its report records it
+/// (`options`): the options, the units, and the template (vertex count, landmark count and
+/// a checksum of its positions). `register-batch` redoes items recorded with others.
+pub fn item_options(template: &Template, units: Units, o: &RegisterOptions) -> serde_json::Value {
+    let checksum: f64 = template
+        .mesh
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| (i as f64 + 1.0) * (p.x + 2.0 * p.y + 3.0 * p.z))
+        .sum();
+    serde_json::json!({
+        "register": o,
+        "units": format!("{units:?}"),
+        "template": {
+            "vertices": template.mesh.len(),
+            "landmarks": template.landmarks.len(),
+            "checksum": format!("{checksum:.9e}"),
+        },
+    })
+}
+
 /// Register one batch item (used by `register-batch`).
 pub fn register_item(
     template: &Template,
@@ -243,7 +280,15 @@ pub fn register_item(
 ) -> Result<ItemResult> {
     let s = read_scan(&job.scan, job.landmarks.as_deref(), units)?;
     let reg = register(template, &s, o)?;
-    let rep = write_registration(&job.out, template, &reg, &job.scan, job.truth.as_deref())?;
+    let options = item_options(template, units, o);
+    let rep = write_registration(
+        &job.out,
+        template,
+        &reg,
+        &job.scan,
+        job.truth.as_deref(),
+        Some(&options),
+    )?;
     Ok(ItemResult::from_report(&rep))
 }
 
@@ -259,6 +304,7 @@ pub fn run_batch(
     shard: Option<Shard>,
     out: &Path,
 ) -> Result<()> {
+    bodyfit::io::output::check(out)?;
     let lt = LoadedTemplate::read(template, template_landmarks)?;
     let t = lt.template();
     t.validate(&template.display().to_string())?;
@@ -267,7 +313,7 @@ pub fn run_batch(
         jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // Each registration runs its own inner loops single-threaded: the batch's workers
     // share the cores.
-    let outcomes = batch::run(&items, shard, threads, |job| {
+    let outcomes = batch::run(&items, shard, threads, &item_options(&t, units, o), |job| {
         register_item(&t, job, units, o)
     })?;
     let table = batch::summary_table(&outcomes);
@@ -376,9 +422,13 @@ pub fn run_bootstrap(
             components: o.components.min(model.n_components()),
             ..o.clone()
         };
-        let outcomes = batch::run(&items, None, threads, |job| {
-            register_item(&t, job, units, &opts)
-        })?;
+        let outcomes = batch::run(
+            &items,
+            None,
+            threads,
+            &item_options(&t, units, &opts),
+            |job| register_item(&t, job, units, &opts),
+        )?;
         // One bad scan is recorded and skipped; a pass where none registers is an error.
         if let Some((job, Outcome::Failed { error })) = outcomes.first().filter(|_| {
             outcomes

@@ -158,13 +158,13 @@ enum Cmd {
         /// Back frame (as --front).
         #[arg(long)]
         back: PathBuf,
-        /// Open3D intrinsics JSON (default: intrinsics.json beside the frame, else Kinect v1/v2
-        /// by frame size).
+        /// Open3D intrinsics JSON (default: intrinsics.json or Open3D's intrinsic.json beside
+        /// the frame, else Kinect v1/v2 by frame size, with a warning).
         #[arg(long)]
         intrinsics: Option<PathBuf>,
-        /// Units per metre of PNG depth.
-        #[arg(long, default_value_t = 1000.0)]
-        depth_scale: f64,
+        /// Units per metre of PNG depth [default: the intrinsics file's depth_scale, else 1000].
+        #[arg(long)]
+        depth_scale: Option<f64>,
         /// Units of point-cloud inputs.
         #[arg(long, value_enum, default_value = "auto")]
         units: cmd_reconstruct::Units,
@@ -524,7 +524,7 @@ enum ModelCmd {
         #[arg(long = "angle")]
         angles: Vec<String>,
         /// Global scale.
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         scale: f64,
         /// Output mesh (.ply or .obj).
         #[arg(short, long)]
@@ -1473,6 +1473,25 @@ fn model_pose(
             "--shape-sd has {} values, the model has {} components",
             shape_sd.len(),
             m.n_components()
+        )));
+    }
+    // A body 10 s.d. out is already no person; beyond that the mesh overflows.
+    if let Some(s) = shape_sd
+        .iter()
+        .find(|s| !(s.is_finite() && s.abs() <= 10.0))
+    {
+        let s = if s.abs() >= 1e6 {
+            format!("{s:e}")
+        } else {
+            s.to_string()
+        };
+        return Err(bodyfit::Error::invalid(format!(
+            "--shape-sd {s}: shape coefficients are s.d. units, at most 10 in size"
+        )));
+    }
+    if !(scale.is_finite() && (0.1..=10.0).contains(&scale)) {
+        return Err(bodyfit::Error::invalid(format!(
+            "--scale {scale}: the global scale must lie in 0.1..=10 (1: the model's size)"
         )));
     }
     let shape: Vec<f64> = shape_sd

@@ -84,6 +84,15 @@ fn synth_info_pose_import_export() {
         e.contains("unknown joint \"left_elbo\"") && e.contains("left_elbow"),
         "{e}"
     );
+    // Scales and shapes no body has are refused, not written as infinities.
+    for (flag, v, says) in [
+        ("--scale", "0", "--scale 0"),
+        ("--scale", "-1", "--scale -1"),
+        ("--shape-sd", "1e300", "--shape-sd 1e300"),
+    ] {
+        let e = fails(&["model", "pose", s(&model), flag, v, "-o", s(&posed)]);
+        assert!(e.contains(says), "{e}");
+    }
 
     // The release layout and back.
     let rel = dir.path().join("release");
@@ -425,6 +434,23 @@ fn evaluate_fits_the_laser_scan_with_the_reconstructions_components() {
     }
     // Two different fits, not the same one labelled twice.
     assert!((means[0] - means[1]).abs() > 0.1, "{means:?}");
+    // Judged with another model than the fit's (narrow for a broad fit): refused.
+    let narrow = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/models/narrow.npz");
+    let e = fails(&[
+        "evaluate",
+        "--fit",
+        s(&dir.path().join("fit0")),
+        "--model",
+        s(&narrow),
+        "--scan",
+        s(&root.join("laser/scan.ply")),
+        "--out",
+        s(&dir.path().join("eval_narrow")),
+    ]);
+    assert!(
+        e.contains("narrow.npz") && e.contains("not the model the fit was made with"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -644,4 +670,326 @@ fn reconstruct_repairs_messy_point_clouds() {
         d < 2.0,
         "messy clouds moved the body by {d:.2} mm on average"
     );
+}
+
+#[test]
+fn open3d_recordings_and_frames_without_intrinsics_reconstruct() {
+    use bodyfit::sensor::depth::DepthFrame;
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let run = |dir: &Path, name: &str| {
+        let out = tmp.path().join(name);
+        ok(&[
+            "reconstruct",
+            "--front",
+            s(&dir.join("front.png")),
+            "--back",
+            s(&dir.join("back.png")),
+            "--out",
+            s(&out),
+        ]);
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        let shape = bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap();
+        (shape, r["warnings"].clone())
+    };
+    let (reference, w) = run(&f1, "reference");
+    assert_eq!(w, serde_json::json!([]));
+    // An Open3D recorder's layout: `intrinsic.json` with the depth scale of a RealSense
+    // L515 (4000 units per metre) beside frames written at that scale.
+    let o3d = tmp.path().join("o3d");
+    let bare = tmp
+        .path()
+        .join(<std::ffi::OsStr as std::os::unix::ffi::OsStrExt>::from_bytes(b"bare\xff"));
+    for d in [&o3d, &bare] {
+        std::fs::create_dir(d).unwrap();
+    }
+    for side in ["front", "back"] {
+        let f = DepthFrame::read(&f1.join(format!("{side}.png")), 1000.0).unwrap();
+        f.write_png(&o3d.join(format!("{side}.png")), 4000.0)
+            .unwrap();
+        std::fs::copy(
+            f1.join(format!("{side}.png")),
+            bare.join(format!("{side}.png")),
+        )
+        .unwrap();
+    }
+    let mut k: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(f1.join("intrinsics.json")).unwrap()).unwrap();
+    k["depth_scale"] = 4000.0.into();
+    std::fs::write(o3d.join("intrinsic.json"), k.to_string()).unwrap();
+    let same = |m: &bodyfit::geometry::Mesh| {
+        m.positions
+            .iter()
+            .zip(&reference.positions)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max)
+    };
+    let (shape, w) = run(&o3d, "o3d");
+    assert_eq!(w, serde_json::json!([]));
+    assert!(
+        same(&shape) < 1e-3,
+        "{} mm from the reference",
+        same(&shape)
+    );
+    // No intrinsics file: Kinect v1 by the frame's size (F1's own calibration), said so;
+    // in a folder whose name is not UTF-8, which report.json holds in a lossy form.
+    let out = tmp.path().join("bare_out");
+    let o = Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+        .arg("reconstruct")
+        .arg("--front")
+        .arg(bare.join("front.png"))
+        .arg("--back")
+        .arg(bare.join("back.png"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("assumed the Kinect v1"), "{err}");
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    let w = r["warnings"].to_string();
+    assert!(
+        w.contains("assumed the Kinect v1") && w.contains("front.png"),
+        "{w}"
+    );
+    assert!(
+        r["front"].as_str().unwrap().contains("bare\u{fffd}"),
+        "{}",
+        r["front"]
+    );
+    let shape = bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap();
+    assert!(
+        same(&shape) < 1e-3,
+        "{} mm from the reference",
+        same(&shape)
+    );
+}
+
+#[test]
+fn normalize_keeps_inputs_of_the_same_name_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/models/broad.npz");
+    let m = bodyfit::model::read_model(&model).unwrap();
+    let mut inputs = Vec::new();
+    for (d, shape) in [("a", 0.0), ("b", 1.0)] {
+        std::fs::create_dir(tmp.path().join(d)).unwrap();
+        let p = tmp.path().join(d).join("scan.ply");
+        let pos = m.posed(&[shape * m.eigenvalues[0].sqrt()], &m.zero_pose());
+        bodyfit::io::write_mesh(&p, &m.mesh_from(&pos), "mm").unwrap();
+        inputs.push(p);
+    }
+    let out = tmp.path().join("out");
+    ok(&[
+        "normalize",
+        s(&inputs[0]),
+        s(&inputs[1]),
+        "--model",
+        s(&model),
+        "--out",
+        s(&out),
+    ]);
+    let a = bodyfit::io::read_mesh(&out.join("a_scan.ply")).unwrap();
+    let b = bodyfit::io::read_mesh(&out.join("b_scan.ply")).unwrap();
+    assert_ne!(a.positions, b.positions);
+    // The same file twice cannot be told apart: refused before any work.
+    let e = fails(&[
+        "normalize",
+        s(&inputs[0]),
+        s(&inputs[0]),
+        "--model",
+        s(&model),
+        "--out",
+        s(&out),
+    ]);
+    assert!(e.contains("would both be written as a_scan.ply"), "{e}");
+}
+
+/// Kill (SIGKILL) runs of one command at several points, each over the result of an
+/// earlier run made with other arguments: the output directory must hold one run's complete
+/// set every time, and a complete run afterwards leaves nothing of the killed ones behind.
+/// `args(out, variant)` builds the command line; `files` are compared byte for byte.
+fn killed_runs_leave_one_complete_set(
+    args: &dyn Fn(&Path, &str) -> Vec<String>,
+    variants: [&str; 2],
+    files: &[&str],
+) {
+    use std::time::{Duration, Instant};
+    let tmp = tempfile::tempdir().unwrap();
+    let run =
+        |out: &Path, v: &str| ok(&args(out, v).iter().map(|x| x.as_str()).collect::<Vec<_>>());
+    let read = |d: &Path| -> Vec<Vec<u8>> {
+        files
+            .iter()
+            .map(|n| std::fs::read(d.join(n)).unwrap_or_default())
+            .collect()
+    };
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let t0 = Instant::now();
+    run(&a, variants[0]);
+    let took = t0.elapsed();
+    run(&b, variants[1]);
+    let (fa, fb) = (read(&a), read(&b));
+    assert_ne!(fa, fb);
+    let res = tmp.path().join("res");
+    run(&res, variants[0]);
+    // Kills spread over the run and crowded where it writes (its last tenth of a second).
+    let ms = took.as_millis() as u64;
+    for at in [
+        ms * 9 / 10,
+        ms.saturating_sub(120),
+        ms.saturating_sub(60),
+        ms.saturating_sub(30),
+        ms.saturating_sub(10),
+        ms + 20,
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+            .args(args(&res, variants[1]))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(at));
+        let _ = child.kill();
+        let _ = child.wait();
+        let now = read(&res);
+        assert!(
+            now == fa || now == fb,
+            "killed at {at} ms: a mix of two runs"
+        );
+    }
+    // The next complete run leaves nothing of the killed ones behind (nor of a run that
+    // died long ago: a process id no process has).
+    std::fs::create_dir(tmp.path().join(".res.staging-4194999")).unwrap();
+    run(&res, variants[1]);
+    assert_eq!(read(&res), fb);
+    let leftovers: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .chain(std::fs::read_dir(&res).unwrap())
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    // An output that is a file is refused before any work.
+    let file = tmp.path().join("file");
+    std::fs::write(&file, b"x").unwrap();
+    let t0 = Instant::now();
+    let e = fails(
+        &args(&file, variants[0])
+            .iter()
+            .map(|x| x.as_str())
+            .collect::<Vec<_>>(),
+    );
+    assert!(
+        e.contains("not a directory") && t0.elapsed() < took / 2,
+        "{e}"
+    );
+}
+
+#[test]
+fn a_killed_reconstruct_leaves_the_earlier_result_or_the_new_one() {
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let args = |out: &Path, k: &str| -> Vec<String> {
+        let (front, back) = (f1.join("front.png"), f1.join("back.png"));
+        [
+            "reconstruct",
+            "--front",
+            s(&front),
+            "--back",
+            s(&back),
+            "--components",
+            k,
+            "--out",
+            s(out),
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    let files = [
+        "params.json",
+        "shape.ply",
+        "fit_front.ply",
+        "measurements.json",
+        "report.json",
+    ];
+    // report.json carries timings: compared through the files above and its components.
+    killed_runs_leave_one_complete_set(&args, ["20", "30"], &files[..4]);
+}
+
+#[test]
+fn a_killed_register_leaves_the_earlier_result_or_the_new_one() {
+    let scan = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scans/S01");
+    let args = |out: &Path, k: &str| -> Vec<String> {
+        let (ply, lnd) = (scan.join("scan.ply"), scan.join("scan.lnd"));
+        [
+            "register",
+            "--scan",
+            s(&ply),
+            "--scan-landmarks",
+            s(&lnd),
+            "--components",
+            k,
+            "--out",
+            s(out),
+        ]
+        .iter()
+        .map(|a| a.to_string())
+        .collect()
+    };
+    killed_runs_leave_one_complete_set(
+        &args,
+        ["10", "20"],
+        &["registered.ply", "initial.ply", "affines.npy"],
+    );
+}
+
+#[test]
+fn a_scan_in_centimetres_is_read_as_one() {
+    // A scan written in cm without a units comment (150-200 units tall): read as cm, with
+    // a note; the quality against its registration equals the mm scan's.
+    let tmp = tempfile::tempdir().unwrap();
+    let scan = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scans/S01");
+    let mut m = bodyfit::io::read_mesh(&scan.join("scan.ply")).unwrap();
+    m.positions.iter_mut().for_each(|p| *p /= 10.0);
+    let cm = tmp.path().join("scan_cm.ply");
+    let normals = m.normals.clone().unwrap();
+    let mut text = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+         property float z\nproperty float nx\nproperty float ny\nproperty float nz\nend_header\n",
+        m.len()
+    );
+    for (p, n) in m.positions.iter().zip(&normals) {
+        text += &format!("{} {} {} {} {} {}\n", p.x, p.y, p.z, n.x, n.y, n.z);
+    }
+    std::fs::write(&cm, text).unwrap();
+    let quality = |s: &Path| {
+        let o = bodyfit(&[
+            "quality",
+            "--registered",
+            self::s(&scan.join("truth.ply")),
+            "--scan",
+            self::s(s),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (mm, _) = quality(&scan.join("scan.ply"));
+    let (c, note) = quality(&cm);
+    assert!(note.contains("looks like centimetres"), "{note}");
+    let mean = |t: &str| {
+        t.split("mean ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(mean(&mm), mean(&c), "{mm} vs {c}");
 }

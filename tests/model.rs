@@ -310,3 +310,20 @@ fn subset_jacobian_rows_equal_the_full_rows() {
         }
     }
 }
+
+#[test]
+fn a_model_file_with_unknown_members_reads_without_decoding_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.npz");
+    write_model(&path, model()).unwrap();
+    let plain = read_model(&path).unwrap();
+    let mut z = Npz::read(&path).unwrap();
+    // A member no model uses, and not even a valid .npy: skipped unread.
+    z.files
+        .insert("extra.npy".into(), b"not an npy array".to_vec());
+    z.write(&path).unwrap();
+    let e = Npz::read(&path).unwrap_err().to_string();
+    assert!(e.contains("extra.npy"), "{e}");
+    let m = read_model(&path).unwrap();
+    assert_eq!((m.mean, m.basis), (plain.mean, plain.basis));
+}

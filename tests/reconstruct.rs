@@ -569,3 +569,110 @@ fn data_to_model_pairs_do_not_shrink_a_curved_surface() {
     assert!(vol.abs() < 0.3 && dist < 0.6 && offset.abs() < 0.1, "{msg}");
     assert!(vol_plane < -1.0 && offset_plane < -0.3, "{msg}");
 }
+
+#[test]
+fn one_stray_point_below_the_feet_does_not_change_the_body() {
+    use bodyfit::fit::segment::from_cloud;
+    use bodyfit::geometry::{Mesh, Vec3};
+    // F1's segmented frames as point clouds (a pre-segmented input: no floor), once clean
+    // and once with one point 0.94 m below the feet (camera y points down).
+    let (f, b, k) = frames("F1");
+    let cloud = |s: &Segmented, stray: bool| {
+        let mut p = s.points.clone();
+        if stray {
+            let low = *p.iter().max_by(|a, b| a.y.total_cmp(&b.y)).unwrap();
+            p.push(low + Vec3::new(0.0, 940.0, 0.0));
+        }
+        from_cloud(Path::new("cloud.ply"), &Mesh::new(p, Vec::new())).unwrap()
+    };
+    let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
+    let stature = |stray: bool| {
+        let (cf, cb) = (cloud(&sf, stray), cloud(&sb, stray));
+        if stray {
+            assert!(
+                cf.warnings.iter().any(|w| w.contains("1 isolated points")),
+                "{:?}",
+                cf.warnings
+            );
+        }
+        let r = reconstruct(broad(), &cf, &cb, &ReconstructOptions::default()).unwrap();
+        let pos = standard_posture(broad(), &r.joint);
+        let z = |f: fn(f64, f64) -> f64, init| pos.iter().map(|p| p.z).fold(init, f);
+        z(f64::max, f64::NEG_INFINITY) - z(f64::min, f64::INFINITY)
+    };
+    let clean = stature(false);
+    let stray = stature(true);
+    assert!(
+        (stray - clean).abs() < 30.0,
+        "stature {stray:.0} vs {clean:.0} mm clean"
+    );
+    // And the start pose alone, were the stray point kept: the soles, not the stray point,
+    // set the floor.
+    let mut h: Vec<f64> = (0..5000).map(|i| (i % 500) as f64).collect();
+    h.push(-940.0);
+    assert_eq!(bodyfit::fit::reconstruct::lowest_cluster(&h, 20, 30.0), 0.0);
+}
+
+#[test]
+fn front_and_back_given_swapped_are_fitted_as_they_are_and_said_to_be_swapped() {
+    // Measured on F1: the swapped pair's body 0.29 mm per vertex from the right pair's;
+    // on the six fixtures swapped the turned start explains 0.26-0.70 of what the labelled
+    // one leaves unexplained.
+    let (f, b, k) = frames("F1");
+    let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
+    let o = ReconstructOptions::default();
+    let right = reconstruct(broad(), &sf, &sb, &o).unwrap();
+    assert!(right.warnings.is_empty(), "{:?}", right.warnings);
+    let swapped = reconstruct(broad(), &sb, &sf, &o).unwrap();
+    assert!(
+        swapped.warnings.len() == 1 && swapped.warnings[0].contains("look swapped"),
+        "{:?}",
+        swapped.warnings
+    );
+    let (a, c) = (
+        standard_posture(broad(), &right.joint),
+        standard_posture(broad(), &swapped.joint),
+    );
+    let d = a.iter().zip(&c).map(|(p, q)| (p - q).norm()).sum::<f64>() / a.len() as f64;
+    assert!(d < 2.0, "{d:.2} mm per vertex from the right pair's body");
+}
+
+#[test]
+fn frames_of_two_people_are_said_to_disagree() {
+    // F2's front with M2's back: the frames' own fits 61 mm apart (one person's: 8-23).
+    let (f, _, k) = frames("F2");
+    let (_, b, _) = frames("M2");
+    let r = reconstruct(
+        broad(),
+        &seg(&f, &k, "front"),
+        &seg(&b, &k, "back"),
+        &ReconstructOptions::default(),
+    )
+    .unwrap();
+    assert!(r.frames_disagree_mm > 45.0, "{}", r.frames_disagree_mm);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("are they one person")),
+        "{:?}",
+        r.warnings
+    );
+}
+
+#[test]
+fn landmark_files_given_swapped_are_said_to_be_swapped() {
+    let m = broad();
+    let d = root().join("kinect").join("M1");
+    let (f, b, k) = frames("M1");
+    let read = |n: &str| bodyfit::sensor::lnd::read_landmarks(&d.join(n)).unwrap();
+    let (lf, lb) = (read("front_landmarks.json"), read("back_landmarks.json"));
+    let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
+    let o = ReconstructOptions::default();
+    let right = reconstruct_with_landmarks(m, &sf, &sb, [&lf, &lb], &o).unwrap();
+    assert!(right.warnings.is_empty(), "{:?}", right.warnings);
+    // Each frame given the other's landmarks: both starts face the wrong way.
+    let r = reconstruct_with_landmarks(m, &sf, &sb, [&lb, &lf], &o).unwrap();
+    let said = r
+        .warnings
+        .iter()
+        .filter(|w| w.contains("landmark files swapped"));
+    assert_eq!(said.count(), 2, "{:?}", r.warnings);
+}

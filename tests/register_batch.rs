@@ -258,11 +258,43 @@ fn killed_batch_resumes_and_leaves_nothing_corrupt() {
             .filter_map(|e| e.ok())
             .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
             .collect();
-        assert!(
-            leftovers.is_empty() || n == "S08",
-            "{n}: temp files {leftovers:?}"
-        );
+        assert!(leftovers.is_empty(), "{n}: temp files {leftovers:?}");
     }
+    // What the killed run was staging is gone too.
+    let staged: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(staged.is_empty(), "{staged:?}");
+    // Other options: the earlier results are not taken for these; every item is redone,
+    // and then resumed under the new options.
+    let again = |units: &str| {
+        let o = run(&[
+            "register-batch",
+            s(&manifest),
+            "--jobs",
+            "1",
+            "--units",
+            units,
+            "--out",
+            s(&out),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let e = again("mm");
+    assert!(
+        e.contains("3 items were registered with other options"),
+        "{e}"
+    );
+    assert_eq!(report(&out.join("S08"))["options"]["units"], "Mm");
+    let e = again("mm");
+    assert!(
+        e.contains("resuming: 3 of 3") && !e.contains("other options"),
+        "{e}"
+    );
 }
 
 #[test]

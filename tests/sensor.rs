@@ -386,3 +386,121 @@ fn landmark_json_units_are_read_and_checked() {
         .to_string();
     assert!(e.contains("lm.json") && e.contains("units"), "{e}");
 }
+
+#[test]
+fn open3d_intrinsic_json_depth_scale_and_trunc_are_honoured() {
+    let (_, _, scene) = person_scene();
+    let r = render(&scene, &KinectProfile::v1(), &camera_at(2500.0), true, 3);
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("depth.png");
+    // A RealSense L515-style frame: 4000 units per metre, the scale in Open3D's
+    // `intrinsic.json` beside it (the name its recorders write).
+    r.depth.write_png(&png, 4000.0).unwrap();
+    let k = Intrinsics::kinect_v1();
+    let mut j = k.to_json();
+    j["depth_scale"] = 4000.0.into();
+    std::fs::write(dir.path().join("intrinsic.json"), j.to_string()).unwrap();
+    let c = DepthFrame::read_with_camera(&png, None, None).unwrap();
+    assert_eq!(c.intrinsics, k);
+    assert!(c.notes.is_empty(), "{:?}", c.notes);
+    let m = r.depth.at(320, 240) as f64;
+    assert!(m > 2.0 && (c.frame.at(320, 240) as f64 - m).abs() < 0.0002);
+    // A flag overrides the file's scale.
+    let c = DepthFrame::read_with_camera(&png, None, Some(1000.0)).unwrap();
+    assert!((c.frame.at(320, 240) as f64 - 4.0 * m).abs() < 0.001);
+    // depth_trunc (metres) drops the depths beyond it, and says how many.
+    j["depth_trunc"] = 2.6.into();
+    std::fs::write(dir.path().join("intrinsic.json"), j.to_string()).unwrap();
+    let c = DepthFrame::read_with_camera(&png, None, None).unwrap();
+    let beyond = r
+        .depth
+        .depth
+        .iter()
+        .filter(|&&d| f64::from(d) > 2.6)
+        .count();
+    assert!(beyond > 1000);
+    assert_eq!(c.frame.valid_count(), r.depth.valid_count() - beyond);
+    assert!(
+        c.notes.len() == 1 && c.notes[0].contains(&format!("{beyond} depths beyond")),
+        "{:?}",
+        c.notes
+    );
+    // `intrinsics.json` wins over `intrinsic.json`.
+    Intrinsics::kinect_v2()
+        .write(&dir.path().join("intrinsics.json"))
+        .unwrap();
+    let e = err(DepthFrame::read_with_camera(&png, None, None));
+    assert!(e.contains("640x480") && e.contains("512x424"), "{e}");
+    // No file at all: the sensor assumed by the frame's size is named.
+    let lone = tempfile::tempdir().unwrap();
+    let png2 = lone.path().join("f.png");
+    r.depth.write_png(&png2, 1000.0).unwrap();
+    let c = DepthFrame::read_with_camera(&png2, None, None).unwrap();
+    assert_eq!(c.intrinsics, Intrinsics::kinect_v1());
+    assert!(
+        c.notes.len() == 1
+            && c.notes[0].contains("assumed the Kinect v1")
+            && c.notes[0].contains("f.png"),
+        "{:?}",
+        c.notes
+    );
+    let odd = DepthFrame::new(320, 240);
+    odd.write_png(&png2, 1000.0).unwrap();
+    let e = err(DepthFrame::read_with_camera(&png2, None, None));
+    assert!(
+        e.contains("f.png") && e.contains("320x240") && e.contains("--intrinsics"),
+        "{e}"
+    );
+}
+
+#[test]
+fn intrinsics_that_are_not_a_pinhole_matrix_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let ij = dir.path().join("k.json");
+    let read = |m: &str| {
+        std::fs::write(
+            &ij,
+            format!(r#"{{"width": 640, "height": 480, "intrinsic_matrix": {m}}}"#),
+        )
+        .unwrap();
+        Intrinsics::read(&ij)
+    };
+    assert_eq!(
+        read("[594.21, 0, 0, 0, 591.04, 0, 339.31, 242.74, 1]").unwrap(),
+        Intrinsics::kinect_v1()
+    );
+    let e = err(read("[594.21, 0, 339.31, 0, 591.04, 242.74, 0, 0, 1]"));
+    assert!(
+        e.contains("k.json") && e.contains("row-major") && e.contains("transpose"),
+        "{e}"
+    );
+    let e = err(read("[594.21, 0, 0, 2.5, 591.04, 0, 339.31, 242.74, 1]"));
+    assert!(e.contains("skew"), "{e}");
+    let e = err(read("[594.21, 0, 0, 0, 591.04, 0, 339.31, 242.74, 2]"));
+    assert!(e.contains("not a pinhole matrix"), "{e}");
+    let e = err(read("[594.21, 0, 0, 0, 591.04, 0, 3393.1, 242.74, 1]"));
+    assert!(
+        e.contains("principal point") && e.contains("outside"),
+        "{e}"
+    );
+    std::fs::write(
+        &ij,
+        r#"{"width": 640, "height": 480, "intrinsic_matrix": [594.21, 0, 0, 0, 591.04, 0, 339.31, 242.74, 1], "depth_scale": -1}"#,
+    )
+    .unwrap();
+    let e = err(Intrinsics::read(&ij));
+    assert!(e.contains("depth_scale") && e.contains("positive"), "{e}");
+}
+
+#[test]
+fn devices_and_pipes_are_read_only_up_to_the_limit() {
+    // `/dev/zero` reports a length of 0 and never ends: the reader stops at the limit.
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("intrinsics.json");
+    std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
+    let e = err(Intrinsics::read(&link));
+    assert!(
+        e.contains("intrinsics.json") && e.contains("more than the limit"),
+        "{e}"
+    );
+}

@@ -129,6 +129,11 @@ pub struct Reconstruction {
     /// Data noise σ the front, back and joint fits ran with (mm, see
     /// [`ReconstructOptions::noise_reference_mm`]).
     pub data_sigma_mm: [f64; 3],
+    /// Mean distance (mm) between the front and the back frame's own fits, each in the
+    /// standard posture: how far the two frames disagree on the body.
+    pub frames_disagree_mm: f64,
+    /// What the fits found implausible (frames that look swapped, or of two people).
+    pub warnings: Vec<String>,
 }
 
 /// Root-joint height above the floor of the model's mean in its rest posture (mm).
@@ -155,6 +160,31 @@ pub fn initial_pose_with(
     }
 }
 
+/// The lowest of `values` that has at least `count` values within `span` above it (the
+/// soles' height, not a stray point's far below them); the minimum when no value has.
+pub fn lowest_cluster(values: &[f64], count: usize, span: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    v.sort_unstable_by(f64::total_cmp);
+    let k = count.max(1) - 1;
+    (0..v.len().saturating_sub(k))
+        .find(|&i| v[i + k] - v[i] <= span)
+        .map(|i| v[i])
+        .or_else(|| v.first().copied())
+        .unwrap_or(0.0)
+}
+
+/// Whether a pose turns the model (which faces -y in its own frame) towards the sensor at
+/// the origin of the frame `s`: its facing direction against the direction to the points'
+/// centroid, across the vertical.
+pub fn faces_sensor(pose: &Pose, s: &Segmented) -> bool {
+    let n = s.points.len().max(1) as f64;
+    let c = s.points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
+    let u = s.up.normalize();
+    let facing = Rotation3::from_scaled_axis(pose.rotation) * Vec3::new(0.0, -1.0, 0.0);
+    let (f, v) = (facing - u * u.dot(&facing), c - u * u.dot(&c));
+    f.dot(&v) < 0.0
+}
+
 /// The starting pose of a frame without landmarks (see [`initial_pose_with`]).
 pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     let n = s.points.len().max(1) as f64;
@@ -173,7 +203,7 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     let heights: Vec<f64> = s.points.iter().map(|p| u.dot(p)).collect();
     let floor_level = match s.floor {
         Some((fu, d)) if fu.dot(&u) > 0.99 => d,
-        _ => heights.iter().cloned().fold(f64::INFINITY, f64::min),
+        _ => lowest_cluster(&heights, 20, 30.0),
     };
     let target = c + u * (floor_level + root_height(model) - u.dot(&c)) + vdir * 100.0;
     let j0 = model.joints(&[])[model.skeleton.root];
@@ -235,42 +265,81 @@ pub fn unexplained_mm2(posed: &[Vec3], faces: &[[u32; 3]], t: &FrameTarget) -> R
 /// An alternative starting posture is kept when it leaves at most this fraction of the
 /// first start's unexplained data ([`unexplained_mm2`]).
 pub const ALTERNATIVE_START_GAIN: f64 = 0.8;
+/// The start facing the other way must explain a frame this much better still: on the six
+/// fixtures with front and back swapped it reads 0.26-0.70 of the labelled start's
+/// unexplained area, on frames given the right way round 0.79 and above.
+pub const TURNED_START_GAIN: f64 = 0.75;
+
+/// The front and back frames' own fits differ by more than this (mm per vertex, standard
+/// posture): a warning that they may show two people. The fixtures' pairs read 8-23 mm,
+/// the validation sets' (seeds 20261217, 31337) at most 27 and 30; a fixture's front with
+/// another's back 24-80 mm (so people of a size pass unnoticed).
+pub const FRAMES_DISAGREE_MM: f64 = 35.0;
 
 /// Alternative starting postures are tried only when the first start leaves more than this
 /// unexplained (mm²; [`unexplained_mm2`]). On the 30 validation subjects every frame whose
 /// alternative won read above 740 after the first start; well-fitted frames read 440-700.
 pub const ALTERNATIVE_START_ABOVE_MM2: f64 = 700.0;
 
+/// A frame's fit ([`fit_frame`]): the state, the pose and shape stages' reports, and
+/// whether the start facing the other way ([`FrameFit::turned`]) won.
+pub struct FrameFit {
+    pub state: FitState,
+    pub pose_report: FitReport,
+    pub shape_report: FitReport,
+    /// The person faces the other way than the frame's label says (a front frame showing
+    /// the back): the turned start explained the frame clearly better.
+    pub turned: bool,
+}
+
 /// Fit one frame: pose first, then pose, shape and scale. Without landmarks, when the pose
 /// stage from the starting pose leaves much of the frame unexplained, it is tried again from
 /// each other posture of `opts.posture_starts` (arms and legs set to that posture, a shorter
-/// pose stage), and the one that explains the frame clearly better ([`unexplained_mm2`]) is
-/// refined and kept.
+/// pose stage) and from `turned` (the start facing the other way, when given), and the one
+/// that explains the frame clearly better ([`unexplained_mm2`]) is refined and kept.
 pub fn fit_frame(
     model: &SScape,
     t: &FrameTarget,
     init: Pose,
+    turned: Option<Pose>,
     opts: &ReconstructOptions,
-) -> Result<(FitState, FitReport, FitReport)> {
+) -> Result<FrameFit> {
     let (mut st, mut r1) = fit_frame_pose(model, t, init.clone(), opts, opts.pose_iterations)?;
+    let mut is_turned = false;
     let alternatives =
         t.landmarks.len() < 4 && opts.posture_starts.len() > 1 && model.n_joints() == 25;
     if alternatives {
         let first = unexplained_mm2(&posed_frame(model, &st, 0), &model.faces, t)?;
         if first > ALTERNATIVE_START_ABOVE_MM2 {
             let mut best = first;
-            for &p in &opts.posture_starts[1..] {
-                let mut q = init.clone();
-                let a =
-                    crate::population::posture::apply(p, &[0.0; 25], &mut crate::rng::Rng::new(0));
-                q.angles.copy_from_slice(&a[1..]);
+            let mut starts: Vec<(Pose, bool)> = opts.posture_starts[1..]
+                .iter()
+                .map(|&p| {
+                    let mut q = init.clone();
+                    let a = crate::population::posture::apply(
+                        p,
+                        &[0.0; 25],
+                        &mut crate::rng::Rng::new(0),
+                    );
+                    q.angles.copy_from_slice(&a[1..]);
+                    (q, false)
+                })
+                .collect();
+            starts.extend(turned.map(|q| (q, true)));
+            for (q, turn) in starts {
                 let (alt, _) = fit_frame_pose(model, t, q, opts, opts.pose_iterations / 2)?;
                 let score = unexplained_mm2(&posed_frame(model, &alt, 0), &model.faces, t)?;
                 // A limb the frame does not show (arms behind the body in a back view) is no
                 // evidence: another posture must explain the frame clearly better.
-                if score < ALTERNATIVE_START_GAIN * best {
+                let gain = if turn {
+                    TURNED_START_GAIN
+                } else {
+                    ALTERNATIVE_START_GAIN
+                };
+                if score < gain * best {
                     best = score;
                     st = alt;
+                    is_turned = turn;
                 }
             }
             if best < first {
@@ -293,7 +362,12 @@ pub fn fit_frame(
         ..opts.fit.clone()
     };
     let r2 = fit(model, std::slice::from_ref(t), &mut st, &so, Free::All)?;
-    Ok((st, r1, r2))
+    Ok(FrameFit {
+        state: st,
+        pose_report: r1,
+        shape_report: r2,
+        turned: is_turned,
+    })
 }
 
 /// The rigid and pose stages of [`fit_frame`] from one start, `pose_iterations` of the pose
@@ -371,6 +445,20 @@ pub fn reconstruct_with_landmarks(
     tb.landmarks = landmark_pairs(model, landmarks[1]);
     let init_f = initial_pose_with(model, front, Side::Front, &tf.landmarks)?;
     let init_b = initial_pose_with(model, back, Side::Back, &tb.landmarks)?;
+    // Landmarks set the start: a front frame's landmarks that turn the person away from the
+    // sensor (or a back frame's towards it) belong to the other frame.
+    let mut landmark_warnings = Vec::new();
+    for (name, t, s, init, side) in [
+        ("front", &tf, front, &init_f, Side::Front),
+        ("back", &tb, back, &init_b, Side::Back),
+    ] {
+        if t.landmarks.len() >= 4 && faces_sensor(init, s) != (side == Side::Front) {
+            landmark_warnings.push(format!(
+                "the {name} frame's landmarks turn the person {} the sensor: are the front and back landmark files swapped?",
+                if side == Side::Front { "away from" } else { "towards" }
+            ));
+        }
+    }
     let noise = [tf.surface_noise_mm(), tb.surface_noise_mm()];
     let sigma = |n: f64| {
         let r = opts.noise_reference_mm;
@@ -393,8 +481,48 @@ pub fn reconstruct_with_landmarks(
         },
         ..opts.clone()
     };
-    let (mut sf, f1, f2) = fit_frame(model, &tf, init_f, &with_sigma(sigmas[0]))?;
-    let (mut sb, b1, b2) = fit_frame(model, &tb, init_b, &with_sigma(sigmas[1]))?;
+    // Without landmarks each frame may also start facing the other way: a front and a back
+    // given in the wrong order are fitted as what they show, and said to be swapped.
+    let turned = |s: &Segmented, side: Side, lm: &[(u32, Vec3)]| {
+        (lm.len() < 4).then(|| initial_pose(model, s, side))
+    };
+    let ff = fit_frame(
+        model,
+        &tf,
+        init_f,
+        turned(front, Side::Back, &tf.landmarks),
+        &with_sigma(sigmas[0]),
+    )?;
+    let fb = fit_frame(
+        model,
+        &tb,
+        init_b,
+        turned(back, Side::Front, &tb.landmarks),
+        &with_sigma(sigmas[1]),
+    )?;
+    let warnings = match (ff.turned, fb.turned) {
+        (true, true) => vec![
+            "the front frame shows the person's back and the back frame the front: the two look swapped (fitted as they are)".to_string(),
+        ],
+        (true, false) => vec![
+            "the front frame shows the person's back, as does the back frame: two views of one side do not observe the body's depth".to_string(),
+        ],
+        (false, true) => vec![
+            "the back frame shows the person's front, as does the front frame: two views of one side do not observe the body's depth".to_string(),
+        ],
+        (false, false) => Vec::new(),
+    };
+    let (mut sf, f1, f2) = (ff.state, ff.pose_report, ff.shape_report);
+    let (mut sb, b1, b2) = (fb.state, fb.pose_report, fb.shape_report);
+    let (a, b) = (standard_posture(model, &sf), standard_posture(model, &sb));
+    let disagree = a.iter().zip(&b).map(|(p, q)| (p - q).norm()).sum::<f64>() / a.len() as f64;
+    let mut warnings = warnings;
+    warnings.extend(landmark_warnings);
+    if disagree > FRAMES_DISAGREE_MM {
+        warnings.push(format!(
+            "the front and back frames' own fits differ by {disagree:.0} mm per vertex (one person's two frames: 8-23 mm on the fixtures): are they one person, in one posture?"
+        ));
+    }
     let shape: Vec<f64> = sf
         .shape
         .iter()
@@ -433,6 +561,8 @@ pub fn reconstruct_with_landmarks(
         ],
         surface_noise_mm: noise,
         data_sigma_mm: sigmas,
+        frames_disagree_mm: disagree,
+        warnings,
     })
 }
 

@@ -210,7 +210,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         return Err(Error::parse(
             path,
             0,
-            format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels)", regions.len()),
+            format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels); with a person in view, check the intrinsics and the depth scale (units per metre)", regions.len()),
         ));
     }
     // The largest human-sized region is the person; other regions whose centre lies within
@@ -406,8 +406,8 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
     }
     let mut warnings: Vec<String> = c.dropped_warning(&what).into_iter().collect();
     let bad = c.invalid_normals;
-    let points = c.points;
-    let normals = match c.normals {
+    let (points, given) = drop_isolated(c.points, c.normals, &what, &mut warnings)?;
+    let normals = match given {
         Some(n) if bad == 0 => Some(n),
         Some(mut n) if bad as f64 <= 0.05 * n.len() as f64 => {
             crate::geometry::normals::repair_normals(&points, &mut n)?;
@@ -438,6 +438,38 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
         up,
         warnings,
     })
+}
+
+/// Points of a segmented cloud with fewer than [`ISOLATED_NEIGHBOURS`] others within
+/// [`ISOLATED_MM`]: not part of the person's surface (a body seen at 5 m is sampled every
+/// 10 mm), and one of them far below the feet would set the start pose's floor.
+pub const ISOLATED_MM: f64 = 100.0;
+/// See [`ISOLATED_MM`].
+pub const ISOLATED_NEIGHBOURS: usize = 4;
+
+/// Drop a cloud's isolated points ([`ISOLATED_MM`]) and their normals, with a warning.
+fn drop_isolated(
+    points: Vec<Vec3>,
+    normals: Option<Vec<Vec3>>,
+    what: &str,
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<Vec3>, Option<Vec<Vec3>>)> {
+    let iso = crate::geometry::nearest::isolated(&points, ISOLATED_NEIGHBOURS, ISOLATED_MM)?;
+    let n_iso = iso.iter().filter(|&&b| b).count();
+    if n_iso == 0 {
+        return Ok((points, normals));
+    }
+    warnings.push(format!(
+        "{what}: {n_iso} isolated points (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped"
+    ));
+    let keep = |v: Vec<Vec3>| -> Vec<Vec3> {
+        v.into_iter()
+            .zip(&iso)
+            .filter(|(_, &b)| !b)
+            .map(|(p, _)| p)
+            .collect()
+    };
+    Ok((keep(points), normals.map(keep)))
 }
 
 /// Normals of a point cloud from its 16 nearest neighbours, oriented towards the origin.

@@ -60,6 +60,20 @@ impl PointIndex {
     }
 }
 
+/// Which points are isolated: fewer than `k` other points within `radius` (the points'
+/// unit). Stray returns in a scan or a segmented cloud (a speck of floor, a reflection, a
+/// mis-segmented pixel) are isolated; a surface sampled more densely than `radius` is not.
+pub fn isolated(points: &[Vec3], k: usize, radius: f64) -> Result<Vec<bool>> {
+    let index = PointIndex::new(points)?;
+    Ok(points
+        .iter()
+        .map(|p| {
+            let nb = index.nearest_n(p, k + 1);
+            nb.len() < k + 1 || nb[k].1 > radius
+        })
+        .collect())
+}
+
 /// The point of triangle `(a, b, c)` closest to `p` (Ericson, Real-Time Collision
 /// Detection, 5.1.5).
 pub fn closest_point_on_triangle(p: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Vec3 {

@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -67,7 +67,20 @@ pub fn read_limited(path: &Path, max_bytes: u64) -> Result<Vec<u8>> {
             ),
         ));
     }
-    std::fs::read(path).map_err(|e| Error::io(path, e))
+    // The reported length is 0 for a FIFO or a device (`/dev/zero`): read at most one byte
+    // past the limit whatever it says.
+    let mut buf = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(max_bytes + 1).read_to_end(&mut buf))
+        .map_err(|e| Error::io(path, e))?;
+    if buf.len() as u64 > max_bytes {
+        return Err(Error::parse(
+            path,
+            0,
+            format!("more than the limit of {max_bytes} bytes (a device or a pipe?)"),
+        ));
+    }
+    Ok(buf)
 }
 
 /// Write `value` as pretty-printed JSON to `path`, atomically.

@@ -5,6 +5,7 @@ pub mod atomic;
 pub mod mat5;
 pub mod npy;
 pub mod obj;
+pub mod output;
 pub mod ply;
 
 use crate::error::{Error, Result};
@@ -22,6 +23,12 @@ pub fn read_mesh(path: &Path) -> Result<Mesh> {
             format!("unknown mesh extension {e:?} (expected .ply or .obj)"),
         )),
     }
+}
+
+/// A path as it goes into a JSON report: its lossy UTF-8 form (a path that is not UTF-8
+/// gets U+FFFD where its bytes do not decode; serde would refuse it).
+pub fn path_for_json(p: &Path) -> String {
+    p.to_string_lossy().into_owned()
 }
 
 /// The length unit a mesh file states in its header, if any: a PLY `comment units: U` (as

@@ -11,6 +11,8 @@ use std::path::Path;
 
 /// Largest single member read from an archive (bytes, decompressed).
 pub const MAX_MEMBER_BYTES: u64 = 2 << 30;
+/// Largest total of an `.npz` archive's members, decompressed.
+pub const MAX_TOTAL_BYTES: u64 = 4 << 30;
 
 /// The data of an array, by element type.
 #[derive(Clone, Debug, PartialEq)]
@@ -378,12 +380,30 @@ impl Npz {
 
     /// Read an archive from `path`.
     pub fn read(path: &Path) -> Result<Npz> {
+        Npz::read_keeping(path, |_| true)
+    }
+
+    /// Read the members of the archive at `path` whose names `keep` accepts; the others
+    /// are skipped without being decompressed or decoded.
+    pub fn read_keeping(path: &Path, keep: impl Fn(&str) -> bool) -> Result<Npz> {
         let f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        Npz::from_reader(path, std::io::BufReader::new(f))
+        Npz::from_reader_keeping(path, std::io::BufReader::new(f), keep)
     }
 
     /// Read an archive from any seekable reader; `path` names it in errors.
     pub fn from_reader<R: Read + Seek>(path: &Path, r: R) -> Result<Npz> {
+        Npz::from_reader_keeping(path, r, |_| true)
+    }
+
+    /// [`Npz::read_keeping`] from any seekable reader. Each member may hold at most
+    /// [`MAX_MEMBER_BYTES`] and all together [`MAX_TOTAL_BYTES`], decompressed (counted
+    /// as they are read, whatever sizes the archive claims).
+    pub fn from_reader_keeping<R: Read + Seek>(
+        path: &Path,
+        r: R,
+        keep: impl Fn(&str) -> bool,
+    ) -> Result<Npz> {
+        let mut total = 0u64;
         let mut z = zip::ZipArchive::new(r)
             .map_err(|e| Error::parse(path, 0, format!("not a valid .npz (zip) archive: {e}")))?;
         let mut out = Npz::default();
@@ -395,7 +415,7 @@ impl Npz {
                 .name()
                 .map_err(|e| Error::parse(path, 0, format!("zip member {i}: bad name: {e}")))?
                 .to_string();
-            if f.is_dir() {
+            if f.is_dir() || !keep(&name) {
                 continue;
             }
             if f.size() > MAX_MEMBER_BYTES {
@@ -405,11 +425,22 @@ impl Npz {
                     format!("member {name} is {} bytes, over the limit", f.size()),
                 ));
             }
-            let mut buf = Vec::with_capacity(f.size() as usize);
+            let room = MAX_MEMBER_BYTES.min(MAX_TOTAL_BYTES - total);
+            let mut buf = Vec::with_capacity(f.size().min(room) as usize);
             (&mut f)
-                .take(MAX_MEMBER_BYTES + 1)
+                .take(room + 1)
                 .read_to_end(&mut buf)
                 .map_err(|e| Error::parse(path, 0, format!("member {name}: {e}")))?;
+            if buf.len() as u64 > room {
+                return Err(Error::parse(
+                    path,
+                    0,
+                    format!(
+                        "member {name} decompresses past the limit ({MAX_MEMBER_BYTES} bytes a member, {MAX_TOTAL_BYTES} in all)"
+                    ),
+                ));
+            }
+            total += buf.len() as u64;
             if let Some(stem) = name.strip_suffix(".npy") {
                 let a = decode_npy(path, &name, &buf)?;
                 out.arrays.insert(stem.to_string(), a);

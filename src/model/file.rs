@@ -166,9 +166,31 @@ pub fn write_model(path: &Path, m: &SScape) -> Result<()> {
     to_npz(m)?.write(path)
 }
 
-/// Read a model file.
+/// The members a model file is read from; any others are skipped unread.
+pub const MODEL_MEMBERS: [&str; 18] = [
+    "meta.json",
+    "mean.npy",
+    "eigenvalues.npy",
+    "basis.npy",
+    "faces.npy",
+    "regions.npy",
+    "joint_parents.npy",
+    "joint_names.npy",
+    "joint_axes.npy",
+    "joint_positions.npy",
+    "joint_regressor_joint.npy",
+    "joint_regressor_vertex.npy",
+    "joint_regressor_weight.npy",
+    "joint_regressor_offset.npy",
+    "skin_joints.npy",
+    "skin_weights.npy",
+    "landmark_names.npy",
+    "landmark_vertices.npy",
+];
+
+/// Read a model file (its [`MODEL_MEMBERS`]).
 pub fn read_model(path: &Path) -> Result<SScape> {
-    let z = Npz::read(path)?;
+    let z = Npz::read_keeping(path, |n| MODEL_MEMBERS.contains(&n))?;
     from_npz(path, &z)
 }
 

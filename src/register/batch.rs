@@ -154,21 +154,28 @@ pub fn read_manifest(path: &Path, out: &Path) -> Result<Vec<Job>> {
     Ok(jobs)
 }
 
-/// The finished result of a job from an earlier run, if any.
-pub fn finished(job: &Job) -> Option<ItemResult> {
-    let bytes = std::fs::read(job.out.join("report.json")).ok()?;
-    let v: serde_json::Value = serde_json::from_slice(&bytes).ok()?;
-    Some(ItemResult::from_report(&v))
+/// The finished result of a job from an earlier run made with `options` (its report's
+/// `options`), if any.
+pub fn finished(job: &Job, options: &serde_json::Value) -> Option<ItemResult> {
+    let v = earlier_report(job)?;
+    (v.get("options") == Some(options)).then(|| ItemResult::from_report(&v))
 }
 
-/// Run `work` on every job of the shard with `threads` workers. Items already finished are
-/// skipped; a failure (error or panic) is recorded in the item's `error.txt` and the batch
+fn earlier_report(job: &Job) -> Option<serde_json::Value> {
+    let bytes = std::fs::read(job.out.join("report.json")).ok()?;
+    serde_json::from_slice(&bytes).ok()
+}
+
+/// Run `work` on every job of the shard with `threads` workers. Items already finished with
+/// these `options` (what each result depends on besides its scan, recorded in its report
+/// by `work`) are skipped, items finished with other options redone; a failure (error or panic) is recorded in the item's `error.txt` and the batch
 /// goes on. Progress with an ETA goes to stderr. Returns the outcome of every job of the
 /// shard, in manifest order.
 pub fn run<F>(
     jobs: &[Job],
     shard: Option<Shard>,
     threads: usize,
+    options: &serde_json::Value,
     work: F,
 ) -> Result<Vec<(Job, Outcome)>>
 where
@@ -178,7 +185,17 @@ where
         .iter()
         .filter(|j| shard.is_none_or(|s| j.index % s.n == s.k))
         .collect();
-    let todo = mine.iter().filter(|j| finished(j).is_none()).count();
+    let todo = mine
+        .iter()
+        .filter(|j| finished(j, options).is_none())
+        .count();
+    let stale = mine
+        .iter()
+        .filter(|j| finished(j, options).is_none() && earlier_report(j).is_some())
+        .count();
+    if stale > 0 {
+        eprintln!("{stale} items were registered with other options or another template: redone");
+    }
     let done = AtomicUsize::new(0);
     let start = Instant::now();
     let log = Mutex::new(());
@@ -197,7 +214,7 @@ where
     let outcomes: Vec<(Job, Outcome)> = pool.install(|| {
         mine.par_iter()
             .map(|job| {
-                if let Some(r) = finished(job) {
+                if let Some(r) = finished(job, options) {
                     return ((*job).clone(), Outcome::Skipped(r));
                 }
                 let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(job)))

@@ -82,68 +82,113 @@ impl Intrinsics {
         })
     }
 
-    /// The intrinsics of the depth frame at `frame` (`width` x `height` pixels): `given` when
-    /// set, else `intrinsics.json` beside the frame, else Kinect v1 (640 x 480) or v2
-    /// (512 x 424) by size; another size with no file is an error naming the frame.
+    /// The intrinsics of the depth frame at `frame` (`width` x `height` pixels): from
+    /// [`Intrinsics::file_for_frame`] when there is a file, else by the frame's size
+    /// ([`Intrinsics::assumed_for_size`]).
     pub fn for_frame(
         frame: &Path,
         width: usize,
         height: usize,
         given: Option<&Path>,
     ) -> Result<Intrinsics> {
-        if let Some(p) = given {
-            return Intrinsics::read(p);
-        }
-        let beside = frame.with_file_name("intrinsics.json");
-        if beside.exists() {
-            return Intrinsics::read(&beside);
-        }
-        match (width, height) {
-            (640, 480) => Ok(Intrinsics::kinect_v1()),
-            (512, 424) => Ok(Intrinsics::kinect_v2()),
-            (w, h) => Err(Error::parse(
-                frame,
-                0,
-                format!("{w}x{h} frame and no intrinsics: pass --intrinsics (Open3D JSON)"),
-            )),
+        match Intrinsics::file_for_frame(frame, given) {
+            Some(p) => Intrinsics::read(&p),
+            None => Ok(Intrinsics::assumed_for_size(frame, width, height)?.0),
         }
     }
 
     /// Read Open3D intrinsics JSON.
     pub fn read(path: &Path) -> Result<Intrinsics> {
-        let bytes = crate::io::atomic::read_limited(path, 1 << 20)?;
-        Intrinsics::parse(path, &bytes)
+        Ok(CameraFile::read(path)?.intrinsics)
     }
 
     /// Parse Open3D intrinsics JSON held in memory (`path` names it in errors).
     pub fn parse(path: &Path, bytes: &[u8]) -> Result<Intrinsics> {
-        let v: serde_json::Value = serde_json::from_slice(bytes)
-            .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
-        let num = |k: &str| {
-            v[k].as_u64()
-                .ok_or_else(|| Error::parse(path, 0, format!("missing or bad '{k}'")))
-        };
-        let m = v["intrinsic_matrix"]
-            .as_array()
-            .filter(|a| a.len() == 9)
-            .ok_or_else(|| {
-                Error::parse(
-                    path,
+        Ok(CameraFile::parse(path, bytes)?.intrinsics)
+    }
+
+    /// Check that a column-major 3x3 matrix (Open3D's `intrinsic_matrix`) is a pinhole
+    /// camera matrix `[fx 0 cx; 0 fy cy; 0 0 1]` whose principal point lies in a
+    /// `width` x `height` frame; say what is wrong otherwise (a row-major matrix, a skew, a
+    /// bottom row other than 0 0 1).
+    fn check_pinhole(m: &[f64], width: usize, height: usize) -> std::result::Result<(), String> {
+        let zero = |x: f64| x.abs() <= 1e-9 * (1.0 + m[0].abs());
+        if !zero(m[6]) && zero(m[2]) && zero(m[5]) {
+            // Fine: column-major with cx, cy in the third column.
+        } else if zero(m[6]) && zero(m[7]) && !zero(m[2]) && !zero(m[5]) {
+            return Err(format!(
+                "'intrinsic_matrix' {m:?} looks row-major (cx, cy at positions 3 and 6): \
+                 Open3D stores it column-major, [fx, 0, 0, 0, fy, 0, cx, cy, 1]; transpose it"
+            ));
+        }
+        if !zero(m[3]) {
+            return Err(format!(
+                "'intrinsic_matrix' has a skew of {} (position 4): only pinhole matrices \
+                 without skew are supported",
+                m[3]
+            ));
+        }
+        if !(zero(m[1]) && zero(m[2]) && zero(m[5]) && (m[8] - 1.0).abs() <= 1e-9) {
+            return Err(format!(
+                "'intrinsic_matrix' {m:?} is not a pinhole matrix: the column-major layout \
+                 is [fx, 0, 0, 0, fy, 0, cx, cy, 1] (positions 2, 3, 6 must be 0 and 9 must be 1)"
+            ));
+        }
+        let (cx, cy) = (m[6], m[7]);
+        if !(0.0..=width as f64).contains(&cx) || !(0.0..=height as f64).contains(&cy) {
+            return Err(format!(
+                "principal point ({cx}, {cy}) lies outside the {width}x{height} frame"
+            ));
+        }
+        Ok(())
+    }
+
+    /// The intrinsics file of the frame at `frame`: `given` when set, else
+    /// `intrinsics.json` beside the frame, else `intrinsic.json` (the name Open3D's
+    /// recorders write); `None` when there is none.
+    pub fn file_for_frame(frame: &Path, given: Option<&Path>) -> Option<std::path::PathBuf> {
+        if let Some(p) = given {
+            return Some(p.to_path_buf());
+        }
+        ["intrinsics.json", "intrinsic.json"]
+            .iter()
+            .map(|n| frame.with_file_name(n))
+            .find(|p| p.exists())
+    }
+
+    /// The sensor a frame without an intrinsics file is taken to come from, by its size:
+    /// Kinect v1 (640 x 480) or v2 (512 x 424), with a note saying so; another size is an
+    /// error naming the frame.
+    pub fn assumed_for_size(
+        frame: &Path,
+        width: usize,
+        height: usize,
+    ) -> Result<(Intrinsics, String)> {
+        let (k, name) = match (width, height) {
+            (640, 480) => (Intrinsics::kinect_v1(), "Kinect v1"),
+            (512, 424) => (Intrinsics::kinect_v2(), "Kinect v2"),
+            (w, h) => {
+                return Err(Error::parse(
+                    frame,
                     0,
-                    "'intrinsic_matrix' must be 9 numbers (column-major 3x3)",
-                )
-            })?;
-        let m: Vec<f64> = m.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
-        let k = Intrinsics {
-            width: num("width")? as usize,
-            height: num("height")? as usize,
-            fx: m[0],
-            fy: m[4],
-            cx: m[6],
-            cy: m[7],
+                    format!(
+                        "{w}x{h} frame, no intrinsics.json or intrinsic.json beside it, and \
+                         no known sensor of that size: pass --intrinsics (Open3D JSON)"
+                    ),
+                ))
+            }
         };
-        k.validate(path)?;
-        Ok(k)
+        let note = format!(
+            "{}: no intrinsics.json or intrinsic.json beside it; assumed the {name} depth \
+             camera by its size ({width}x{height}, fx {}, fy {}, cx {}, cy {}); pass \
+             --intrinsics for another sensor",
+            frame.display(),
+            k.fx,
+            k.fy,
+            k.cx,
+            k.cy
+        );
+        Ok((k, note))
     }
 
     /// Write Open3D intrinsics JSON atomically.
@@ -197,5 +242,75 @@ impl CameraPose {
             [r[(2, 0)], r[(2, 1)], r[(2, 2)], t.z],
             [0.0, 0.0, 0.0, 1.0],
         ]
+    }
+}
+
+/// An Open3D intrinsics file: the pinhole and what its recorders store beside it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraFile {
+    pub intrinsics: Intrinsics,
+    /// `depth_scale`: depth units per metre of the frames' 16-bit PNGs (Open3D's recorders
+    /// write it; a RealSense L515 uses 4000).
+    pub depth_scale: Option<f64>,
+    /// `depth_trunc`: depths beyond this many metres are no readings.
+    pub depth_trunc_m: Option<f64>,
+}
+
+impl CameraFile {
+    /// Read an intrinsics file (at most 1 MiB).
+    pub fn read(path: &Path) -> Result<CameraFile> {
+        let bytes = crate::io::atomic::read_limited(path, 1 << 20)?;
+        CameraFile::parse(path, &bytes)
+    }
+
+    /// Parse an intrinsics file held in memory (`path` names it in errors):
+    /// `{"width", "height", "intrinsic_matrix": [fx, 0, 0, 0, fy, 0, cx, cy, 1]}` (column
+    /// major), optional positive `depth_scale` and `depth_trunc`.
+    pub fn parse(path: &Path, bytes: &[u8]) -> Result<CameraFile> {
+        let v: serde_json::Value = serde_json::from_slice(bytes)
+            .map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))?;
+        let num = |k: &str| {
+            v[k].as_u64()
+                .ok_or_else(|| Error::parse(path, 0, format!("missing or bad '{k}'")))
+        };
+        let m = v["intrinsic_matrix"]
+            .as_array()
+            .filter(|a| a.len() == 9)
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    0,
+                    "'intrinsic_matrix' must be 9 numbers (column-major 3x3)",
+                )
+            })?;
+        let m: Vec<f64> = m.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect();
+        let k = Intrinsics {
+            width: num("width")? as usize,
+            height: num("height")? as usize,
+            fx: m[0],
+            fy: m[4],
+            cx: m[6],
+            cy: m[7],
+        };
+        k.validate(path)?;
+        Intrinsics::check_pinhole(&m, k.width, k.height).map_err(|e| Error::parse(path, 0, e))?;
+        let positive = |key: &str| -> Result<Option<f64>> {
+            match &v[key] {
+                serde_json::Value::Null => Ok(None),
+                x => match x.as_f64() {
+                    Some(f) if f.is_finite() && f > 0.0 => Ok(Some(f)),
+                    _ => Err(Error::parse(
+                        path,
+                        0,
+                        format!("'{key}' must be a positive number, got {x}"),
+                    )),
+                },
+            }
+        };
+        Ok(CameraFile {
+            intrinsics: k,
+            depth_scale: positive("depth_scale")?,
+            depth_trunc_m: positive("depth_trunc")?,
+        })
     }
 }

@@ -227,6 +227,74 @@ impl DepthFrame {
         }
     }
 
+    /// Read a frame with its camera the way depth recorders keep them: the intrinsics file
+    /// ([`Intrinsics::file_for_frame`]: `intrinsics`, else `intrinsics.json` or Open3D's
+    /// `intrinsic.json` beside the frame), else a sensor assumed by the frame's size, with
+    /// a note. A PNG's depth scale is `depth_scale` when given (a flag), else the file's
+    /// `depth_scale`, else 1000 units per metre; depths beyond the file's `depth_trunc`
+    /// (metres) are dropped.
+    pub fn read_with_camera(
+        path: &Path,
+        intrinsics: Option<&Path>,
+        depth_scale: Option<f64>,
+    ) -> Result<CameraFrame> {
+        let file_path = Intrinsics::file_for_frame(path, intrinsics);
+        let file = file_path
+            .as_deref()
+            .map(super::camera::CameraFile::read)
+            .transpose()?;
+        let scale = depth_scale
+            .or(file.and_then(|f| f.depth_scale))
+            .unwrap_or(1000.0);
+        let mut frame = DepthFrame::read(path, scale)?;
+        let mut notes = Vec::new();
+        let intrinsics = match file {
+            Some(f) => {
+                if let Some(t) = f.depth_trunc_m {
+                    let before = frame.valid_count();
+                    for d in frame.depth.iter_mut() {
+                        if f64::from(*d) > t {
+                            *d = 0.0;
+                        }
+                    }
+                    let dropped = before - frame.valid_count();
+                    if dropped > 0 {
+                        notes.push(format!(
+                            "{}: {dropped} depths beyond the intrinsics file's depth_trunc {t} m dropped",
+                            path.display()
+                        ));
+                    }
+                }
+                let k = f.intrinsics;
+                if (k.width, k.height) != (frame.width, frame.height) {
+                    return Err(Error::parse(
+                        path,
+                        0,
+                        format!(
+                            "the frame is {}x{} but its intrinsics {} are for {}x{}",
+                            frame.width,
+                            frame.height,
+                            file_path.as_deref().unwrap_or(path).display(),
+                            k.width,
+                            k.height
+                        ),
+                    ));
+                }
+                k
+            }
+            None => {
+                let (k, note) = Intrinsics::assumed_for_size(path, frame.width, frame.height)?;
+                notes.push(note);
+                k
+            }
+        };
+        Ok(CameraFrame {
+            frame,
+            intrinsics,
+            notes,
+        })
+    }
+
     /// Check the frame against its intrinsics and that it has readings.
     pub fn check(&self, path: &Path, k: &Intrinsics) -> Result<()> {
         if self.width != k.width || self.height != k.height {
@@ -301,4 +369,13 @@ impl DepthFrame {
             pix,
         )
     }
+}
+
+/// A depth frame with its camera ([`DepthFrame::read_with_camera`]).
+#[derive(Clone, Debug)]
+pub struct CameraFrame {
+    pub frame: DepthFrame,
+    pub intrinsics: Intrinsics,
+    /// What was assumed or changed while reading (for the report's warnings).
+    pub notes: Vec<String>,
 }

@@ -287,16 +287,20 @@ fn open_dir(dir: &Path) -> Result<Content> {
 
 /// A depth frame colour-mapped, with the segmentation's person mask over it; also returns
 /// the segmented points (camera frame, mm).
-pub fn depth_image(path: &Path, depth_scale: f64) -> Result<(DepthImage, Vec<Vec3>)> {
-    use crate::sensor::camera::Intrinsics;
+pub fn depth_image(path: &Path) -> Result<(DepthImage, Vec<Vec3>)> {
     use crate::sensor::depth::DepthFrame;
-    let f = DepthFrame::read(path, depth_scale)?;
+    // A frame whose camera is unknown is still shown, with the reason in place of a mask.
+    let (f, seg) = match DepthFrame::read_with_camera(path, None, None) {
+        Ok(c) => {
+            let seg = crate::fit::segment::segment_frame(path, &c.frame, &c.intrinsics);
+            (c.frame, seg)
+        }
+        Err(e) => (DepthFrame::read(path, 1000.0)?, Err(e)),
+    };
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let seg = Intrinsics::for_frame(path, f.width, f.height, None)
-        .and_then(|k| crate::fit::segment::segment_frame(path, &f, &k));
     let (mask, kept, points, err) = match seg {
         Ok(s) => {
             let mut m = vec![false; f.width * f.height];
@@ -323,7 +327,7 @@ pub fn depth_image(path: &Path, depth_scale: f64) -> Result<(DepthImage, Vec<Vec
 }
 
 fn open_depth_file(path: &Path) -> Result<Content> {
-    let (img, pts) = depth_image(path, 1000.0)?;
+    let (img, pts) = depth_image(path)?;
     let mut c = Content {
         kind: "depth".into(),
         ..Default::default()
@@ -407,7 +411,7 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
                             color,
                         ));
                     } else {
-                        let (img, pts) = depth_image(&p, 1000.0)?;
+                        let (img, pts) = depth_image(&p)?;
                         c.layers.push(Layer {
                             name: format!("{side} points"),
                             group: group.clone(),
