@@ -908,15 +908,14 @@ fn a_killed_reconstruct_leaves_the_earlier_result_or_the_new_one() {
         .map(|a| a.to_string())
         .collect()
     };
+    // report.json carries timings, so it is not among the files compared byte for byte.
     let files = [
         "params.json",
         "shape.ply",
         "fit_front.ply",
         "measurements.json",
-        "report.json",
     ];
-    // report.json carries timings: compared through the files above and its components.
-    killed_runs_leave_one_complete_set(&args, ["20", "30"], &files[..4]);
+    killed_runs_leave_one_complete_set(&args, ["20", "30"], &files);
 }
 
 #[test]
