@@ -216,26 +216,20 @@ impl VertexFaces {
     /// The faces touching each of `n_vertices` vertices (the one-ring's triangles).
     pub fn from_faces(n_vertices: usize, faces: &[[u32; 3]]) -> VertexFaces {
         let mut lists = vec![Vec::new(); n_vertices];
+        // Faces in order: each vertex's list comes out sorted.
         for (f, t) in faces.iter().enumerate() {
             for &v in t {
                 lists[v as usize].push(f as u32);
             }
         }
-        VertexFaces::from_lists(lists)
-    }
-
-    fn from_lists(mut lists: Vec<Vec<u32>>) -> VertexFaces {
-        let mut offsets = Vec::with_capacity(lists.len() + 1);
+        let mut offsets = Vec::with_capacity(n_vertices + 1);
         offsets.push(0);
-        let mut out = Vec::new();
-        for l in lists.iter_mut() {
-            l.sort_unstable();
-            out.extend_from_slice(l);
-            offsets.push(out.len());
+        for l in &lists {
+            offsets.push(offsets.last().unwrap() + l.len());
         }
         VertexFaces {
             offsets,
-            faces: out,
+            faces: lists.concat(),
         }
     }
 

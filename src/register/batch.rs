@@ -154,16 +154,26 @@ pub fn read_manifest(path: &Path, out: &Path) -> Result<Vec<Job>> {
     Ok(jobs)
 }
 
-/// The finished result of a job from an earlier run made with `options` (its report's
-/// `options`), if any.
-pub fn finished(job: &Job, options: &serde_json::Value) -> Option<ItemResult> {
-    let v = earlier_report(job)?;
-    (v.get("options") == Some(options)).then(|| ItemResult::from_report(&v))
+/// What an earlier run left for a job: nothing, a result made with other options, or the
+/// result of a run made with `options` (its report's `options`).
+pub enum Earlier {
+    None,
+    OtherOptions,
+    Finished(ItemResult),
 }
 
-fn earlier_report(job: &Job) -> Option<serde_json::Value> {
-    let bytes = std::fs::read(job.out.join("report.json")).ok()?;
-    serde_json::from_slice(&bytes).ok()
+/// The earlier result of a job (its `report.json`, read once).
+pub fn earlier(job: &Job, options: &serde_json::Value) -> Earlier {
+    let report = std::fs::read(job.out.join("report.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+    match report {
+        None => Earlier::None,
+        Some(v) if v.get("options") == Some(options) => {
+            Earlier::Finished(ItemResult::from_report(&v))
+        }
+        Some(_) => Earlier::OtherOptions,
+    }
 }
 
 /// Run `work` on every job of the shard with `threads` workers. Items already finished with
@@ -185,13 +195,14 @@ where
         .iter()
         .filter(|j| shard.is_none_or(|s| j.index % s.n == s.k))
         .collect();
-    let todo = mine
+    let earlier: Vec<Earlier> = mine.iter().map(|j| earlier(j, options)).collect();
+    let todo = earlier
         .iter()
-        .filter(|j| finished(j, options).is_none())
+        .filter(|e| !matches!(e, Earlier::Finished(_)))
         .count();
-    let stale = mine
+    let stale = earlier
         .iter()
-        .filter(|j| finished(j, options).is_none() && earlier_report(j).is_some())
+        .filter(|e| matches!(e, Earlier::OtherOptions))
         .count();
     if stale > 0 {
         eprintln!("{stale} items were registered with other options or another template: redone");
@@ -213,9 +224,10 @@ where
     use rayon::prelude::*;
     let outcomes: Vec<(Job, Outcome)> = pool.install(|| {
         mine.par_iter()
-            .map(|job| {
-                if let Some(r) = finished(job, options) {
-                    return ((*job).clone(), Outcome::Skipped(r));
+            .zip(earlier.par_iter())
+            .map(|(job, before)| {
+                if let Earlier::Finished(r) = before {
+                    return ((*job).clone(), Outcome::Skipped(r.clone()));
                 }
                 let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(job)))
                     .unwrap_or_else(|p| {

@@ -82,21 +82,6 @@ impl Intrinsics {
         })
     }
 
-    /// The intrinsics of the depth frame at `frame` (`width` x `height` pixels): from
-    /// [`Intrinsics::file_for_frame`] when there is a file, else by the frame's size
-    /// ([`Intrinsics::assumed_for_size`]).
-    pub fn for_frame(
-        frame: &Path,
-        width: usize,
-        height: usize,
-        given: Option<&Path>,
-    ) -> Result<Intrinsics> {
-        match Intrinsics::file_for_frame(frame, given) {
-            Some(p) => Intrinsics::read(&p),
-            None => Ok(Intrinsics::assumed_for_size(frame, width, height)?.0),
-        }
-    }
-
     /// Read Open3D intrinsics JSON.
     pub fn read(path: &Path) -> Result<Intrinsics> {
         Ok(CameraFile::read(path)?.intrinsics)
