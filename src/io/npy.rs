@@ -1,8 +1,9 @@
 //! NumPy `.npy` arrays and `.npz` archives (a zip of `.npy` members), readable by
 //! `numpy.load`.
 //!
-//! Supported dtypes: little-endian `f4 f8 i1 i2 i4 i8 u1 u2 u4 u8` and `U<n>` (fixed-width
-//! UTF-32 strings), C order. Other members of an `.npz` (e.g. `meta.json`) are plain bytes.
+//! Reads the dtypes `f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1` and `U<n>` (fixed-width UTF-32
+//! strings), little- or big-endian, in C or Fortran order (Fortran-order data is reordered
+//! to C order on read; `b1` reads as `u8` 0/1). Writes little-endian C order. Other members of an `.npz` (e.g. `meta.json`) are plain bytes.
 
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;
@@ -213,12 +214,12 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
         .try_fold(1usize, |a, &b| a.checked_mul(b))
         .ok_or_else(|| err(format!("shape {shape_s} overflows")))?;
     let body = &data[start + hlen..];
-    if fortran.trim() != "False" && n > 1 && shape.iter().filter(|&&s| s > 1).count() > 1 {
-        return Err(err(
-            "Fortran-order arrays are not supported (save with C order)".into(),
-        ));
-    }
-    let (kind, size) =
+    let fortran = match fortran.trim() {
+        "False" => false,
+        "True" => true,
+        f => return Err(err(format!("bad 'fortran_order' {f:?}"))),
+    };
+    let (kind, size, big) =
         parse_descr(descr).ok_or_else(|| err(format!("unsupported dtype {descr:?}")))?;
     let need = n
         .checked_mul(size)
@@ -230,42 +231,46 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
         )));
     }
     let body = &body[..need];
+    // Each element's bytes in little-endian order, whatever the file's byte order.
+    let le = |c: &[u8]| -> [u8; 8] {
+        let mut b = [0u8; 8];
+        b[..c.len()].copy_from_slice(c);
+        if big {
+            b[..c.len()].reverse();
+        }
+        b
+    };
     let chunks = |k: usize| body.chunks_exact(k);
     let data = match kind {
         'f' if size == 4 => NpyData::F32(
             chunks(4)
-                .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+                .map(|c| f32::from_le_bytes(le(c)[..4].try_into().unwrap()))
                 .collect(),
         ),
-        'f' => NpyData::F64(
-            chunks(8)
-                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
-        ),
+        'f' => NpyData::F64(chunks(8).map(|c| f64::from_le_bytes(le(c))).collect()),
+        'b' => NpyData::U8(body.iter().map(|&b| u8::from(b != 0)).collect()),
         'i' => NpyData::I64(match size {
             1 => body.iter().map(|&b| b as i8 as i64).collect(),
             2 => chunks(2)
-                .map(|c| i16::from_le_bytes(c.try_into().unwrap()) as i64)
+                .map(|c| i16::from_le_bytes(le(c)[..2].try_into().unwrap()) as i64)
                 .collect(),
             4 => chunks(4)
-                .map(|c| i32::from_le_bytes(c.try_into().unwrap()) as i64)
+                .map(|c| i32::from_le_bytes(le(c)[..4].try_into().unwrap()) as i64)
                 .collect(),
-            _ => chunks(8)
-                .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
-                .collect(),
+            _ => chunks(8).map(|c| i64::from_le_bytes(le(c))).collect(),
         }),
         'u' if size == 1 => NpyData::U8(body.to_vec()),
         'u' => NpyData::I64(match size {
             2 => chunks(2)
-                .map(|c| u16::from_le_bytes(c.try_into().unwrap()) as i64)
+                .map(|c| u16::from_le_bytes(le(c)[..2].try_into().unwrap()) as i64)
                 .collect(),
             4 => chunks(4)
-                .map(|c| u32::from_le_bytes(c.try_into().unwrap()) as i64)
+                .map(|c| u32::from_le_bytes(le(c)[..4].try_into().unwrap()) as i64)
                 .collect(),
             _ => {
                 let mut v = Vec::with_capacity(n);
                 for c in chunks(8) {
-                    let x = u64::from_le_bytes(c.try_into().unwrap());
+                    let x = u64::from_le_bytes(le(c));
                     v.push(i64::try_from(x).map_err(|_| err("uint64 value too large".into()))?);
                 }
                 v
@@ -277,7 +282,7 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
             for c in chunks(size.max(1)) {
                 let mut s = String::with_capacity(width);
                 for k in 0..width {
-                    let u = u32::from_le_bytes(c[4 * k..4 * k + 4].try_into().unwrap());
+                    let u = u32::from_le_bytes(le(&c[4 * k..4 * k + 4])[..4].try_into().unwrap());
                     if u == 0 {
                         break;
                     }
@@ -292,21 +297,76 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
         }
         _ => return Err(err(format!("unsupported dtype {descr:?}"))),
     };
+    let data = if fortran {
+        data.fortran_to_c(&shape)
+    } else {
+        data
+    };
     Ok(NpyArray { shape, data })
 }
 
-fn parse_descr(d: &str) -> Option<(char, usize)> {
+/// `(kind, bytes per element, big-endian)` of a dtype string such as `<f8`, `>i4`, `|b1`,
+/// `<U12` (for strings the size is 4 bytes per character).
+fn parse_descr(d: &str) -> Option<(char, usize, bool)> {
     let (endian, rest) = d.split_at(1.min(d.len()));
-    if !matches!(endian, "<" | "|" | "=") {
-        return None;
-    }
+    let big = match endian {
+        "<" | "|" | "=" => false,
+        ">" => true,
+        _ => return None,
+    };
     let kind = rest.chars().next()?;
     let n: usize = rest[1..].parse().ok()?;
     match kind {
-        'f' if n == 4 || n == 8 => Some(('f', n)),
-        'i' | 'u' if [1, 2, 4, 8].contains(&n) => Some((kind, n)),
-        'U' if n > 0 && n <= 4096 => Some(('U', 4 * n)),
+        'f' if n == 4 || n == 8 => Some(('f', n, big)),
+        'i' | 'u' if [1, 2, 4, 8].contains(&n) => Some((kind, n, big)),
+        'b' if n == 1 => Some(('b', 1, big)),
+        'U' if n > 0 && n <= 4096 => Some(('U', 4 * n, big)),
         _ => None,
+    }
+}
+
+/// The index permutation from Fortran (column-major) storage to C order: element `i` of
+/// the C-order array is element `order[i]` of the Fortran-order data.
+fn fortran_order(shape: &[usize]) -> Vec<usize> {
+    let n: usize = shape.iter().product();
+    // Fortran strides: the first axis varies fastest.
+    let mut strides = vec![1usize; shape.len()];
+    for a in 1..shape.len() {
+        strides[a] = strides[a - 1] * shape[a - 1];
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut idx = vec![0usize; shape.len()];
+    for _ in 0..n {
+        order.push(idx.iter().zip(&strides).map(|(i, s)| i * s).sum());
+        // Advance the C-order multi-index (the last axis fastest).
+        for a in (0..shape.len()).rev() {
+            idx[a] += 1;
+            if idx[a] < shape[a] {
+                break;
+            }
+            idx[a] = 0;
+        }
+    }
+    order
+}
+
+impl NpyData {
+    /// The same elements reordered from Fortran storage of `shape` to C order.
+    fn fortran_to_c(self, shape: &[usize]) -> NpyData {
+        if shape.iter().filter(|&&s| s > 1).count() < 2 {
+            return self;
+        }
+        let order = fortran_order(shape);
+        fn pick<T: Clone>(v: Vec<T>, order: &[usize]) -> Vec<T> {
+            order.iter().map(|&i| v[i].clone()).collect()
+        }
+        match self {
+            NpyData::F32(v) => NpyData::F32(pick(v, &order)),
+            NpyData::F64(v) => NpyData::F64(pick(v, &order)),
+            NpyData::I64(v) => NpyData::I64(pick(v, &order)),
+            NpyData::U8(v) => NpyData::U8(pick(v, &order)),
+            NpyData::Str(v) => NpyData::Str(pick(v, &order)),
+        }
     }
 }
 
