@@ -133,7 +133,9 @@ fn model_cases(reps: usize, results: &mut Vec<BenchResult>) {
         },
     ));
     // The body measurements need a template with landmarks: the fixture model's mean.
-    if let Ok(broad) = crate::model::read_model(std::path::Path::new("fixtures/models/broad.npz")) {
+    if let Ok(broad) =
+        crate::model::read_model(std::path::Path::new(crate::model::file::DEFAULT_MODEL))
+    {
         let top = crate::measure::Topology::of(&broad);
         let body = broad.posed(&[], &broad.zero_pose());
         results.push(measure(
@@ -287,7 +289,7 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
     let dir = std::path::Path::new("fixtures/scans/S01");
     let load = || -> crate::Result<(crate::model::SScape, crate::geometry::Mesh, crate::sensor::lnd::Landmarks)> {
         Ok((
-            crate::model::read_model(std::path::Path::new("fixtures/models/narrow.npz"))?,
+            crate::model::read_model(std::path::Path::new(crate::model::file::DEFAULT_TEMPLATE))?,
             crate::io::read_mesh(&dir.join("scan.ply"))?,
             crate::sensor::lnd::read_landmarks(&dir.join("scan.lnd"))?,
         ))
@@ -399,7 +401,8 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
     use crate::sensor::depth::DepthFrame;
     let dir = std::path::Path::new("fixtures/kinect/F1");
     let load = || -> crate::Result<_> {
-        let model = crate::model::read_model(std::path::Path::new("fixtures/models/broad.npz"))?;
+        let model =
+            crate::model::read_model(std::path::Path::new(crate::model::file::DEFAULT_MODEL))?;
         let k = Intrinsics::read(&dir.join("intrinsics.json"))?;
         let f = DepthFrame::read(&dir.join("front.png"), 1000.0)?;
         let b = DepthFrame::read(&dir.join("back.png"), 1000.0)?;
@@ -580,13 +583,14 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
 fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
     use crate::render::scene::{OrbitCamera, RenderTarget, View};
     use crate::view::content::{benchmark_scene, LayerKind};
-    let model = match crate::model::read_model(std::path::Path::new("fixtures/models/broad.npz")) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("bench: viewer cases skipped ({e}; run from the repository root)");
-            return;
-        }
-    };
+    let model =
+        match crate::model::read_model(std::path::Path::new(crate::model::file::DEFAULT_MODEL)) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("bench: viewer cases skipped ({e}; run from the repository root)");
+                return;
+            }
+        };
     let mut scene = benchmark_scene(&model, 200_000, 1);
     let unordered = scene.layers[1].clone();
     scene.order_for_drawing(); // as the viewer does

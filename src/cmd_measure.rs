@@ -51,10 +51,7 @@ pub fn body_at(
             path.display()
         )));
     }
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
-    {
+    if bodyfit::model::file::is_model_path(path) {
         let m = bodyfit::model::read_model(path)?;
         let p = m.posed(&[], &m.zero_pose());
         return Ok((m, p));

@@ -364,8 +364,11 @@ pub fn run_evaluate(inp: &EvalInputs) -> Result<serde_json::Value> {
     let model = model::read_model(&model_path)?;
     // A fit judged with another model than it was made with reads tens of mm off, silently.
     if let Some(fit_model) = params["model"].as_str().map(PathBuf::from) {
-        let same_file =
-            std::fs::canonicalize(&fit_model).ok() == std::fs::canonicalize(&model_path).ok();
+        let same_file = fit_model == model_path
+            || matches!(
+                (std::fs::canonicalize(&fit_model), std::fs::canonicalize(&model_path)),
+                (Ok(a), Ok(b)) if a == b
+            );
         if !same_file {
             if let Ok(m) = model::read_model(&fit_model) {
                 if m.mean != model.mean || m.eigenvalues != model.eigenvalues {

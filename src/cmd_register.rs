@@ -24,10 +24,7 @@ impl LoadedTemplate {
     /// `landmarks` (JSON `{"Sellion": 4121, ...}`, 0-based vertex indices). With a model,
     /// `landmarks` adds to its own table, replacing those of the same name.
     pub fn read(path: &Path, landmarks: Option<&Path>) -> Result<LoadedTemplate> {
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
-        {
+        if model::file::is_model_path(path) {
             let mut m = model::read_model(path)?;
             if let Some(p) = landmarks {
                 let extra = read_template_landmarks(p, m.n_vertices())?;

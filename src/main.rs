@@ -168,8 +168,8 @@ enum Cmd {
         /// Units of point-cloud inputs.
         #[arg(long, value_enum, default_value = "auto")]
         units: cmd_reconstruct::Units,
-        /// Model file.
-        #[arg(long, default_value = "fixtures/models/broad.npz")]
+        /// Model: a .npz file, or builtin:broad / builtin:narrow (compiled in).
+        #[arg(long, default_value = bodyfit::model::file::DEFAULT_MODEL)]
         model: PathBuf,
         /// Shape components of the result (0: every component the fit runs with, the most
         /// accurate body, or 20 with --fit-components 0; the paper's protocol reports 20,
@@ -271,8 +271,8 @@ enum Cmd {
         /// Population seed.
         #[arg(long, default_value_t = cmd_validate::VALIDATION_SEED)]
         seed: u64,
-        /// Model file.
-        #[arg(long, default_value = "fixtures/models/broad.npz")]
+        /// Model: a .npz file, or builtin:broad / builtin:narrow (compiled in).
+        #[arg(long, default_value = bodyfit::model::file::DEFAULT_MODEL)]
         model: PathBuf,
         /// Use the 14 landmarks recorded on each frame.
         #[arg(long)]
@@ -353,9 +353,9 @@ enum Cmd {
         /// Scan landmarks: CAESAR .lnd or JSON ({"landmarks": {"Sellion": [x, y, z]}}).
         #[arg(long)]
         scan_landmarks: Option<PathBuf>,
-        /// Template: a model .npz (its mean; landmarks and regions built in) or a PLY/OBJ
+        /// Template: a model (.npz or builtin:narrow) (its mean; landmarks and regions built in) or a PLY/OBJ
         /// mesh in mm with --template-landmarks.
-        #[arg(long, default_value = "fixtures/models/narrow.npz")]
+        #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
         template: PathBuf,
         /// Template landmarks: JSON {"Sellion": 4121, ...} (0-based vertices); needed by a
         /// plain mesh template, and with a model they add to (or replace, by name) its own.
@@ -388,7 +388,7 @@ enum Cmd {
     /// resumable, failures recorded and skipped.
     RegisterBatch {
         manifest: PathBuf,
-        #[arg(long, default_value = "fixtures/models/narrow.npz")]
+        #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
         template: PathBuf,
         #[arg(long)]
         template_landmarks: Option<PathBuf>,
@@ -437,7 +437,7 @@ enum Cmd {
         #[arg(long, default_value = "nh")]
         method: String,
         /// The model: its skeleton, weights, joint regressor and shape space.
-        #[arg(long, default_value = "fixtures/models/broad.npz")]
+        #[arg(long, default_value = bodyfit::model::file::DEFAULT_MODEL)]
         model: PathBuf,
         /// Output directory: one normalized mesh per input, same file name.
         #[arg(long)]
@@ -448,7 +448,7 @@ enum Cmd {
         /// Manifest of the scans (SCAN [LANDMARKS] [TRUTH] per line).
         manifest: PathBuf,
         /// The model initialising the first pass.
-        #[arg(long, default_value = "fixtures/models/narrow.npz")]
+        #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
         init_model: PathBuf,
         #[arg(long, default_value_t = 5)]
         passes: usize,
@@ -1008,7 +1008,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             let (body_model, body) = cmd_measure::body_at(
                 &path,
                 model.as_deref(),
-                std::path::Path::new("fixtures/models/broad.npz"),
+                std::path::Path::new(bodyfit::model::file::DEFAULT_MODEL),
             )?;
             let m = bodyfit::measure::measure(&bodyfit::measure::Topology::of(&body_model), &body)?;
             if let Some(p) = &picture {

@@ -992,3 +992,69 @@ fn a_scan_in_centimetres_is_read_as_one() {
     };
     assert_eq!(mean(&mm), mean(&c), "{mm} vs {c}");
 }
+
+#[test]
+fn an_installed_binary_reconstructs_from_any_directory() {
+    // The binary copied out of the repository and run in an empty directory holding only
+    // the frames: the default model is built in (`builtin:broad`), the same bytes as the
+    // committed fixture file, so the body is the one `--model fixtures/models/broad.npz` gives.
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let bin = tmp.path().join("bin/bodyfit");
+    std::fs::create_dir_all(bin.parent().unwrap()).unwrap();
+    std::fs::copy(env!("CARGO_BIN_EXE_bodyfit"), &bin).unwrap();
+    let work = tmp.path().join("work");
+    std::fs::create_dir_all(work.join("frames")).unwrap();
+    for f in ["front.png", "back.png", "intrinsics.json"] {
+        std::fs::copy(
+            root.join("fixtures/kinect/F1").join(f),
+            work.join("frames").join(f),
+        )
+        .unwrap();
+    }
+    let o = Command::new(&bin)
+        .current_dir(&work)
+        .args([
+            "reconstruct",
+            "--front",
+            "frames/front.png",
+            "--back",
+            "frames/back.png",
+        ])
+        .args(["--out", "out"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let params: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(work.join("out/params.json")).unwrap()).unwrap();
+    assert_eq!(params["model"], "builtin:broad");
+    // The result directory measures and evaluates there too (the model named in params.json).
+    let o = Command::new(&bin)
+        .current_dir(&work)
+        .args(["measure", "out"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("waist"));
+    let reference = tmp.path().join("reference");
+    ok(&[
+        "reconstruct",
+        "--front",
+        s(&work.join("frames/front.png")),
+        "--back",
+        s(&work.join("frames/back.png")),
+        "--model",
+        s(&root.join("fixtures/models/broad.npz")),
+        "--out",
+        s(&reference),
+    ]);
+    let a = bodyfit::io::read_mesh(&work.join("out/shape.ply")).unwrap();
+    let b = bodyfit::io::read_mesh(&reference.join("shape.ply")).unwrap();
+    assert_eq!(a.positions, b.positions);
+    // An unknown built-in name is refused with the names there are.
+    let e = fails(&["model", "info", "builtin:tall"]);
+    assert!(
+        e.contains("builtin:tall") && e.contains("builtin:broad"),
+        "{e}"
+    );
+}

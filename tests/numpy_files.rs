@@ -44,12 +44,21 @@ fn numpy_written_arrays_read_in_c_order() {
         .collect();
     assert_eq!(t.data, NpyData::F32(want));
     let i4 = read(&dir, "big_i4.npy");
-    assert_eq!(i4.data, NpyData::I64(r.iter().map(|x| (x * 2.0) as i64).collect()));
+    assert_eq!(
+        i4.data,
+        NpyData::I64(r.iter().map(|x| (x * 2.0) as i64).collect())
+    );
     let u2 = read(&dir, "big_fortran_u2.npy");
     assert_eq!(u2.shape, vec![2, 3, 4]);
-    assert_eq!(u2.data, NpyData::I64(r.iter().map(|x| (x + 4.0) as i64).collect()));
+    assert_eq!(
+        u2.data,
+        NpyData::I64(r.iter().map(|x| (x + 4.0) as i64).collect())
+    );
     let b = read(&dir, "bool.npy");
-    assert_eq!(b.data, NpyData::U8(r.iter().map(|&x| u8::from(x > 0.0)).collect()));
+    assert_eq!(
+        b.data,
+        NpyData::U8(r.iter().map(|&x| u8::from(x > 0.0)).collect())
+    );
     let s = read(&dir, "big_U.npy");
     assert_eq!(s.data, NpyData::Str(vec!["hip".into(), "knee_l".into()]));
 }
@@ -87,7 +96,10 @@ fn fortran_big_endian_and_bool_bytes() {
         .collect();
     let a = decode_npy(p, "f", &npy("<f8", true, "(2, 3)", &col)).unwrap();
     assert_eq!(a.data, NpyData::F64(vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]));
-    let be: Vec<u8> = [1.5f32, -2.0].iter().flat_map(|x| x.to_be_bytes()).collect();
+    let be: Vec<u8> = [1.5f32, -2.0]
+        .iter()
+        .flat_map(|x| x.to_be_bytes())
+        .collect();
     let a = decode_npy(p, "b", &npy(">f4", false, "(2,)", &be)).unwrap();
     assert_eq!(a.data, NpyData::F32(vec![1.5, -2.0]));
     let a = decode_npy(p, "bool", &npy("|b1", false, "(3,)", &[1, 0, 1])).unwrap();

@@ -188,9 +188,58 @@ pub const MODEL_MEMBERS: [&str; 18] = [
     "landmark_vertices.npy",
 ];
 
-/// Read a model file (its [`MODEL_MEMBERS`]).
+/// How a built-in model is named wherever a model path goes: `builtin:broad`.
+pub const BUILTIN_PREFIX: &str = "builtin:";
+
+/// The models compiled into the binary (the committed `fixtures/models` files), so that an
+/// installed `bodyfit` reconstructs from any directory: `(name, model file bytes)`.
+pub const BUILTIN_MODELS: [(&str, &[u8]); 2] = [
+    ("broad", include_bytes!("../../fixtures/models/broad.npz")),
+    ("narrow", include_bytes!("../../fixtures/models/narrow.npz")),
+];
+
+/// The default model of the fitting commands: the broad space, built in.
+pub const DEFAULT_MODEL: &str = "builtin:broad";
+/// The default registration template and first bootstrap model: the narrow space, built in.
+pub const DEFAULT_TEMPLATE: &str = "builtin:narrow";
+
+/// The name of a built-in model path (`builtin:broad` -> `broad`), or None for a file path.
+pub fn builtin_name(path: &Path) -> Option<&str> {
+    path.to_str()?.strip_prefix(BUILTIN_PREFIX)
+}
+
+/// Whether `path` names a model: a built-in one or an `.npz` file.
+pub fn is_model_path(path: &Path) -> bool {
+    builtin_name(path).is_some()
+        || path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
+}
+
+/// Read a model: a file (its [`MODEL_MEMBERS`]) or a built-in model (`builtin:NAME`).
 pub fn read_model(path: &Path) -> Result<SScape> {
-    let z = Npz::read_keeping(path, |n| MODEL_MEMBERS.contains(&n))?;
+    let keep = |n: &str| MODEL_MEMBERS.contains(&n);
+    let z = match builtin_name(path) {
+        Some(name) => {
+            let bytes = BUILTIN_MODELS
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, b)| *b)
+                .ok_or_else(|| {
+                    let names: Vec<String> = BUILTIN_MODELS
+                        .iter()
+                        .map(|(n, _)| format!("{BUILTIN_PREFIX}{n}"))
+                        .collect();
+                    Error::invalid(format!(
+                        "{}: no such built-in model (there are {})",
+                        path.display(),
+                        names.join(", ")
+                    ))
+                })?;
+            Npz::from_reader_keeping(path, std::io::Cursor::new(bytes), keep)?
+        }
+        None => Npz::read_keeping(path, keep)?,
+    };
     from_npz(path, &z)
 }
 

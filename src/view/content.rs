@@ -215,6 +215,8 @@ pub fn open(path: &Path) -> Result<Content> {
     }
     let mut c = if path.is_dir() {
         open_dir(path)?
+    } else if crate::model::file::builtin_name(path).is_some() {
+        open_model(path)?
     } else {
         let ext = path
             .extension()
