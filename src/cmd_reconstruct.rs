@@ -8,7 +8,7 @@ use bodyfit::fit::evaluate::{
 use bodyfit::fit::reconstruct::{
     landmark_pairs, posed_frame, reconstruct_with_landmarks, standard_posture, ReconstructOptions,
 };
-use bodyfit::fit::segment::{from_cloud, segment_frame, Segmented};
+use bodyfit::fit::segment::{from_cloud, segment_frame, segment_masked, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
 use bodyfit::io::atomic::{write_bytes_atomic, write_json_atomic};
 use bodyfit::io::{path_for_json, read_mesh, write_mesh};
@@ -46,6 +46,9 @@ pub struct Inputs {
     pub fit_components: usize,
     /// Landmark files placed on the front and the back frame (mm, camera frame), if any.
     pub landmarks: [Option<PathBuf>; 2],
+    /// Person masks of the front and the back frame (PNG, non-zero = person), if any: the
+    /// person search is skipped for that frame.
+    pub masks: [Option<PathBuf>; 2],
     pub out: PathBuf,
 }
 
@@ -55,12 +58,14 @@ pub struct Loaded {
     pub size: Option<(usize, usize)>,
 }
 
-/// Load and segment one input (16-bit PNG, EXR, or a segmented PLY/OBJ point cloud).
+/// Load and segment one input (16-bit PNG, EXR, or a segmented PLY/OBJ point cloud); a
+/// depth frame with a person `mask` (PNG, non-zero = person) skips the person search.
 pub fn load(
     path: &Path,
     intrinsics: Option<&Path>,
     depth_scale: Option<f64>,
     units: Units,
+    mask: Option<&Path>,
 ) -> Result<Loaded> {
     let ext = path
         .extension()
@@ -69,11 +74,27 @@ pub fn load(
     match ext.as_str() {
         "png" | "exr" => {
             let c = DepthFrame::read_with_camera(path, intrinsics, depth_scale)?;
-            let mut seg = segment_frame(path, &c.frame, &c.intrinsics)?;
+            let mut seg = match mask {
+                Some(m) => {
+                    let mk = bodyfit::sensor::depth::Mask::read_png(m)?;
+                    segment_masked(path, &c.frame, &c.intrinsics, &mk, m)?
+                }
+                None => segment_frame(path, &c.frame, &c.intrinsics)?,
+            };
             seg.warnings.extend(c.notes);
             Ok(Loaded { seg, size: Some((c.frame.width, c.frame.height)) })
         }
         "ply" | "obj" => {
+            if let Some(m) = mask {
+                return Err(Error::parse(
+                    m,
+                    0,
+                    format!(
+                        "a person mask goes with a depth frame; {} is a point cloud (already the person)",
+                        path.display()
+                    ),
+                ));
+            }
             let mut m = read_mesh(path)?;
             scale_to_mm(path, &mut m, units)?;
             m.faces.clear();
@@ -219,12 +240,14 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         inp.intrinsics.as_deref(),
         inp.depth_scale,
         inp.units,
+        inp.masks[0].as_deref(),
     )?;
     let back = load(
         &inp.back,
         inp.intrinsics.as_deref(),
         inp.depth_scale,
         inp.units,
+        inp.masks[1].as_deref(),
     )?;
     if let (Some(a), Some(b)) = (front.size, back.size) {
         if a != b {
@@ -297,7 +320,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         eprintln!("warning: {w}");
     }
     let report = serde_json::json!({
-        "front": path_for_json(&inp.front), "back": path_for_json(&inp.back), "model": path_for_json(&inp.model), "components": components, "fit_components": fit_k,
+        "front": path_for_json(&inp.front), "back": path_for_json(&inp.back), "masks": {"front": inp.masks[0].as_deref().map(path_for_json), "back": inp.masks[1].as_deref().map(path_for_json)}, "model": path_for_json(&inp.model), "components": components, "fit_components": fit_k,
         "points": {
             "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
             "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
@@ -578,6 +601,7 @@ pub fn demo_subject(
         } else {
             [None, None]
         },
+        masks: [None, None],
         out: run.join("fit"),
     })?;
     let secs = rep["timings_s"]["protocol_total"]

@@ -190,6 +190,13 @@ enum Cmd {
         /// Landmarks placed on the back frame (as --landmarks-front).
         #[arg(long)]
         landmarks_back: Option<PathBuf>,
+        /// Person mask of the front frame (PNG of the frame's size, non-zero = person; e.g.
+        /// a body-index or segmentation mask): skips the person search, keeps the floor.
+        #[arg(long)]
+        mask_front: Option<PathBuf>,
+        /// Person mask of the back frame (as --mask-front).
+        #[arg(long)]
+        mask_back: Option<PathBuf>,
         /// Output directory.
         #[arg(long)]
         out: PathBuf,
@@ -899,6 +906,8 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             fit_components,
             landmarks_front,
             landmarks_back,
+            mask_front,
+            mask_back,
             out,
         } => {
             let r = cmd_reconstruct::run_reconstruct(&cmd_reconstruct::Inputs {
@@ -911,6 +920,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                 components,
                 fit_components,
                 landmarks: [landmarks_front, landmarks_back],
+                masks: [mask_front, mask_back],
                 out: out.clone(),
             })?;
             println!(

@@ -1058,3 +1058,136 @@ fn an_installed_binary_reconstructs_from_any_directory() {
         "{e}"
     );
 }
+
+#[test]
+fn person_masks_replace_the_person_search() {
+    use bodyfit::sensor::depth::{DepthFrame, Mask};
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let shape = |out: &Path| bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap();
+    let mean_gap = |a: &bodyfit::geometry::Mesh, b: &bodyfit::geometry::Mesh| {
+        a.positions
+            .iter()
+            .zip(&b.positions)
+            .map(|(p, q)| (p - q).norm())
+            .sum::<f64>()
+            / a.positions.len() as f64
+    };
+    let run = |front: &Path, back: &Path, masks: Option<[&Path; 2]>, out: &Path| {
+        let mut a = vec![
+            "reconstruct".to_string(),
+            "--front".into(),
+            s(front).into(),
+            "--back".into(),
+            s(back).into(),
+            "--intrinsics".into(),
+            s(&f1.join("intrinsics.json")).into(),
+            "--out".into(),
+            s(out).into(),
+        ];
+        if let Some([mf, mb]) = masks {
+            a.extend(["--mask-front".into(), s(mf).into()]);
+            a.extend(["--mask-back".into(), s(mb).into()]);
+        }
+        bodyfit(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let plain = tmp.path().join("plain");
+    assert!(
+        run(&f1.join("front.png"), &f1.join("back.png"), None, &plain)
+            .status
+            .success()
+    );
+    // The renderer's masks (the pixels that saw the person) give nearly the same body.
+    let masked = tmp.path().join("masked");
+    let (mf, mb) = (f1.join("front_mask.png"), f1.join("back_mask.png"));
+    let o = run(
+        &f1.join("front.png"),
+        &f1.join("back.png"),
+        Some([&mf, &mb]),
+        &masked,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Measured: 2.1 mm mean per vertex (the mask also holds the silhouette's mixed pixels).
+    let gap = mean_gap(&shape(&plain), &shape(&masked));
+    assert!(gap < 4.0, "masked body {gap:.2} mm from the searched one");
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(masked.join("report.json")).unwrap()).unwrap();
+    assert!(r["masks"]["front"]
+        .as_str()
+        .unwrap()
+        .ends_with("front_mask.png"));
+    assert_eq!(r["points"]["front"]["floor_found"], true);
+    // A second person beside the first (the front frame's person copied 200 pixels to the
+    // right, in front of the wall, arms touching): the search finds no one person-sized
+    // (one region too wide), the mask picks the person.
+    let f = DepthFrame::read_png(&f1.join("front.png"), 1000.0).unwrap();
+    let m = Mask::read_png(&mf).unwrap();
+    let mut two = f.clone();
+    for v in 0..f.height {
+        for u in 0..f.width - 200 {
+            if m.person[v * f.width + u] {
+                two.depth[v * f.width + u + 200] = f.depth[v * f.width + u];
+            }
+        }
+    }
+    let two_path = tmp.path().join("two.png");
+    two.write_png(&two_path, 1000.0).unwrap();
+    let o = run(&two_path, &f1.join("back.png"), None, &tmp.path().join("x"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("no person found"), "{e}");
+    let picked = tmp.path().join("picked");
+    let o = run(&two_path, &f1.join("back.png"), Some([&mf, &mb]), &picked);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let gap = mean_gap(&shape(&masked), &shape(&picked));
+    assert!(gap < 1.0, "the copy moved the masked body by {gap:.2} mm");
+    // Refused, naming the mask: another size, an empty mask, a mask beside a point cloud.
+    let small = tmp.path().join("small_mask.png");
+    Mask {
+        width: 320,
+        height: 240,
+        person: vec![true; 320 * 240],
+    }
+    .write_png(&small)
+    .unwrap();
+    let o = run(
+        &f1.join("front.png"),
+        &f1.join("back.png"),
+        Some([&small, &mb]),
+        &tmp.path().join("y"),
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("small_mask.png") && e.contains("320x240"),
+        "{e}"
+    );
+    let empty = tmp.path().join("empty_mask.png");
+    Mask {
+        width: f.width,
+        height: f.height,
+        person: vec![false; f.width * f.height],
+    }
+    .write_png(&empty)
+    .unwrap();
+    let o = run(
+        &f1.join("front.png"),
+        &f1.join("back.png"),
+        Some([&mf, &empty]),
+        &tmp.path().join("z"),
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("empty_mask.png") && e.contains("marks 0 pixels"),
+        "{e}"
+    );
+    let cloud = tmp.path().join("cloud.ply");
+    bodyfit::io::write_mesh(&cloud, &shape(&plain), "mm").unwrap();
+    let o = run(
+        &cloud,
+        &f1.join("back.png"),
+        Some([&mf, &mb]),
+        &tmp.path().join("w"),
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("point cloud"), "{e}");
+    assert!(!tmp.path().join("y").exists() && !tmp.path().join("z").exists());
+}

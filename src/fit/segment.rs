@@ -310,6 +310,96 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     })
 }
 
+/// Fewest person pixels (with a reading) a mask must mark.
+pub const MASK_MIN_POINTS: usize = 1000;
+
+/// Segment a frame by a person mask (`mask_path` names it in errors): the person search
+/// is skipped, the person is the masked pixels with a reading. The floor is still estimated
+/// from the whole frame (it gives the up direction and the start pose's floor), and masked
+/// pixels within [`FLOOR_CUT_MM`] of it are dropped (the soles, as the person search drops
+/// them), as are isolated points ([`ISOLATED_MM`], counted in the warnings).
+pub fn segment_masked(
+    path: &Path,
+    f: &DepthFrame,
+    k: &Intrinsics,
+    mask: &crate::sensor::depth::Mask,
+    mask_path: &Path,
+) -> Result<Segmented> {
+    f.check(path, k)?;
+    if (mask.width, mask.height) != (f.width, f.height) {
+        return Err(Error::parse(
+            mask_path,
+            0,
+            format!(
+                "the mask is {}x{}, its frame {} is {}x{}",
+                mask.width,
+                mask.height,
+                path.display(),
+                f.width,
+                f.height
+            ),
+        ));
+    }
+    let (cloud, pix) = f.to_points(k, None);
+    let valid = cloud.len();
+    let floor = find_floor(&cloud.positions, 17);
+    let mut points = Vec::new();
+    let mut pixels = Vec::new();
+    for (p, &px) in cloud.positions.iter().zip(&pix) {
+        if !mask.person[px] {
+            continue;
+        }
+        if floor.is_some_and(|(n, d)| n.dot(p) - d <= FLOOR_CUT_MM) {
+            continue;
+        }
+        points.push(*p);
+        pixels.push(px);
+    }
+    let mut warnings = Vec::new();
+    if points.len() < MASK_MIN_POINTS {
+        return Err(Error::parse(
+            mask_path,
+            0,
+            format!(
+                "the mask marks {} pixels, {} of them with a depth reading above the floor in {} ({MASK_MIN_POINTS}+ needed): not this frame's person mask?",
+                mask.count(),
+                points.len(),
+                path.display()
+            ),
+        ));
+    }
+    let iso = crate::geometry::nearest::isolated(&points, ISOLATED_NEIGHBOURS, ISOLATED_MM)?;
+    let n_iso = iso.iter().filter(|&&b| b).count();
+    if n_iso > 0 {
+        warnings.push(format!(
+            "{}: {n_iso} isolated masked points (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped",
+            mask_path.display()
+        ));
+        let mut e = 0;
+        points.retain(|_| {
+            e += 1;
+            !iso[e - 1]
+        });
+        let mut e = 0;
+        pixels.retain(|_| {
+            e += 1;
+            !iso[e - 1]
+        });
+    }
+    let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
+    let kept = points.len();
+    Ok(Segmented {
+        points,
+        normals: None,
+        pixels,
+        floor,
+        up,
+        valid_pixels: valid,
+        kept,
+        warnings,
+    })
+}
+
 /// Join pixel regions across gaps: two regions are one when a boundary pixel of one has a
 /// pixel of the other within 8 pixels on the grid and 60 mm in 3D. `comp` (pixel -> region)
 /// is relabelled to the joined regions, which are returned.

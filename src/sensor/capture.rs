@@ -243,6 +243,14 @@ pub fn record_subject(
         r.depth
             .write_png(&dir.join(format!("{name}.png")), 1000.0)?;
         r.depth.write_exr(&dir.join(format!("{name}.exr")))?;
+        // The person mask a sensor SDK gives beside its depth (a body-index frame): the
+        // pixels whose reading is the person's surface.
+        crate::sensor::depth::Mask {
+            width: r.depth.width,
+            height: r.depth.height,
+            person: r.label.iter().map(|&l| l == 1).collect(),
+        }
+        .write_png(&dir.join(format!("{name}_mask.png")))?;
         let in_cam: Vec<Vec3> = posed.template.iter().map(|p| cam.to_camera(p)).collect();
         let mut lrng = Rng::new(seed ^ 0x14 ^ (base_yaw > 0.0) as u64);
         let lms: Landmarks = DEPTH_LANDMARKS

@@ -379,3 +379,58 @@ pub struct CameraFrame {
     /// What was assumed or changed while reading (for the report's warnings).
     pub notes: Vec<String>,
 }
+
+/// A person mask: one flag per pixel, row-major (`width * height`), true = person.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    pub width: usize,
+    pub height: usize,
+    pub person: Vec<bool>,
+}
+
+impl Mask {
+    /// Read a mask image (PNG, any bit depth, grey or colour): a pixel is the person where
+    /// any colour channel is non-zero (alpha is ignored), as segmentation masks and binary
+    /// person masks are written.
+    pub fn read_png(path: &Path) -> Result<Mask> {
+        let bytes = crate::io::atomic::read_limited(path, 1 << 30)?;
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
+        reader.set_format(image::ImageFormat::Png);
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_SIDE);
+        limits.max_image_height = Some(MAX_SIDE);
+        limits.max_alloc = Some(1 << 30);
+        reader.limits(limits);
+        let img = reader
+            .decode()
+            .map_err(|e| Error::parse(path, 0, format!("cannot decode the mask PNG: {e}")))?;
+        let rgb = img.into_rgb16();
+        let (width, height) = (rgb.width() as usize, rgb.height() as usize);
+        let person = rgb.pixels().map(|p| p.0.iter().any(|&c| c != 0)).collect();
+        Ok(Mask {
+            width,
+            height,
+            person,
+        })
+    }
+
+    /// Write the mask as an 8-bit grey PNG (255 = person, 0 = not).
+    pub fn write_png(&self, path: &Path) -> Result<()> {
+        let data: Vec<u8> = self
+            .person
+            .iter()
+            .map(|&b| if b { 255 } else { 0 })
+            .collect();
+        let img = image::GrayImage::from_raw(self.width as u32, self.height as u32, data)
+            .ok_or_else(|| Error::invalid("mask size does not match its data"))?;
+        let mut buf = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut buf, image::ImageFormat::Png)
+            .map_err(|e| Error::invalid(format!("PNG encoding: {e}")))?;
+        crate::io::atomic::write_bytes_atomic(path, buf.get_ref())
+    }
+
+    /// Pixels marked as the person.
+    pub fn count(&self) -> usize {
+        self.person.iter().filter(|&&b| b).count()
+    }
+}
