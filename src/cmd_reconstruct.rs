@@ -6,7 +6,7 @@ use bodyfit::fit::evaluate::{
     error_stats, errors_after_alignment, fit_scan, vertex_errors, ErrorStats,
 };
 use bodyfit::fit::reconstruct::{
-    landmark_pairs, posed_frame, reconstruct_with_landmarks, standard_posture, ReconstructOptions,
+    landmark_pairs, posed_frame, standard_posture, ReconstructOptions,
 };
 use bodyfit::fit::segment::{from_cloud, segment_frame, segment_masked, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
@@ -27,9 +27,6 @@ pub enum Units {
     Cm,
     Mm,
 }
-
-/// Shape components of the paper's protocol (its smallest space).
-pub const PAPER_COMPONENTS: usize = 20;
 
 /// Inputs of `reconstruct`.
 pub struct Inputs {
@@ -222,10 +219,6 @@ pub fn write_measurements(path: &Path, m: &bodyfit::measure::BodyMeasures) -> Re
     )
 }
 
-fn mesh_of(model: &SScape, pos: Vec<Vec3>) -> Mesh {
-    model.mesh_from(&pos)
-}
-
 /// Run the protocol and write every output into `out`.
 pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
     // The output set is checked before the work and written all or nothing.
@@ -258,38 +251,35 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         }
     }
     let t_load = t1.elapsed().as_secs_f64();
-    // --components 0: the result keeps every component the fit ran with (the most accurate
-    // body); the paper's protocol asks for 20-50, and without a richer space
-    // (--fit-components 0) the result has the paper's 20.
-    let components = match (inp.components, fit_space(0, inp.fit_components, &model)) {
-        (0, 0) => PAPER_COMPONENTS.min(model.n_components()),
-        (0, all) => all,
-        (k, _) => k,
-    };
-    let opts = ReconstructOptions {
-        components,
-        fit_components: inp.fit_components,
-        ..Default::default()
-    };
-    let fit_k = fit_space(components, inp.fit_components, &model);
     let (lf, used_f) = read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg)?;
     let (lb, used_b) = read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg)?;
     let t2 = Instant::now();
-    let r = reconstruct_with_landmarks(&model, &front.seg, &back.seg, [&lf, &lb], &opts)?;
+    let body = bodyfit::ops::reconstruct::reconstruct_body(
+        &model,
+        &front.seg,
+        &back.seg,
+        [&lf, &lb],
+        &bodyfit::ops::reconstruct::BodyOptions {
+            components: inp.components,
+            fit_components: inp.fit_components,
+        },
+    )?;
     let t_fit = t2.elapsed().as_secs_f64();
+    let (components, fit_k) = (body.components, body.fit_components);
+    let r = &body.fit;
     write_mesh(
         &dir.join("fit_front.ply"),
-        &mesh_of(&model, posed_frame(&model, &r.joint, 0)),
+        &model.mesh_from(&body.fit_front),
         "mm",
     )?;
     write_mesh(
         &dir.join("fit_back.ply"),
-        &mesh_of(&model, posed_frame(&model, &r.joint, 1)),
+        &model.mesh_from(&body.fit_back),
         "mm",
     )?;
     write_mesh(
         &dir.join("shape.ply"),
-        &mesh_of(&model, standard_posture(&model, &r.joint)),
+        &model.mesh_from(&body.standard),
         "mm",
     )?;
     let params = serde_json::json!({
@@ -301,9 +291,7 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         "pose_layout": "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order",
     });
     write_json_atomic(&dir.join("params.json"), &params)?;
-    let top = bodyfit::measure::Topology::of(&model);
-    let measures = bodyfit::measure::measure(&top, &standard_posture(&model, &r.joint))?;
-    write_measurements(&dir.join("measurements.json"), &measures)?;
+    write_measurements(&dir.join("measurements.json"), &body.measures)?;
     let fit_secs: serde_json::Map<String, serde_json::Value> = r
         .reports
         .iter()

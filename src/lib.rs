@@ -16,6 +16,7 @@ pub mod learn;
 pub mod makehuman;
 pub mod measure;
 pub mod model;
+pub mod ops;
 pub mod population;
 pub mod register;
 pub mod render;

@@ -92,6 +92,38 @@ impl Intrinsics {
         Ok(CameraFile::parse(path, bytes)?.intrinsics)
     }
 
+    /// Intrinsics from a camera matrix `K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]` (rows, as
+    /// numpy and OpenCV hold it) for a `width` x `height` frame; what is wrong with another
+    /// matrix is said (a transposed K, a skew, a principal point outside the frame).
+    pub fn from_matrix(
+        k: [[f64; 3]; 3],
+        width: usize,
+        height: usize,
+    ) -> std::result::Result<Intrinsics, String> {
+        if k.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(format!("K {k:?} has non-finite entries"));
+        }
+        if k[2] != [0.0, 0.0, 1.0] && k[0][2] == 0.0 && k[1][2] == 0.0 && k[2][2] == 1.0 {
+            return Err(format!(
+                "K {k:?} looks transposed (cx, cy in the bottom row): pass [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]"
+            ));
+        }
+        // Open3D's column-major layout, checked the same way as an intrinsics file.
+        let m: Vec<f64> = (0..3).flat_map(|c| (0..3).map(move |r| k[r][c])).collect();
+        Intrinsics::check_pinhole(&m, width, height)
+            .map_err(|e| e.replace("'intrinsic_matrix'", "K (column-major)"))?;
+        let i = Intrinsics {
+            width,
+            height,
+            fx: k[0][0],
+            fy: k[1][1],
+            cx: k[0][2],
+            cy: k[1][2],
+        };
+        i.validate(Path::new("K")).map_err(|e| e.to_string())?;
+        Ok(i)
+    }
+
     /// Check that a column-major 3x3 matrix (Open3D's `intrinsic_matrix`) is a pinhole
     /// camera matrix `[fx 0 cx; 0 fy cy; 0 0 1]` whose principal point lies in a
     /// `width` x `height` frame; say what is wrong otherwise (a row-major matrix, a skew, a

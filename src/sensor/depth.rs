@@ -104,16 +104,56 @@ impl DepthFrame {
         }
         let g = img.into_luma16();
         let (w, h) = (g.width() as usize, g.height() as usize);
-        let depth = g
-            .into_raw()
-            .into_iter()
-            .map(|x| (x as f64 / scale) as f32)
-            .collect();
+        DepthFrame::from_units(w, h, &g.into_raw(), scale)
+    }
+
+    /// A frame from raw 16-bit depth units (row-major, `width * height`, 0 = no reading) at
+    /// `scale` units per metre, as a 16-bit PNG holds them.
+    pub fn from_units(
+        width: usize,
+        height: usize,
+        units: &[u16],
+        scale: f64,
+    ) -> Result<DepthFrame> {
+        DepthFrame::check_size(width, height, units.len())?;
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(Error::invalid(format!(
+                "depth scale must be positive, got {scale}"
+            )));
+        }
         Ok(DepthFrame {
-            width: w,
-            height: h,
-            depth,
+            width,
+            height,
+            depth: units.iter().map(|&x| (x as f64 / scale) as f32).collect(),
         })
+    }
+
+    /// A frame from depths in metres (row-major, `width * height`); NaN, infinite, zero and
+    /// negative values are no reading (0), as in an EXR frame.
+    pub fn from_metres(width: usize, height: usize, metres: &[f32]) -> Result<DepthFrame> {
+        DepthFrame::check_size(width, height, metres.len())?;
+        Ok(DepthFrame {
+            width,
+            height,
+            depth: metres
+                .iter()
+                .map(|&d| if d.is_finite() && d > 0.0 { d } else { 0.0 })
+                .collect(),
+        })
+    }
+
+    fn check_size(width: usize, height: usize, n: usize) -> Result<()> {
+        if width == 0 || height == 0 || width > MAX_SIDE as usize || height > MAX_SIDE as usize {
+            return Err(Error::invalid(format!(
+                "a depth frame of {width}x{height} pixels: each side must be 1-{MAX_SIDE}"
+            )));
+        }
+        if width * height != n {
+            return Err(Error::invalid(format!(
+                "{n} depth values for a {width}x{height} frame"
+            )));
+        }
+        Ok(())
     }
 
     /// Write as single-channel float EXR (channel `Z`, metres; 0 = none), atomically.
