@@ -132,10 +132,10 @@ fn generated_scans(g: &Generator, n: usize, dir: &Path) -> Result<PathBuf> {
 }
 
 /// Write the posture section's curves: `posture_curves.json` (mm; generalization entry k =
-/// k components, 0 = the mean; specificity entry k-1 = k components) and two PNG plots, each
-/// scaled to its largest value.
+/// k components, 0 = the mean; specificity entry k-1 = k components) and two PNG plots of
+/// the same values in mm.
 fn write_posture_curves(curves: &[(&str, Vec<f64>, Vec<f64>)], out: &Path) -> Result<()> {
-    use bodyfit::render::plot::{plot_curves, Series};
+    use bodyfit::render::plot::{plot, y_range_from_zero, Axes, Series, YFormat};
     write_json_atomic(
         &out.join("posture_curves.json"),
         &serde_json::json!({
@@ -146,11 +146,19 @@ fn write_posture_curves(curves: &[(&str, Vec<f64>, Vec<f64>)], out: &Path) -> Re
         }),
     )?;
     let colors = [[200, 40, 40], [40, 90, 200], [40, 150, 60]];
-    // The plot font has lower-case letters only.
-    let short = |name: &str| name.split([' ', '-']).next().unwrap_or("").to_lowercase();
-    for (file, what, first) in [
-        ("posture_generalization.png", "generalization", 0usize),
-        ("posture_specificity.png", "specificity", 1),
+    for (file, title, y_label, first) in [
+        (
+            "posture_generalization.png",
+            "Generalization after posture normalization",
+            "mean vertex error, held-out bodies (mm)",
+            0usize,
+        ),
+        (
+            "posture_specificity.png",
+            "Specificity after posture normalization",
+            "mean vertex distance, sampled bodies (mm)",
+            1,
+        ),
     ] {
         fn curve<'a>(c: &'a (&str, Vec<f64>, Vec<f64>), specificity: bool) -> &'a [f64] {
             if specificity {
@@ -160,29 +168,33 @@ fn write_posture_curves(curves: &[(&str, Vec<f64>, Vec<f64>)], out: &Path) -> Re
             }
         }
         let pick = |c| curve(c, first == 1);
-        let top = curves.iter().flat_map(pick).copied().fold(1e-9, f64::max);
         let kmax = curves.iter().map(|c| pick(c).len()).max().unwrap_or(1) + first - 1;
         let series: Vec<Series> = curves
             .iter()
             .zip(colors)
             .map(|(c, color)| Series {
-                label: short(c.0),
+                label: c.0.to_string(),
                 color,
                 points: pick(c)
                     .iter()
                     .enumerate()
-                    .map(|(k, y)| ((k + first) as f64, y / top))
+                    .map(|(k, y)| ((k + first) as f64, *y))
                     .collect(),
             })
             .collect();
-        plot_curves(
+        plot(
             &series,
-            kmax.max(1) as f64,
-            "components",
-            &format!("{what} error / {top:.1} mm"),
-            720,
+            &Axes {
+                title,
+                x_label: "shape components",
+                y_label,
+                x_range: (0.0, kmax.max(1) as f64),
+                y_range: y_range_from_zero(&series),
+                y_format: YFormat::Number(1),
+            },
+            820,
             460,
-        )
+        )?
         .write_png(&out.join(file))?;
     }
     Ok(())

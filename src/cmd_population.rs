@@ -404,64 +404,67 @@ pub fn evaluate_model(
             "seconds": {"generalization": t_gen, "specificity": t_spec},
         }),
     )?;
-    use bodyfit::render::plot::{plot_curves, Series};
-    let norm = |v: &[f64], x0: usize| -> (Vec<(f64, f64)>, f64) {
-        let m = v.iter().cloned().fold(1e-9, f64::max);
-        (
-            v.iter()
-                .enumerate()
-                .map(|(k, y)| ((k + x0) as f64, y / m))
-                .collect(),
-            m,
-        )
-    };
+    use bodyfit::render::plot::{plot, y_range_from_zero, Axes, Series, YFormat};
     let kx = max_k.max(1) as f64;
-    let (g, gm) = norm(&gen, 0);
-    plot_curves(
-        &[Series {
-            label: "generalization".into(),
-            color: [200, 40, 40],
-            points: g,
-        }],
-        kx,
-        "components",
-        &format!("error / {gm:.1} mm"),
-        640,
-        420,
-    )
-    .write_png(&out.join("generalization.png"))?;
-    let (s, sm) = norm(&spec, 1);
-    plot_curves(
-        &[Series {
-            label: "specificity".into(),
-            color: [40, 90, 200],
-            points: s,
-        }],
-        kx,
-        "components",
-        &format!("error / {sm:.1} mm"),
-        640,
-        420,
-    )
-    .write_png(&out.join("specificity.png"))?;
-    let c: Vec<(f64, f64)> = comp
-        .iter()
-        .enumerate()
-        .map(|(k, v)| ((k + 1) as f64, *v))
-        .collect();
-    plot_curves(
-        &[Series {
-            label: "compactness".into(),
-            color: [40, 150, 60],
-            points: c,
-        }],
-        kx,
-        "components",
-        "variance explained",
-        640,
-        420,
-    )
-    .write_png(&out.join("compactness.png"))?;
+    let curve = |v: &[f64], x0: usize| -> Vec<(f64, f64)> {
+        v.iter()
+            .enumerate()
+            .map(|(k, y)| ((k + x0) as f64, *y))
+            .collect()
+    };
+    for (file, title, label, color, points, y_label, y_format) in [
+        (
+            "generalization.png",
+            "Generalization (held-out bodies)",
+            "generalization",
+            [200, 40, 40],
+            curve(&gen, 0),
+            "mean vertex error (mm)",
+            YFormat::Number(1),
+        ),
+        (
+            "specificity.png",
+            "Specificity (sampled bodies)",
+            "specificity",
+            [40, 90, 200],
+            curve(&spec, 1),
+            "mean vertex distance (mm)",
+            YFormat::Number(1),
+        ),
+        (
+            "compactness.png",
+            "Compactness",
+            "compactness",
+            [40, 150, 60],
+            curve(&comp, 1),
+            "variance explained (%)",
+            YFormat::Percent,
+        ),
+    ] {
+        let series = [Series {
+            label: label.into(),
+            color,
+            points,
+        }];
+        let y_range = match y_format {
+            YFormat::Percent => (0.0, 1.03),
+            YFormat::Number(_) => y_range_from_zero(&series),
+        };
+        plot(
+            &series,
+            &Axes {
+                title,
+                x_label: "shape components",
+                y_label,
+                x_range: (0.0, kx),
+                y_range,
+                y_format,
+            },
+            720,
+            440,
+        )?
+        .write_png(&out.join(file))?;
+    }
     println!("wrote {}", out.display());
     Ok(())
 }

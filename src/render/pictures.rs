@@ -65,12 +65,13 @@ pub fn error_pictures(
             color: [200, 40, 40],
             points: curve,
         }],
+        "Per-vertex error against the laser-scan fit",
         50.0,
         "error (mm)",
-        "fraction of vertices below",
-        640,
+        "vertices below the error (%)",
+        720,
         440,
-    );
+    )?;
     plot.write_png(&dir.join("curve.png"))?;
     heat_map(model, positions, errors, View::Front, "front")
         .write_png(&dir.join("heat_front.png"))?;

@@ -683,19 +683,26 @@ impl Viewer {
                     points: c.points.clone(),
                 })
                 .collect();
-            let plot = plot_curves(
+            match plot_curves(
                 &series,
+                "Per-vertex error",
                 50.0,
                 "error (mm)",
-                "fraction of vertices below",
+                "vertices below the error (%)",
                 760,
                 520,
-            );
-            self.curve_texture = Some(ui.ctx().load_texture(
-                "bodyfit-curve",
-                egui::ColorImage::from_rgb([plot.width, plot.height], &plot.rgb),
-                egui::TextureOptions::LINEAR,
-            ));
+            ) {
+                Ok(plot) => {
+                    self.curve_texture = Some(ui.ctx().load_texture(
+                        "bodyfit-curve",
+                        egui::ColorImage::from_rgb([plot.width, plot.height], &plot.rgb),
+                        egui::TextureOptions::LINEAR,
+                    ))
+                }
+                Err(e) => {
+                    ui.label(e.to_string());
+                }
+            }
         }
         for c in &self.content.curves {
             let at = |t: f64| {
