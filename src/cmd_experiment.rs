@@ -13,6 +13,7 @@ use bodyfit::learn::{learn, learn_with_joints};
 use bodyfit::model::{self, sscape::ModelInfo};
 use bodyfit::population::dataset::Generator;
 use bodyfit::population::sampler::{sample, Population};
+use bodyfit::progress::Progress;
 use bodyfit::register::batch::{self, read_manifest, Outcome};
 use bodyfit::register::{Init, RegisterOptions, Schedule, Template};
 use bodyfit::sensor::capture::record_scan;
@@ -254,8 +255,16 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
     let t0 = Instant::now();
     let mut times: Vec<(&str, f64)> = Vec::new();
     let mut last = Instant::now();
+    // Each step of the run is said on stderr (a long run is otherwise silent for minutes);
+    // batches and body generation add their own progress.
+    let progress = crate::progress_cli::CliProgress::new();
+    let step = |what: &str| progress.step(t0, what);
     let mut section = |name: &'static str| {
         times.push((name, last.elapsed().as_secs_f64()));
+        progress.step(
+            t0,
+            &format!("{name}: done in {:.0} s", last.elapsed().as_secs_f64()),
+        );
         last = Instant::now();
     };
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
@@ -316,6 +325,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
                 Schedule::Constant,
             ),
         ] {
+            step(&format!("registration: {name}"));
             let dir = out
                 .join("registration")
                 .join(name.replace([' ', ',', '+', '(', ')'], "_"));
@@ -331,6 +341,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
                 None,
                 threads,
                 &item_options(&t, Units::Auto, &o),
+                &crate::progress_cli::CliProgress::new(),
                 |job| register_item(&t, job, Units::Auto, &o),
             )?;
             let mut band = Vec::new();
@@ -432,6 +443,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
             start_list.push(("narrow-111", fixtures.join("models/narrow.npz"), &manifest));
         }
         for (start, init, database) in start_list {
+            step(&format!("bootstrap from {start}: {} passes", sc.passes));
             let bdir = out.join("bootstrap").join(start);
             let _ = std::fs::remove_dir_all(&bdir);
             run_bootstrap(
@@ -499,27 +511,50 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
 
     if want("posture") {
         // 4. Posture normalization: spaces from posed bodies, unnormalized vs NH-normalized.
+        step("posture: the reference space (200 bodies)");
         let ref_subjects = sample(Population::Broad, 200, 31, &g.assets, &g.rig)?;
         let (rm, rj) = g.template_bodies_with_joints(&ref_subjects)?;
         let (reference, _) =
             learn_with_joints(&rm, Some(&rj), &g.template_rig(), 50, ModelInfo::default())?;
         let subjects = sample(Population::Broad, sc.bodies, 32, &g.assets, &g.rig)?;
-        let posed = g.template_bodies(&subjects, true)?;
+        let posed = g.template_bodies_reporting(&subjects, true, &progress)?;
         let normalized: Vec<Vec<Vec3>> = {
             use rayon::prelude::*;
-            posed
+            progress.begin("NH normalization", posed.len());
+            let r = posed
                 .par_iter()
-                .map(|m| normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest))
-                .collect::<Result<_>>()?
+                .enumerate()
+                .map(|(i, m)| {
+                    let r = normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest);
+                    progress.item(
+                        &format!("body {}", i + 1),
+                        if r.is_ok() { "ok" } else { "FAILED" },
+                    );
+                    r
+                })
+                .collect::<Result<_>>()?;
+            progress.end();
+            r
         };
         let mean_mesh = reference.posed(&[], &reference.zero_pose());
         let wsx_normalized: Vec<Vec<Vec3>> = {
             use bodyfit::learn::wsx::{normalize_wsx, WsxOptions};
             use rayon::prelude::*;
-            posed
+            progress.begin("WSX normalization", posed.len());
+            let r = posed
                 .par_iter()
-                .map(|m| normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default()))
-                .collect::<Result<_>>()?
+                .enumerate()
+                .map(|(i, m)| {
+                    let r = normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default());
+                    progress.item(
+                        &format!("body {}", i + 1),
+                        if r.is_ok() { "ok" } else { "FAILED" },
+                    );
+                    r
+                })
+                .collect::<Result<_>>()?;
+            progress.end();
+            r
         };
         let kmax = 30.min(sc.bodies - 2);
         let mut curves = Vec::new();
@@ -528,6 +563,10 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
             ("NH-normalized", &normalized),
             ("WSX-normalized", &wsx_normalized),
         ] {
+            step(&format!(
+                "posture: {name}: generalization and specificity ({} samples)",
+                sc.samples
+            ));
             let aligned = generalized_procrustes(data, 10, 1e-6)?;
             let gen = generalization(&aligned, kmax)?;
             let m = learn(data, &g.template_rig(), kmax, ModelInfo::default())?;
@@ -585,6 +624,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
         sizes.dedup();
         let largest = sizes.last().copied().unwrap_or(1000);
         let name_of = |n: usize| size_model_name(n, largest);
+        step(&format!("depth: spaces from {sizes:?} bodies"));
         let mut models = training_size_models(&g, fixtures, out, &sizes)?;
         models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
         // Held-out bodies (broad, seed 777, as `bodyfit model holdout`): how well each space
@@ -618,6 +658,7 @@ pub fn run(scale: &str, sections: &str, fixtures: &Path, wheel: &Path, out: &Pat
             held_out_of.push((name.clone(), at(20)));
         }
         section("training-set size (learning, held-out error)");
+        step("depth: reconstructing the recorded subjects with every space (a line each)");
         let rows = run_demo(
             fixtures,
             &models,

@@ -144,7 +144,11 @@ pub fn learn(
             let g = Generator::load(wheel)?;
             let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
             let (data, joints) = if posed || !learn_joints {
-                (g.template_bodies(&subjects, posed)?, None)
+                let progress = crate::progress_cli::CliProgress::new();
+                (
+                    g.template_bodies_reporting(&subjects, posed, &progress)?,
+                    None,
+                )
             } else {
                 let (d, j) = g.template_bodies_with_joints(&subjects)?;
                 (d, Some(j))
@@ -310,6 +314,7 @@ pub fn evaluate_model(
     use bodyfit::learn::procrustes::{absolute_orientation, generalized_procrustes};
     use bodyfit::learn::statistics::{compactness, generalization, specificity};
     let model = model::read_model(model_path)?;
+    let progress = crate::progress_cli::CliProgress::new();
     let meshes: Vec<Vec<bodyfit::geometry::Vec3>> = match (data, population) {
         (Some(dir), None) => {
             let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
@@ -330,7 +335,7 @@ pub fn evaluate_model(
         (None, Some(pop)) => {
             let g = Generator::load(wheel)?;
             let subjects = sample(pop, n, seed, &g.assets, &g.rig)?;
-            g.template_bodies(&subjects, false)?
+            g.template_bodies_reporting(&subjects, false, &progress)?
         }
         _ => {
             return Err(Error::invalid(
@@ -345,6 +350,10 @@ pub fn evaluate_model(
         )));
     }
     let t0 = Instant::now();
+    progress.step(
+        t0,
+        &format!("leave-one-out generalization over {} meshes", meshes.len()),
+    );
     let aligned = generalized_procrustes(&meshes, 10, 1e-6)?;
     let gen = generalization(&aligned, max_k)?;
     let t_gen = t0.elapsed().as_secs_f64();
@@ -361,6 +370,7 @@ pub fn evaluate_model(
         })
         .collect::<Result<_>>()?;
     let t1 = Instant::now();
+    progress.step(t0, &format!("specificity: {samples} sampled bodies"));
     let spec = specificity(&model, &to_mean, max_k, samples, seed)?;
     let t_spec = t1.elapsed().as_secs_f64();
     let comp = compactness(&model);

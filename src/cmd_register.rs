@@ -310,9 +310,14 @@ pub fn run_batch(
         jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     // Each registration runs its own inner loops single-threaded: the batch's workers
     // share the cores.
-    let outcomes = batch::run(&items, shard, threads, &item_options(&t, units, o), |job| {
-        register_item(&t, job, units, o)
-    })?;
+    let outcomes = batch::run(
+        &items,
+        shard,
+        threads,
+        &item_options(&t, units, o),
+        &crate::progress_cli::CliProgress::new(),
+        |job| register_item(&t, job, units, o),
+    )?;
     let table = batch::summary_table(&outcomes);
     print!("{table}");
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
@@ -424,6 +429,7 @@ pub fn run_bootstrap(
             None,
             threads,
             &item_options(&t, units, &opts),
+            &crate::progress_cli::CliProgress::new(),
             |job| register_item(&t, job, units, &opts),
         )?;
         // One bad scan is recorded and skipped; a pass where none registers is an error.

@@ -164,7 +164,11 @@ fn oracle(
 /// Generate, record, reconstruct and judge the validation subjects; writes
 /// `OUT/validation.json` and each subject's recording and results under `OUT/<id>/`. A
 /// subject that fails is reported and the run goes on.
-pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationReport> {
+pub fn run_validate(
+    g: &Generator,
+    opts: &ValidateOptions,
+    progress: &dyn bodyfit::progress::Progress,
+) -> Result<ValidationReport> {
     if opts.n == 0 {
         return Err(Error::invalid("validate --n must be at least 1"));
     }
@@ -174,6 +178,7 @@ pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationR
     let top = bodyfit::measure::Topology::of(&model);
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
     use rayon::prelude::*;
+    progress.begin("validate", subjects.len());
     let results: Vec<ValidationSubject> = subjects
         .into_par_iter()
         .enumerate()
@@ -208,7 +213,7 @@ pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationR
                 r.model = opts.model.display().to_string();
                 Ok(r)
             };
-            match run()
+            let done = match run()
                 .and_then(|r| Ok((oracle(&model, &top, &dir.join("data/truth_rest.ply"))?, r)))
             {
                 Ok((o, r)) => ValidationSubject {
@@ -223,9 +228,20 @@ pub fn run_validate(g: &Generator, opts: &ValidateOptions) -> Result<ValidationR
                     oracle: None,
                     error: Some(e.to_string()),
                 },
-            }
+            };
+            let outcome = match (&done.result, &done.error) {
+                (Some(r), _) => format!(
+                    "{} ok, {:.2} mm against the laser-scan fit",
+                    done.recording.posture.name(),
+                    r.mean_mm
+                ),
+                (None, e) => format!("FAILED: {}", e.as_deref().unwrap_or("")),
+            };
+            progress.item(&id, &outcome);
+            done
         })
         .collect();
+    progress.end();
     let groups = Posture::ALL
         .iter()
         .filter_map(|p| {

@@ -18,6 +18,7 @@ pub mod measure;
 pub mod model;
 pub mod ops;
 pub mod population;
+pub mod progress;
 pub mod register;
 pub mod render;
 pub mod rng;

@@ -10,6 +10,7 @@ mod cmd_population;
 mod cmd_reconstruct;
 mod cmd_register;
 mod cmd_validate;
+mod progress_cli;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -1069,6 +1070,7 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
                     landmarks,
                     out: out.clone(),
                 },
+                &progress_cli::CliProgress::new(),
             )?;
             print_validation(&rep);
             println!(

@@ -1191,3 +1191,41 @@ fn person_masks_replace_the_person_search() {
     assert!(!o.status.success() && e.contains("point cloud"), "{e}");
     assert!(!tmp.path().join("y").exists() && !tmp.path().join("z").exists());
 }
+
+#[test]
+fn long_commands_report_progress_on_stderr() {
+    // Not a terminal here: one line per item up to 40 items, a line per 5% beyond.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |n: &str| {
+        let o = bodyfit(&[
+            "learn",
+            "--population",
+            "narrow",
+            "--n",
+            n,
+            "--seed",
+            "4",
+            "--components",
+            "4",
+            "-o",
+            s(&dir.path().join(format!("m{n}.npz"))),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let e = String::from_utf8(o.stderr).unwrap();
+        e.lines()
+            .filter(|l| l.contains("generate bodies:"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    let few = run("12");
+    assert_eq!(few.len(), 12, "{few:?}");
+    assert!(
+        few[0].starts_with("[1/12] generate bodies: n0") && few[0].contains("ETA"),
+        "{few:?}"
+    );
+    assert!(few[11].starts_with("[12/12]"), "{few:?}");
+    let many = run("60");
+    // Every third item (60 / 20), the last among them.
+    assert_eq!(many.len(), 20, "{many:?}");
+    assert!(many[19].starts_with("[60/60]"), "{many:?}");
+}

@@ -76,11 +76,32 @@ impl Generator {
 
     /// Template bodies of many subjects, in parallel.
     pub fn template_bodies(&self, subjects: &[Subject], posed: bool) -> Result<Vec<Vec<Vec3>>> {
+        self.template_bodies_reporting(subjects, posed, &crate::progress::Quiet)
+    }
+
+    /// [`Generator::template_bodies`], each finished body reported to `progress`.
+    pub fn template_bodies_reporting(
+        &self,
+        subjects: &[Subject],
+        posed: bool,
+        progress: &dyn crate::progress::Progress,
+    ) -> Result<Vec<Vec<Vec3>>> {
         use rayon::prelude::*;
-        subjects
+        progress.begin("generate bodies", subjects.len());
+        let out = subjects
             .par_iter()
-            .map(|s| self.template_body(s, posed))
-            .collect()
+            .map(|s| {
+                let b = self.template_body(s, posed);
+                let outcome = match &b {
+                    Ok(_) => "ok".to_string(),
+                    Err(e) => format!("FAILED: {e}"),
+                };
+                progress.item(&s.id, &outcome);
+                b
+            })
+            .collect();
+        progress.end();
+        out
     }
 
     /// The template's topology, weights, landmarks and regions, for learning.

@@ -9,9 +9,6 @@
 
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Instant;
 
 /// One item of a batch.
 #[derive(Clone, Debug)]
@@ -179,13 +176,14 @@ pub fn earlier(job: &Job, options: &serde_json::Value) -> Earlier {
 /// Run `work` on every job of the shard with `threads` workers. Items already finished with
 /// these `options` (what each result depends on besides its scan, recorded in its report
 /// by `work`) are skipped, items finished with other options redone; a failure (error or panic) is recorded in the item's `error.txt` and the batch
-/// goes on. Progress with an ETA goes to stderr. Returns the outcome of every job of the
-/// shard, in manifest order.
+/// goes on. Each finished item and what was resumed or redone go to `progress`. Returns the
+/// outcome of every job of the shard, in manifest order.
 pub fn run<F>(
     jobs: &[Job],
     shard: Option<Shard>,
     threads: usize,
     options: &serde_json::Value,
+    progress: &dyn crate::progress::Progress,
     work: F,
 ) -> Result<Vec<(Job, Outcome)>>
 where
@@ -205,22 +203,22 @@ where
         .filter(|e| matches!(e, Earlier::OtherOptions))
         .count();
     if stale > 0 {
-        eprintln!("{stale} items were registered with other options or another template: redone");
+        progress.note(&format!(
+            "{stale} items were registered with other options or another template: redone"
+        ));
     }
-    let done = AtomicUsize::new(0);
-    let start = Instant::now();
-    let log = Mutex::new(());
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
         .map_err(|e| Error::Invalid(format!("thread pool: {e}")))?;
     if todo < mine.len() {
-        eprintln!(
+        progress.note(&format!(
             "resuming: {} of {} items already finished",
             mine.len() - todo,
             mine.len()
-        );
+        ));
     }
+    progress.begin("register", todo);
     use rayon::prelude::*;
     let outcomes: Vec<(Job, Outcome)> = pool.install(|| {
         mine.par_iter()
@@ -253,27 +251,17 @@ where
                         Outcome::Failed { error: msg }
                     }
                 };
-                let k = done.fetch_add(1, Ordering::SeqCst) + 1;
-                let el = start.elapsed().as_secs_f64();
-                let eta = el / k as f64 * (todo - k) as f64;
-                let bar_w = 20;
-                let filled = bar_w * k / todo.max(1);
                 let status = match &outcome {
                     Outcome::Done(r) => format!("ok, {:.1}% < 10 mm", 100.0 * r.below_10mm),
                     Outcome::Failed { error } => format!("FAILED: {error}"),
                     Outcome::Skipped(_) => String::new(),
                 };
-                let _g = log.lock();
-                eprintln!(
-                    "[{}{}] {k}/{todo} {} {status} (elapsed {el:.0} s, ETA {eta:.0} s)",
-                    "#".repeat(filled),
-                    ".".repeat(bar_w - filled),
-                    job.name
-                );
+                progress.item(&job.name, &status);
                 ((*job).clone(), outcome)
             })
             .collect()
     });
+    progress.end();
     Ok(outcomes)
 }
 
