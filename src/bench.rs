@@ -156,7 +156,7 @@ fn sensor_cases(
     reps: usize,
     results: &mut Vec<BenchResult>,
 ) {
-    use crate::sensor::capture::{pose_body, CaptureSettings};
+    use crate::population::capture::{pose_body, CaptureSettings};
     use crate::sensor::kinect::{render, KinectProfile};
     use crate::sensor::scanner::LaserScanner;
     use crate::sensor::scene::Scene;

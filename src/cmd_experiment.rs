@@ -11,12 +11,12 @@ use bodyfit::learn::procrustes::generalized_procrustes;
 use bodyfit::learn::statistics::{generalization, specificity};
 use bodyfit::learn::{learn, learn_with_joints};
 use bodyfit::model::{self, sscape::ModelInfo};
+use bodyfit::population::capture::record_scan;
 use bodyfit::population::dataset::Generator;
 use bodyfit::population::sampler::{sample, Population};
 use bodyfit::progress::Progress;
 use bodyfit::register::batch::{self, read_manifest, Outcome};
 use bodyfit::register::{Init, RegisterOptions, Schedule, Template};
-use bodyfit::sensor::capture::record_scan;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -117,7 +117,7 @@ fn generated_scans(g: &Generator, n: usize, dir: &Path) -> Result<PathBuf> {
                 s,
                 &d,
                 9090 + k as u64,
-                bodyfit::sensor::capture::RAW_SCAN_POINTS_PER_VERTEX * g.template.len(),
+                bodyfit::population::capture::RAW_SCAN_POINTS_PER_VERTEX * g.template.len(),
             )
         })
         .collect::<Result<Vec<()>>>()?;

@@ -10,11 +10,11 @@
 use crate::cmd_reconstruct::{demo_subject, DemoRow};
 use bodyfit::error::{Error, Result};
 use bodyfit::fit::truth::{mean_abs_errors, mean_errors, TruthErrors};
+use bodyfit::population::capture::{record_subject, CaptureSettings};
 use bodyfit::population::dataset::Generator;
 use bodyfit::population::posture::{self, Posture};
 use bodyfit::population::sampler::{sample, Population};
 use bodyfit::rng::Rng;
-use bodyfit::sensor::capture::{record_subject, CaptureSettings};
 use bodyfit::sensor::kinect::KinectVersion;
 use std::path::PathBuf;
 

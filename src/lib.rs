@@ -23,6 +23,7 @@ pub mod register;
 pub mod render;
 pub mod rng;
 pub mod sensor;
+pub mod stats;
 pub mod view;
 
 pub use error::{Error, Result};

@@ -1091,13 +1091,13 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
             wheel,
         } => {
             let g = bodyfit::population::dataset::Generator::load(&wheel_path(wheel))?;
-            let set = bodyfit::sensor::capture::CaptureSettings {
+            let set = bodyfit::population::capture::CaptureSettings {
                 kinect,
                 distance_mm,
                 ..Default::default()
             };
             let t0 = std::time::Instant::now();
-            bodyfit::sensor::capture::record_all(&g, &out, &set, seed, scans, scan_points)?;
+            bodyfit::population::capture::record_all(&g, &out, &set, seed, scans, scan_points)?;
             println!(
                 "recorded kinect/ (6 subjects) and scans/ ({scans}) under {} in {:.1} s",
                 out.display(),

@@ -335,7 +335,7 @@ fn nh_posture_normalization_returns_a_posed_body_to_its_rest_posture() {
     ] {
         angles[at(n)] = a;
     }
-    let posed = bodyfit::sensor::capture::pose_body(
+    let posed = bodyfit::population::capture::pose_body(
         g,
         &body,
         &angles,

@@ -308,7 +308,7 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     // Every fixture recorded again (needs the wheel) as `bodyfit record` makes it, with a
     // Kinect v2, and with a Kinect v1 at 1.8 m and 3.2 m instead of 2.5 m; each against the
     // same laser-scan fit as the committed (clean) recording.
-    use bodyfit::sensor::capture::{fixture_subjects, record_subject, CaptureSettings};
+    use bodyfit::population::capture::{fixture_subjects, record_subject, CaptureSettings};
     use bodyfit::sensor::kinect::KinectVersion;
     let g = bodyfit::population::dataset::Generator::load(
         &bodyfit::makehuman::wheel::default_wheel_path(),

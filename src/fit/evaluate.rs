@@ -4,8 +4,8 @@
 
 use super::engine::{fit, fit_space, FitOptions, FitReport, FitState, FrameTarget, Free};
 use crate::error::{Error, Result};
+use crate::geometry::align::absolute_orientation;
 use crate::geometry::{Mesh, Vec3};
-use crate::learn::procrustes::absolute_orientation;
 use crate::model::SScape;
 use crate::sensor::lnd::Landmarks;
 use std::collections::BTreeMap;
@@ -51,18 +51,7 @@ pub fn error_stats(errors: &[f64]) -> ErrorStats {
     }
 }
 
-/// The cumulative error curve: fraction of vertices below 0, 1, ..., `max_mm` mm.
-pub fn cumulative_curve(errors: &[f64], max_mm: usize) -> Vec<(f64, f64)> {
-    let n = errors.len().max(1) as f64;
-    (0..=max_mm)
-        .map(|t| {
-            (
-                t as f64,
-                errors.iter().filter(|&&e| e < t as f64).count() as f64 / n,
-            )
-        })
-        .collect()
-}
+pub use crate::stats::cumulative_curve;
 
 /// Vertex-to-vertex distances (mm) of two meshes in one topology.
 pub fn vertex_errors(a: &[Vec3], b: &[Vec3]) -> Vec<f64> {

@@ -22,7 +22,7 @@ pub fn pose_from_landmarks(model: &SScape, pairs: &[(u32, Vec3)]) -> Result<Pose
     let src: Vec<Vec3> = pairs.iter().map(|(v, _)| mean[*v as usize]).collect();
     let dst: Vec<Vec3> = pairs.iter().map(|(_, p)| *p).collect();
     // Rigid (the shape absorbs size): x -> R x + T.
-    let sim = crate::learn::procrustes::absolute_orientation(&src, &dst, None, false)?;
+    let sim = crate::geometry::align::absolute_orientation(&src, &dst, None, false)?;
     let j0 = model.joints(&[])[model.skeleton.root];
     let mut pose = model.zero_pose();
     pose.rotation = Rotation3::from_matrix(&sim.rotation).scaled_axis();

@@ -259,7 +259,7 @@ pub fn oracle_projection(
             mean.len()
         )));
     }
-    let to_model = crate::learn::procrustes::absolute_orientation(truth, &mean, None, false)?;
+    let to_model = crate::geometry::align::absolute_orientation(truth, &mean, None, false)?;
     let aligned: Vec<Vec3> = truth.iter().map(|p| to_model.apply(p)).collect();
     let n3 = 3 * mean.len();
     let k = k.min(model.n_components());
@@ -277,7 +277,7 @@ pub fn oracle_projection(
                 .sum()
         })
         .collect();
-    let back = crate::learn::procrustes::absolute_orientation(&aligned, truth, None, false)?;
+    let back = crate::geometry::align::absolute_orientation(&aligned, truth, None, false)?;
     Ok(model
         .posed(&phi, &model.zero_pose())
         .iter()

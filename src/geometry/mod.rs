@@ -2,6 +2,7 @@
 //!
 //! Positions are millimetres unless a function says otherwise.
 
+pub mod align;
 pub mod bvh;
 pub mod mesh;
 pub mod nearest;

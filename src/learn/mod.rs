@@ -13,30 +13,10 @@ pub mod wsx;
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::humanshape::{release_skeleton, RELEASE_CHAIN_ROOT};
-use crate::model::skeleton::SkinWeights;
 use crate::model::sscape::{ModelInfo, SScapeParts};
-use crate::model::{Region, SScape};
+use crate::model::SScape;
 
-/// What a learned model inherits from its template (topology, rig, landmarks, regions).
-#[derive(Clone, Debug)]
-pub struct TemplateRig {
-    pub faces: Vec<[u32; 3]>,
-    pub weights: SkinWeights,
-    pub landmarks: Vec<(String, u32)>,
-    pub regions: Vec<Region>,
-}
-
-impl TemplateRig {
-    /// Take the topology, weights, landmarks and regions of a model.
-    pub fn from_model(m: &SScape) -> TemplateRig {
-        TemplateRig {
-            faces: m.faces.clone(),
-            weights: m.weights.clone(),
-            landmarks: m.landmarks.clone(),
-            regions: m.regions.clone(),
-        }
-    }
-}
+pub use crate::model::TemplateRig;
 
 /// Learn a model with `n_components` from meshes in template topology (each T vertices,
 /// mm, standard posture): Procrustes-align them (rotation + translation), PCA, and rig the

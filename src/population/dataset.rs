@@ -5,11 +5,11 @@ use super::sampler::Subject;
 use super::template::Template;
 use crate::error::Result;
 use crate::geometry::Vec3;
-use crate::learn::TemplateRig;
 use crate::makehuman::assets::Assets;
 use crate::makehuman::body::ReducedRig;
 use crate::makehuman::wheel::Wheel;
 use crate::model::skeleton::skin;
+use crate::model::TemplateRig;
 use std::path::Path;
 
 /// Template vertex count used for every model and fixture.

@@ -58,7 +58,7 @@ pub fn error_pictures(
     errors: &[f64],
     dir: &Path,
 ) -> Result<()> {
-    let curve = crate::fit::evaluate::cumulative_curve(errors, 50);
+    let curve = crate::stats::cumulative_curve(errors, 50);
     let plot = plot_curves(
         &[Series {
             label: "depth fit".into(),

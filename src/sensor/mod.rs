@@ -1,11 +1,10 @@
 //! Sensors: pinhole cameras and depth frames (PNG/EXR, Open3D intrinsics), the virtual
-//! Kinect v1/v2 and the virtual laser scanner, CAESAR landmark files, and the Helten-style
-//! capture that records the fixtures.
+//! Kinect v1/v2 and the virtual laser scanner, CAESAR landmark files. The recorder that
+//! films generated people with them is `population::capture`.
 //!
 //! Camera frame: x right, y down, z forward (the frame the intrinsics define); depth is z.
 
 pub mod camera;
-pub mod capture;
 pub mod depth;
 pub mod kinect;
 pub mod lnd;

@@ -2,11 +2,6 @@
 //! (the person turns around between them and stands a little differently) and a laser scan in
 //! the standard posture, with the true meshes, so results can be checked against truth.
 
-use super::camera::CameraPose;
-use super::kinect::{render, KinectProfile, KinectVersion};
-use super::lnd::{encode_json, encode_lnd, Landmarks};
-use super::scanner::LaserScanner;
-use super::scene::Scene;
 use crate::error::{Error, Result};
 use crate::geometry::{Mesh, Vec3};
 use crate::io::atomic::{write_bytes_atomic, write_json_atomic};
@@ -17,6 +12,11 @@ use crate::model::Pose;
 use crate::population::dataset::Generator;
 use crate::population::sampler::{sample, Population, Subject};
 use crate::rng::Rng;
+use crate::sensor::camera::CameraPose;
+use crate::sensor::kinect::{render, KinectProfile, KinectVersion};
+use crate::sensor::lnd::{encode_json, encode_lnd, Landmarks};
+use crate::sensor::scanner::LaserScanner;
+use crate::sensor::scene::Scene;
 use std::path::Path;
 
 /// Capture settings.
