@@ -289,6 +289,30 @@ pub fn usable_vertices(model: &SScape, stride: usize, hands: bool) -> Vec<u32> {
 
 /// Visibility of posed vertices from a sensor at the origin looking along +z: facing the
 /// sensor and within 25 mm of the nearest vertex depth in their cell of an angular grid.
+/// A multiply-rotate hasher (FxHash's) for small integer keys: the default SipHash was a
+/// twentieth of a reconstruction in the visibility test. Lookups only; no order depends on it.
+#[derive(Clone, Copy, Default)]
+struct Fx(u64);
+
+impl std::hash::Hasher for Fx {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_i64(&mut self, x: i64) {
+        self.write_u64(x as u64);
+    }
+}
+
+type FastHash = std::hash::BuildHasherDefault<Fx>;
+
 pub fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
     const CELL: f64 = 1.0 / 150.0; // about 4 pixels of a Kinect v1 at 2.5 m
     let key = |p: &Vec3| {
@@ -297,8 +321,8 @@ pub fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
             (p.y / p.z / CELL).floor() as i64,
         )
     };
-    let mut zbuf: std::collections::HashMap<(i64, i64), f64> =
-        std::collections::HashMap::with_capacity(pos.len());
+    let mut zbuf: std::collections::HashMap<(i64, i64), f64, FastHash> =
+        std::collections::HashMap::with_capacity_and_hasher(pos.len(), FastHash::default());
     for p in pos {
         if p.z > 0.0 {
             let e = zbuf.entry(key(p)).or_insert(f64::INFINITY);
@@ -334,8 +358,9 @@ fn correspondences(
         let x = d / opts.robust_mm;
         1.0 / (1.0 + x * x)
     };
-    let mut acc: std::collections::HashMap<u32, Quad> =
-        std::collections::HashMap::with_capacity(cand.len());
+    // Per-vertex sums, dense (a vertex's pairs are added in the same order as before; the
+    // vertices come out in index order).
+    let mut acc: Vec<Option<Quad>> = vec![None; pos.len()];
     let mut sum_d = 0.0;
     let mut count = 0usize;
     for &i in &cand {
@@ -347,7 +372,7 @@ fn correspondences(
             } else {
                 normals[i as usize]
             };
-            acc.entry(i).or_insert_with(Quad::zero).add(
+            acc[i as usize].get_or_insert_with(Quad::zero).add(
                 robust(d),
                 &frame.points[j],
                 &n,
@@ -374,7 +399,7 @@ fn correspondences(
                         }
                         None => q,
                     };
-                    acc.entry(i).or_insert_with(Quad::zero).add(
+                    acc[i as usize].get_or_insert_with(Quad::zero).add(
                         w,
                         &target,
                         &n,
@@ -384,9 +409,12 @@ fn correspondences(
             }
         }
     }
-    // Ordered by vertex, so that the sums (and so the fit) do not depend on hashing.
-    let mut targets: Vec<(u32, Quad)> = acc.into_iter().collect();
-    targets.sort_unstable_by_key(|t| t.0);
+    // Ordered by vertex.
+    let mut targets: Vec<(u32, Quad)> = acc
+        .into_iter()
+        .enumerate()
+        .filter_map(|(i, q)| q.map(|q| (i as u32, q)))
+        .collect();
     let total: f64 = targets.iter().map(|t| t.1.w).sum();
     if total > 0.0 {
         let f = opts.effective_pairs / total;
@@ -493,6 +521,41 @@ impl Rings {
 }
 
 /// Column layout of the global parameter vector.
+/// The shaped mesh and joints of the last shape asked for ([`SScape::shaped`],
+/// [`SScape::joints`]): a pose stage keeps its shape for every iteration and trial step,
+/// and shaping 50 components over 6,500 vertices was an eighth of a reconstruction.
+struct Shaped {
+    shape: Vec<f64>,
+    v: Vec<f64>,
+    joints: Vec<Vec3>,
+}
+
+impl Shaped {
+    fn new() -> Shaped {
+        Shaped {
+            shape: Vec::new(),
+            v: Vec::new(),
+            joints: Vec::new(),
+        }
+    }
+
+    /// Bring the cache to `shape`.
+    fn at(&mut self, model: &SScape, shape: &[f64]) -> &Shaped {
+        if self.v.is_empty() || self.shape != shape {
+            self.shape = shape.to_vec();
+            self.v = model.shaped(shape);
+            self.joints = model.joints(shape);
+        }
+        self
+    }
+
+    /// The model posed at `shape` and `pose`, as [`SScape::posed`].
+    fn posed(&mut self, model: &SScape, shape: &[f64], pose: &Pose) -> Vec<Vec3> {
+        let c = self.at(model, shape);
+        model.posed_from(&c.v, &c.joints, pose)
+    }
+}
+
 struct Layout {
     k: usize,
     np: usize,
@@ -548,6 +611,7 @@ pub fn fit(
     };
     let mut mu = 1e-3;
     let mut last = f64::INFINITY;
+    let mut shaped = Shaped::new();
     for it in 0..opts.iterations.max(1) {
         let a = if opts.iterations > 1 {
             it as f64 / (opts.iterations - 1) as f64
@@ -560,7 +624,7 @@ pub fn fit(
             .iter()
             .enumerate()
             .map(|(f, fr)| {
-                let pos = model.posed(&state.shape, &state.pose_with_scale(f));
+                let pos = shaped.posed(model, &state.shape, &state.pose_with_scale(f));
                 correspondences(model, &pos, fr, &usable, gate, opts, rings.as_ref())
             })
             .collect();
@@ -583,8 +647,11 @@ pub fn fit(
                 q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
                 quads.push(q);
             }
-            let pos = model.posed_with_jacobian_subset(
+            let c = shaped.at(model, &state.shape);
+            let pos = model.posed_with_jacobian_subset_from(
                 &state.shape,
+                &c.v,
+                &c.joints,
                 &state.pose_with_scale(f),
                 Some(&rows),
                 &mut jac,
@@ -639,7 +706,7 @@ pub fn fit(
             }
         }
         // 3. Levenberg-Marquardt step with the correspondences held fixed.
-        let e0 = energy(model, frames, &pairs, state, &lay, opts, &pw);
+        let e0 = energy(model, &mut shaped, frames, &pairs, state, &lay, opts, &pw);
         let mut accepted = false;
         for _ in 0..6 {
             let mut a = h.clone();
@@ -652,7 +719,7 @@ pub fn fit(
             };
             let delta = ch.solve(&(-&g));
             let trial = apply(state, &delta, &lay, &limits);
-            let e1 = energy(model, frames, &pairs, &trial, &lay, opts, &pw);
+            let e1 = energy(model, &mut shaped, frames, &pairs, &trial, &lay, opts, &pw);
             if e1.is_finite() && e1 <= e0 {
                 *state = trial;
                 mu = (mu * 0.3).max(1e-7);
@@ -762,8 +829,10 @@ fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, limits: &[f64]) -> Fi
     s
 }
 
+#[allow(clippy::too_many_arguments)]
 fn energy(
     model: &SScape,
+    shaped: &mut Shaped,
     frames: &[FrameTarget],
     pairs: &[Pairs],
     s: &FitState,
@@ -773,7 +842,7 @@ fn energy(
 ) -> f64 {
     let mut e = 0.0;
     for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
-        let pos = model.posed(&s.shape, &s.pose_with_scale(f));
+        let pos = shaped.posed(model, &s.shape, &s.pose_with_scale(f));
         for (i, q) in &pr.targets {
             e += q.eval(&pos[*i as usize]);
         }

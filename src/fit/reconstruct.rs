@@ -486,20 +486,18 @@ pub fn reconstruct_with_landmarks(
     let turned = |s: &Segmented, side: Side, lm: &[(u32, Vec3)]| {
         (lm.len() < 4).then(|| initial_pose(model, s, side))
     };
-    let ff = fit_frame(
-        model,
-        &tf,
-        init_f,
+    // The two frames' fits are independent: on two threads when there are two (each fit
+    // runs as it would alone, so the result does not depend on the thread count).
+    let (turned_f, turned_b) = (
         turned(front, Side::Back, &tf.landmarks),
-        &with_sigma(sigmas[0]),
-    )?;
-    let fb = fit_frame(
-        model,
-        &tb,
-        init_b,
         turned(back, Side::Front, &tb.landmarks),
-        &with_sigma(sigmas[1]),
-    )?;
+    );
+    let (opts_f, opts_b) = (with_sigma(sigmas[0]), with_sigma(sigmas[1]));
+    let (ff, fb) = rayon::join(
+        || fit_frame(model, &tf, init_f, turned_f, &opts_f),
+        || fit_frame(model, &tb, init_b, turned_b, &opts_b),
+    );
+    let (ff, fb) = (ff?, fb?);
     let warnings = match (ff.turned, fb.turned) {
         (true, true) => vec![
             "the front frame shows the person's back and the back frame the front: the two look swapped (fitted as they are)".to_string(),

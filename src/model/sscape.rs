@@ -339,7 +339,13 @@ impl SScape {
     pub fn posed(&self, shape: &[f64], pose: &Pose) -> Vec<Vec3> {
         let v = self.shaped(shape);
         let joints = self.joints(shape);
-        super::skeleton::skin(&self.skeleton, &self.weights, &v, &joints, pose)
+        self.posed_from(&v, &joints, pose)
+    }
+
+    /// Steps 3-6 of [`SScape::posed`] from a shaped mesh `v` ([`SScape::shaped`]) and its
+    /// `joints` ([`SScape::joints`]): a fit whose shape is fixed for many poses shapes once.
+    pub fn posed_from(&self, v: &[f64], joints: &[Vec3], pose: &Pose) -> Vec<Vec3> {
+        super::skeleton::skin(&self.skeleton, &self.weights, v, joints, pose)
     }
 
     /// Posed vertices and their Jacobian with respect to `[shape | pose | scale]`
@@ -379,6 +385,22 @@ impl SScape {
         subset: Option<&[u32]>,
         jac: &mut Jacobian,
     ) -> Vec<Vec3> {
+        let v = self.shaped(shape);
+        let joints = self.joints(shape);
+        self.posed_with_jacobian_subset_from(shape, &v, &joints, pose, subset, jac)
+    }
+
+    /// As [`SScape::posed_with_jacobian_subset`] from the shaped mesh `v` and `joints` of
+    /// `shape` ([`SScape::shaped`], [`SScape::joints`]), computed once by the caller.
+    pub fn posed_with_jacobian_subset_from(
+        &self,
+        shape: &[f64],
+        v: &[f64],
+        joints: &[Vec3],
+        pose: &Pose,
+        subset: Option<&[u32]>,
+        jac: &mut Jacobian,
+    ) -> Vec<Vec3> {
         let n_all = self.n_vertices();
         let n = subset.map(|s| s.len()).unwrap_or(n_all);
         let vertex = |e: usize| subset.map(|s| s[e] as usize).unwrap_or(e);
@@ -387,9 +409,7 @@ impl SScape {
         let nj = self.n_joints();
         let root = self.skeleton.root;
         let cols = k + self.n_pose() + 1;
-        let v = self.shaped(shape);
-        let joints = self.joints(shape);
-        let g = self.transforms(&joints, pose);
+        let g = self.transforms(joints, pose);
         let j0 = joints[root];
         let s = pose.scale;
         // World axes a_j and centres c_j of the non-root joints.
