@@ -113,9 +113,44 @@ fn opens_a_fixture_result_and_toggles_a_layer() {
     let centre =
         |p: &[bodyfit::geometry::Vec3]| p.iter().sum::<bodyfit::geometry::Vec3>() / p.len() as f64;
     assert!((centre(pts) - centre(fit)).norm() < 80.0);
+    // The measurements panel holds the result's measurements.json, and the measured lines
+    // lie on the standard-posture body (each point of a hull touches or spans the section).
+    let mj: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(tmp.path().join("fit/measurements.json")).unwrap())
+            .unwrap();
+    let want = mj["measurements"].as_object().unwrap();
+    assert_eq!(c.measurements.len(), want.len());
+    for (name, v) in &c.measurements {
+        // shape.ply holds float32 coordinates: agreement to a fraction of a millimetre.
+        let d = (v - want[name].as_f64().unwrap()).abs();
+        assert!(d < 0.05, "{name}: {d} mm");
+    }
+    let shape = &c
+        .layers
+        .iter()
+        .find(|l| l.name == "shape")
+        .unwrap()
+        .positions;
+    let lines = &c
+        .layers
+        .iter()
+        .find(|l| l.name == "measured lines")
+        .unwrap()
+        .positions;
+    assert!(lines.len() > 500, "{} line points", lines.len());
+    let index = bodyfit::geometry::nearest::PointIndex::new(shape).unwrap();
+    let far = lines.iter().filter(|p| index.nearest(p).1 > 40.0).count();
+    assert!(
+        far * 20 < lines.len(),
+        "{far} of {} line points off the body",
+        lines.len()
+    );
 
     let mut h = harness(Viewer::new(c, false).unwrap());
     h.run();
+    h.get_by_label("Measurements (mm)");
+    h.get_by_label("waist girth");
+    h.get_by_role_and_label(Role::CheckBox, "measured lines");
     let renders = h.state().stats.renders;
     assert!(renders >= 1, "the 3D view rendered");
     let before = h.state().view_size();

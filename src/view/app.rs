@@ -373,6 +373,21 @@ impl Viewer {
                 ))
                 .changed();
         }
+        if !self.content.measurements.is_empty() {
+            ui.separator();
+            ui.heading("Measurements (mm)");
+            egui::Grid::new("bodyfit_measurements")
+                .striped(true)
+                .show(ui, |ui| {
+                    for (name, v) in &self.content.measurements {
+                        let label = name.trim_end_matches("_mm").replace('_', " ");
+                        ui.label(label);
+                        ui.monospace(format!("{v:.0}"));
+                        ui.end_row();
+                    }
+                });
+            ui.weak("ISO 7250-1 (docs/measurements.md); the layer 'measured lines' draws them");
+        }
         ui.separator();
         ui.heading("Camera");
         ui.horizontal(|ui| {

@@ -94,6 +94,9 @@ pub struct Content {
     pub review_dir: Option<PathBuf>,
     /// Things that could not be shown, and why.
     pub notes: Vec<String>,
+    /// Body measurements of the result's standard-posture body (name, mm; ISO 7250-1 after
+    /// docs/measurements.md), in the order `measurements.json` lists them.
+    pub measurements: Vec<(String, f64)>,
 }
 
 impl Layer {
@@ -444,15 +447,76 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
         ));
     }
     if dir.join("shape.ply").exists() {
-        c.layers.push(mesh_layer(
-            "shape",
-            "standard posture",
-            read_mesh(&dir.join("shape.ply"))?,
-            false,
-            [205, 190, 175],
-        ));
+        let shape = read_mesh(&dir.join("shape.ply"))?;
+        match measured(dir, &shape.positions) {
+            Ok((values, lines)) => {
+                c.measurements = values;
+                c.layers.push(Layer {
+                    name: "measured lines".into(),
+                    group: "standard posture".into(),
+                    kind: LayerKind::Points,
+                    positions: lines,
+                    colors: None,
+                    errors: None,
+                    base_color: [220, 30, 30],
+                    visible: false,
+                });
+            }
+            Err(e) => c.notes.push(format!("measurements not shown: {e}")),
+        }
+        c.layers.insert(
+            c.layers.len() - usize::from(!c.measurements.is_empty()),
+            mesh_layer("shape", "standard posture", shape, false, [205, 190, 175]),
+        );
     }
     Ok(c)
+}
+
+/// Measurements by name, mm.
+type Measured = Vec<(String, f64)>;
+
+/// Spacing of the points that draw a measured line (mm).
+const LINE_STEP_MM: f64 = 3.0;
+
+/// The measurements of a reconstruct result's standard-posture body `positions` (with the
+/// model its params.json names) and its measured lines as points every [`LINE_STEP_MM`].
+fn measured(dir: &Path, positions: &[Vec3]) -> Result<(Measured, Vec<Vec3>)> {
+    let params = read_json(&dir.join("params.json"))?;
+    let name = params["model"]
+        .as_str()
+        .ok_or_else(|| Error::parse(&dir.join("params.json"), 0, "no 'model'"))?;
+    let path = if crate::model::file::builtin_name(Path::new(name)).is_some() {
+        PathBuf::from(name)
+    } else {
+        resolve(name, dir)
+            .ok_or_else(|| Error::invalid(format!("the fit's model {name} not found")))?
+    };
+    let model = crate::model::file::read_model(&path)?;
+    if model.n_vertices() != positions.len() {
+        return Err(Error::invalid(format!(
+            "shape.ply has {} vertices, the model {} {}",
+            positions.len(),
+            name,
+            model.n_vertices()
+        )));
+    }
+    let m = crate::measure::measure(&crate::measure::Topology::of(&model), positions)?;
+    let values = serde_json::to_value(&m.measurements)
+        .ok()
+        .and_then(|v| v.as_object().cloned())
+        .unwrap_or_default()
+        .into_iter()
+        .filter_map(|(k, v)| Some((k, v.as_f64()?)))
+        .collect();
+    let mut pts = Vec::new();
+    for (_, line) in &m.lines {
+        for (k, a) in line.iter().enumerate() {
+            let b = line[(k + 1) % line.len()];
+            let steps = ((b - a).norm() / LINE_STEP_MM).ceil().max(1.0) as usize;
+            pts.extend((0..steps).map(|t| a + (b - a) * (t as f64 / steps as f64)));
+        }
+    }
+    Ok((values, pts))
 }
 
 /// Read `errors.csv` (`vertex,error_mm`) into per-vertex errors for `n` vertices.
