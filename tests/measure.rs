@@ -354,3 +354,58 @@ fn postures_put_the_limbs_where_they_say() {
         assert!(ankle(&feet) > ankle(&a) + 60.0, "{side} feet apart");
     }
 }
+
+#[test]
+fn the_template_measures_a_body_as_its_full_resolution_mesh_does() {
+    // Generated bodies (the fixtures' F1 and M1, needs the wheel) measured on the template
+    // (6,500 of the MakeHuman body's vertices) and on the full-resolution body itself, with
+    // the same definitions: the full mesh takes the template's landmarks (each a body vertex)
+    // and each vertex the part of the nearest template vertex.
+    use bodyfit::geometry::nearest::PointIndex;
+    let g = bodyfit::population::dataset::Generator::load(
+        &bodyfit::makehuman::wheel::default_wheel_path(),
+    )
+    .unwrap();
+    let model = broad();
+    let top = Topology::of(&model);
+    assert_eq!(model.n_vertices(), g.template.vertex_ids.len());
+    let subjects = bodyfit::population::capture::fixture_subjects(&g, 4242).unwrap();
+    for (id, s, _) in subjects
+        .iter()
+        .filter(|(id, _, _)| id == "F1" || id == "M1")
+    {
+        let body = s.body(&g.assets, &g.rig).unwrap();
+        let coarse = g.template.restrict(&body.positions);
+        let index = PointIndex::new(&coarse).unwrap();
+        let full_top = Topology {
+            faces: &g.assets.body_faces,
+            landmarks: &g
+                .template
+                .landmarks
+                .iter()
+                .map(|(n, t)| (n.clone(), g.template.vertex_ids[*t as usize]))
+                .collect::<Vec<_>>(),
+            parts: body
+                .positions
+                .iter()
+                .map(|p| top.parts[index.nearest(p).0])
+                .collect(),
+        };
+        let a = measure(&top, &coarse).unwrap().measurements;
+        let b = measure(&full_top, &body.positions).unwrap().measurements;
+        let (av, bv) = (
+            serde_json::to_value(&a).unwrap(),
+            serde_json::to_value(&b).unwrap(),
+        );
+        // Measured: every measurement within 0.6 mm (chest and neck read 0.3-0.6 mm short on
+        // the template, the rest equal to 0.2 mm), the full mesh having 13,380 vertices.
+        for (name, x) in av.as_object().unwrap() {
+            let (x, y) = (x.as_f64().unwrap(), bv[name].as_f64().unwrap());
+            assert!(
+                (x - y).abs() < 2.0,
+                "{id} {name}: template {x:.1}, full resolution {y:.1} mm"
+            );
+        }
+        assert!(body.positions.len() > 2 * coarse.len() - 500);
+    }
+}
