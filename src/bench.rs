@@ -22,6 +22,8 @@ pub struct BenchReport {
     pub profile: String,
     pub threads_used: usize,
     pub results: Vec<BenchResult>,
+    /// Groups that could not run, and why (e.g. the fixtures are not at hand).
+    pub skipped: Vec<String>,
 }
 
 /// Time `f` `reps` times after one warm-up call.
@@ -51,6 +53,7 @@ pub fn measure<F: FnMut()>(name: &str, reps: usize, mut f: F) -> BenchResult {
 pub fn run(quick: bool, only: Option<&str>) -> BenchReport {
     let reps = if quick { 10 } else { 100 };
     let mut results = Vec::new();
+    let mut skipped = Vec::new();
     let want = |group: &str| only.is_none_or(|o| group.contains(o));
     if want("model") {
         model_cases(reps, &mut results);
@@ -64,22 +67,22 @@ pub fn run(quick: bool, only: Option<&str>) -> BenchReport {
             &crate::makehuman::wheel::default_wheel_path(),
         ) {
             Ok(g) => sensor_cases(&g, reps.min(20), &mut results),
-            Err(e) => eprintln!("bench: sensor cases skipped ({e})"),
+            Err(e) => skipped.push(format!("sensor cases skipped ({e})")),
         }
     }
     // One core for the registration and the protocol (the targets are per core).
     if want("registration") {
         let n = if quick { 2 } else { 5 };
         match rayon::ThreadPoolBuilder::new().num_threads(1).build() {
-            Ok(one) => one.install(|| registration_cases(n, &mut results)),
-            Err(_) => registration_cases(n, &mut results),
+            Ok(one) => one.install(|| registration_cases(n, &mut results, &mut skipped)),
+            Err(_) => registration_cases(n, &mut results, &mut skipped),
         }
     }
     if want("protocol") {
-        protocol_and_statistics_cases(if quick { 2 } else { 5 }, &mut results);
+        protocol_and_statistics_cases(if quick { 2 } else { 5 }, &mut results, &mut skipped);
     }
     if want("viewer") {
-        viewer_render_cases(if quick { 5 } else { 30 }, &mut results);
+        viewer_render_cases(if quick { 5 } else { 30 }, &mut results, &mut skipped);
     }
     BenchReport {
         cores: std::thread::available_parallelism()
@@ -92,6 +95,7 @@ pub fn run(quick: bool, only: Option<&str>) -> BenchReport {
         },
         threads_used: 1,
         results,
+        skipped,
     }
 }
 
@@ -283,7 +287,7 @@ fn solver_comparison(results: &mut Vec<BenchResult>) {
 /// One registration of the narrow model to `fixtures/scans/S01` (run from the repository
 /// root): the whole of it, the S-SCAPE initialisation, the NRD pattern and symbolic
 /// factorisation, and one exact NRD solve (numeric factorisation + 3 right-hand sides).
-fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
+fn registration_cases(reps: usize, results: &mut Vec<BenchResult>, skipped: &mut Vec<String>) {
     use crate::register::nrd::{AffineSystem, NrdTerms, NrdWeights};
     use crate::register::{register, RegisterOptions, Scan, Template};
     let dir = std::path::Path::new("fixtures/scans/S01");
@@ -297,7 +301,9 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
     let (model, mesh, lms) = match load() {
         Ok(x) => x,
         Err(e) => {
-            eprintln!("bench: registration cases skipped ({e}; run from the repository root)");
+            skipped.push(format!(
+                "registration cases skipped ({e}; run from the repository root)"
+            ));
             return;
         }
     };
@@ -394,7 +400,11 @@ fn registration_cases(reps: usize, results: &mut Vec<BenchResult>) {
 
 /// The Helten protocol on `fixtures/kinect/F1` (segmentation, per-frame fits, joint fit), the
 /// k-d tree, and the shape-space statistics on shapes drawn from the broad model.
-fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
+fn protocol_and_statistics_cases(
+    reps: usize,
+    results: &mut Vec<BenchResult>,
+    skipped: &mut Vec<String>,
+) {
     use crate::fit::reconstruct::{reconstruct, ReconstructOptions};
     use crate::fit::segment::segment_frame;
     use crate::sensor::camera::Intrinsics;
@@ -411,7 +421,9 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
     let (model, k, f, b) = match load() {
         Ok(x) => x,
         Err(e) => {
-            eprintln!("bench: protocol cases skipped ({e}; run from the repository root)");
+            skipped.push(format!(
+                "protocol cases skipped ({e}; run from the repository root)"
+            ));
             return;
         }
     };
@@ -580,14 +592,16 @@ fn protocol_and_statistics_cases(reps: usize, results: &mut Vec<BenchResult>) {
 
 /// The viewer's 3D view: the software renderer drawing the broad model's 6,500-vertex mesh
 /// and a 200,000-point cloud at 1280 x 800 pixels, on one thread and on all cores.
-fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>) {
+fn viewer_render_cases(reps: usize, results: &mut Vec<BenchResult>, skipped: &mut Vec<String>) {
     use crate::render::scene::{OrbitCamera, RenderTarget, View};
     use crate::view::content::{benchmark_scene, LayerKind};
     let model =
         match crate::model::read_model(std::path::Path::new(crate::model::file::DEFAULT_MODEL)) {
             Ok(m) => m,
             Err(e) => {
-                eprintln!("bench: viewer cases skipped ({e}; run from the repository root)");
+                skipped.push(format!(
+                    "viewer cases skipped ({e}; run from the repository root)"
+                ));
                 return;
             }
         };

@@ -168,6 +168,9 @@ pub fn run_register(
     let t = lt.template();
     let s = read_scan(scan, scan_landmarks, units)?;
     let reg = register(&t, &s, o)?;
+    for w in &reg.report.warnings {
+        eprintln!("warning: {w}");
+    }
     let rep = write_registration(
         out,
         &t,

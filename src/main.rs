@@ -1241,6 +1241,9 @@ fn run(cli: Cli) -> bodyfit::Result<()> {
         } => cmd_experiment::run(&scale, &sections, &fixtures, &wheel_path(wheel), &out),
         Cmd::Bench { quick, only, json } => {
             let r = bodyfit::bench::run(quick, only.as_deref());
+            for s in &r.skipped {
+                eprintln!("bench: {s}");
+            }
             println!(
                 "bodyfit bench: {} profile, {} cores on the machine, {} thread used",
                 r.profile, r.cores, r.threads_used

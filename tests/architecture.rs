@@ -1,6 +1,8 @@
 //! The library's layering: no import cycle between top-level modules (`src/<module>/` or
 //! `src/<module>.rs`; the binary's files, `main.rs`, `cmd_*.rs` and `progress_cli.rs`, sit
-//! above everything). A module uses another when its source names `crate::<other>`.
+//! above everything). A module uses another when its source names `crate::<other>`. And
+//! the library does not print: what it has to say goes into its reports and warnings, and
+//! the command line prints them.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -113,4 +115,33 @@ fn the_cycle_check_finds_a_cycle() {
     g.insert("d".to_string(), BTreeSet::from(["a".to_string()]));
     assert_eq!(cycle_from(&g, "a").unwrap(), ["a", "b", "c", "a"]);
     assert!(cycle_from(&g, "d").is_none());
+}
+
+#[test]
+fn the_library_does_not_print() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut printing = Vec::new();
+    for f in sources(&src) {
+        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let top = f.strip_prefix(&src).unwrap().components().count() == 1;
+        if top && (name == "main" || name == "progress_cli" || name.starts_with("cmd_")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&f).unwrap();
+        // Test modules may print their diagnostics.
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        for (k, line) in code.lines().enumerate() {
+            let l = line.trim_start();
+            if l.starts_with("//") {
+                continue;
+            }
+            if ["println!(", "eprintln!(", "print!(", "eprint!("]
+                .iter()
+                .any(|m| l.contains(m))
+            {
+                printing.push(format!("{}:{}", f.display(), k + 1));
+            }
+        }
+    }
+    assert!(printing.is_empty(), "the library prints at {printing:#?}");
 }

@@ -607,14 +607,14 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
     let matched = report.passes.last().map_or(0.0, |p| p.matched_fraction);
     if matched < 0.2 {
         return Err(Error::Invalid(format!(
-            "registration failed: only {:.0}% of the template found scan points within the gates              in the last pass (landmark residual {:.0} mm after the initialisation); check that              scan and landmarks are in the same frame and units",
+            "registration failed: only {:.0}% of the template found scan points within the gates in the last pass (landmark residual {:.0} mm after the initialisation); check that scan and landmarks are in the same frame and units",
             100.0 * matched,
             report.landmark_error_init_mm
         )));
     }
     if matched < 0.6 {
         report.warnings.push(format!(
-            "only {:.0}% of the template matched the scan in the last pass: a partial scan, or a              poor initialisation",
+            "only {:.0}% of the template matched the scan in the last pass: a partial scan, or a poor initialisation",
             100.0 * matched
         ));
     }
@@ -629,9 +629,6 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
             "only {:.0}% of the registered vertices have a compatible scan point within 50 mm",
             100.0 * report.quality.counted_fraction
         ));
-    }
-    for w in &report.warnings {
-        eprintln!("warning: {w}");
     }
     Ok(Registration {
         positions: pos,
