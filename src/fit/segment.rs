@@ -296,18 +296,13 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             ),
         ));
     }
-    let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
-    let kept = points.len();
-    Ok(Segmented {
+    Ok(Segmented::of_frame(
         points,
-        normals: None,
         pixels,
         floor,
-        up,
-        valid_pixels: valid,
-        kept,
-        warnings: Vec::new(),
-    })
+        valid,
+        Vec::new(),
+    ))
 }
 
 /// Fewest person pixels (with a reading) a mask must mark.
@@ -375,29 +370,35 @@ pub fn segment_masked(
             "{}: {n_iso} isolated masked points (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped",
             mask_path.display()
         ));
-        let mut e = 0;
-        points.retain(|_| {
-            e += 1;
-            !iso[e - 1]
-        });
-        let mut e = 0;
-        pixels.retain(|_| {
-            e += 1;
-            !iso[e - 1]
-        });
+        let keep = |i: &usize| !iso[*i];
+        points = (0..points.len()).filter(keep).map(|i| points[i]).collect();
+        pixels = (0..pixels.len()).filter(keep).map(|i| pixels[i]).collect();
     }
-    let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
-    let kept = points.len();
-    Ok(Segmented {
-        points,
-        normals: None,
-        pixels,
-        floor,
-        up,
-        valid_pixels: valid,
-        kept,
-        warnings,
-    })
+    Ok(Segmented::of_frame(points, pixels, floor, valid, warnings))
+}
+
+impl Segmented {
+    /// A person segmented from a depth frame (points and their pixels): up is the floor's
+    /// normal, else the person's long axis.
+    fn of_frame(
+        points: Vec<Vec3>,
+        pixels: Vec<usize>,
+        floor: Option<(Vec3, f64)>,
+        valid_pixels: usize,
+        warnings: Vec<String>,
+    ) -> Segmented {
+        let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
+        Segmented {
+            kept: points.len(),
+            points,
+            normals: None,
+            pixels,
+            floor,
+            up,
+            valid_pixels,
+            warnings,
+        }
+    }
 }
 
 /// Join pixel regions across gaps: two regions are one when a boundary pixel of one has a

@@ -82,16 +82,7 @@ impl DepthFrame {
                 "depth scale must be positive, got {scale}"
             )));
         }
-        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-        reader.set_format(image::ImageFormat::Png);
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(MAX_SIDE);
-        limits.max_image_height = Some(MAX_SIDE);
-        limits.max_alloc = Some(1 << 30);
-        reader.limits(limits);
-        let img = reader
-            .decode()
-            .map_err(|e| Error::parse(path, 0, format!("cannot decode PNG: {e}")))?;
+        let img = decode_png_limited(path, bytes, "PNG")?;
         let color = img.color();
         if color != image::ColorType::L16 {
             return Err(Error::parse(
@@ -420,6 +411,21 @@ pub struct CameraFrame {
     pub notes: Vec<String>,
 }
 
+/// Decode PNG bytes (`path` and `what` name them in errors) within the frame limits: sides
+/// up to [`MAX_SIDE`], 1 GiB decoded.
+fn decode_png_limited(path: &Path, bytes: &[u8], what: &str) -> Result<image::DynamicImage> {
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
+    reader.set_format(image::ImageFormat::Png);
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_SIDE);
+    limits.max_image_height = Some(MAX_SIDE);
+    limits.max_alloc = Some(1 << 30);
+    reader.limits(limits);
+    reader
+        .decode()
+        .map_err(|e| Error::parse(path, 0, format!("cannot decode {what}: {e}")))
+}
+
 /// A person mask: one flag per pixel, row-major (`width * height`), true = person.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mask {
@@ -434,17 +440,7 @@ impl Mask {
     /// person masks are written.
     pub fn read_png(path: &Path) -> Result<Mask> {
         let bytes = crate::io::atomic::read_limited(path, 1 << 30)?;
-        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
-        reader.set_format(image::ImageFormat::Png);
-        let mut limits = image::Limits::default();
-        limits.max_image_width = Some(MAX_SIDE);
-        limits.max_image_height = Some(MAX_SIDE);
-        limits.max_alloc = Some(1 << 30);
-        reader.limits(limits);
-        let img = reader
-            .decode()
-            .map_err(|e| Error::parse(path, 0, format!("cannot decode the mask PNG: {e}")))?;
-        let rgb = img.into_rgb16();
+        let rgb = decode_png_limited(path, &bytes, "the mask PNG")?.into_rgb16();
         let (width, height) = (rgb.width() as usize, rgb.height() as usize);
         let person = rgb.pixels().map(|p| p.0.iter().any(|&c| c != 0)).collect();
         Ok(Mask {
