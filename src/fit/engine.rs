@@ -556,6 +556,8 @@ impl Shaped {
     }
 }
 
+/// The parameter vector: `[shape (k) | scale | frame 0's pose (np) | frame 1's pose | ...]`,
+/// each pose `[rotation (3) | translation (3) | angles]`.
 struct Layout {
     k: usize,
     np: usize,
@@ -566,14 +568,30 @@ impl Layout {
     fn len(&self) -> usize {
         self.k + 1 + self.frames * self.np
     }
+    /// Index of the scale.
+    fn scale(&self) -> usize {
+        self.k
+    }
+    /// Index of the first value of frame `f`'s pose (its rotation).
+    fn pose(&self, f: usize) -> usize {
+        self.k + 1 + f * self.np
+    }
+    /// Index of angle `a` of frame `f`'s pose.
+    fn angle(&self, f: usize, a: usize) -> usize {
+        self.pose(f) + 6 + a
+    }
+    /// Whether index `i` is a rotation or translation of some frame (the rigid part).
+    fn is_rigid(&self, i: usize) -> bool {
+        i > self.k && (i - self.pose(0)) % self.np < 6
+    }
     /// Global index of local Jacobian column `c` of frame `f` (local: shape K | pose | scale).
     fn global(&self, f: usize, c: usize) -> usize {
         if c < self.k {
             c
         } else if c < self.k + self.np {
-            self.k + 1 + f * self.np + (c - self.k)
+            self.pose(f) + (c - self.k)
         } else {
-            self.k
+            self.scale()
         }
     }
 }
@@ -690,9 +708,9 @@ pub fn fit(
         add_priors(&pw, state, &lay, &mut h, &mut g);
         let fixed: Vec<bool> = (0..n)
             .map(|i| match free {
-                Free::All => i == k && !opts.free_scale,
-                Free::Pose => i <= k,
-                Free::Rigid => i <= k || (i - k - 1) % np >= 6,
+                Free::All => i == lay.scale() && !opts.free_scale,
+                Free::Pose => i <= lay.scale(),
+                Free::Rigid => !lay.is_rigid(i),
             })
             .collect();
         for i in 0..n {
@@ -783,11 +801,12 @@ fn add_priors(
         h[(q, q)] += pw.shape[q];
         g[q] += pw.shape[q] * state.shape[q];
     }
-    h[(lay.k, lay.k)] += pw.scale;
-    g[lay.k] += pw.scale * (state.scale - 1.0);
+    let sc = lay.scale();
+    h[(sc, sc)] += pw.scale;
+    g[sc] += pw.scale * (state.scale - 1.0);
     for (f, p) in state.poses.iter().enumerate() {
         for (a, &x) in p.angles.iter().enumerate() {
-            let i = lay.k + 1 + f * lay.np + 6 + a;
+            let i = lay.angle(f, a);
             h[(i, i)] += pw.angle;
             g[i] += pw.angle * x;
         }
@@ -816,9 +835,9 @@ fn apply(state: &FitState, d: &DVector<f64>, lay: &Layout, limits: &[f64]) -> Fi
     for q in 0..lay.k {
         s.shape[q] += d[q];
     }
-    s.scale += d[lay.k];
+    s.scale += d[lay.scale()];
     for (f, p) in s.poses.iter_mut().enumerate() {
-        let b = lay.k + 1 + f * lay.np;
+        let b = lay.pose(f);
         p.rotation += Vec3::new(d[b], d[b + 1], d[b + 2]);
         p.translation += Vec3::new(d[b + 3], d[b + 4], d[b + 5]);
         for (a, x) in p.angles.iter_mut().enumerate() {
