@@ -297,30 +297,21 @@ pub fn run_reconstruct(inp: &Inputs) -> Result<serde_json::Value> {
         .iter()
         .map(|(n, rep)| (n.clone(), serde_json::json!(rep.seconds)))
         .collect();
-    let warnings: Vec<&String> = front
-        .seg
-        .warnings
-        .iter()
-        .chain(&back.seg.warnings)
-        .chain(&r.warnings)
-        .collect();
-    for w in &warnings {
-        eprintln!("warning: {w}");
+    let mut report = body.report(&front.seg, &back.seg);
+    for w in report["warnings"].as_array().into_iter().flatten() {
+        eprintln!("warning: {}", w.as_str().unwrap_or_default());
     }
-    let report = serde_json::json!({
-        "front": path_for_json(&inp.front), "back": path_for_json(&inp.back), "masks": {"front": inp.masks[0].as_deref().map(path_for_json), "back": inp.masks[1].as_deref().map(path_for_json)}, "model": path_for_json(&inp.model), "components": components, "fit_components": fit_k,
-        "points": {
-            "front": {"valid_pixels": front.seg.valid_pixels, "kept": front.seg.kept, "floor_found": front.seg.floor.is_some()},
-            "back": {"valid_pixels": back.seg.valid_pixels, "kept": back.seg.kept, "floor_found": back.seg.floor.is_some()},
-        },
-        "landmarks_used": {"front": used_f, "back": used_b},
-        "warnings": warnings,
-        "frames_disagree_mm": r.frames_disagree_mm,
-        "surface_noise_mm": {"front": r.surface_noise_mm[0], "back": r.surface_noise_mm[1]},
-        "data_sigma_mm": {"front": r.data_sigma_mm[0], "back": r.data_sigma_mm[1], "joint": r.data_sigma_mm[2]},
-        "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
-        "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
-    });
+    report.extend(
+        serde_json::json!({
+            "front": path_for_json(&inp.front), "back": path_for_json(&inp.back), "masks": {"front": inp.masks[0].as_deref().map(path_for_json), "back": inp.masks[1].as_deref().map(path_for_json)}, "model": path_for_json(&inp.model),
+            "landmarks_used": {"front": used_f, "back": used_b},
+            "timings_s": {"model_load": t_model, "load_and_segment": t_load, "fits": fit_secs, "protocol_total": t_load + t_fit},
+        })
+        .as_object()
+        .cloned()
+        .unwrap_or_default(),
+    );
+    let report = serde_json::Value::Object(report);
     write_json_atomic(&dir.join("report.json"), &report)?;
     set.commit()?;
     Ok(report)

@@ -354,26 +354,23 @@ fn reconstruct<'py>(
     let k = intrinsics(K, ff.width, ff.height)?;
     let mf = mask_front.map(|m| mask("mask_front", m)).transpose()?;
     let mb = mask_back.map(|m| mask("mask_back", m)).transpose()?;
-    // A Model object, a path, or None (the built-in broad model).
-    let loaded: Option<Py<Model>> = match model {
-        Some(m) => m.extract::<Py<Model>>().ok(),
-        None => None,
+    // A Model object (used as it is), a path, or None (the built-in broad model).
+    let loaded: Option<Py<Model>> = model.and_then(|m| m.extract::<Py<Model>>().ok());
+    let read = match (&loaded, model) {
+        (Some(_), _) => None,
+        (None, Some(m)) => {
+            let p: String = m
+                .str()?
+                .extract()
+                .map_err(|_| err("model: expected a Model, a path or None"))?;
+            Some(py.detach(|| model_at(Some(&p)))?)
+        }
+        (None, None) => Some(py.detach(|| model_at(None))?),
     };
-    let path: Option<String> = match (model, &loaded) {
-        (Some(m), None) => Some(
-            m.str()?
-                .extract::<String>()
-                .map_err(|_| err("model: expected a Model, a path or None"))?,
-        ),
-        _ => None,
-    };
-    let owned = match &loaded {
-        Some(_) => None,
-        None => Some(py.detach(|| model_at(path.as_deref()))?),
-    };
-    let m: &SScape = match &loaded {
-        Some(l) => &l.get().model,
-        None => owned.as_ref().expect("loaded above"),
+    let m: &SScape = match (&loaded, &read) {
+        (Some(l), _) => &l.get().model,
+        (None, Some(r)) => r,
+        (None, None) => unreachable!("read above when no Model was given"),
     };
     let opts = bodyfit::ops::reconstruct::BodyOptions {
         components,
@@ -408,27 +405,18 @@ fn reconstruct<'py>(
         "measurements",
         to_py(py, &serde_json::json!(body.measures.measurements))?,
     )?;
-    let warnings: Vec<&String> = sf
-        .warnings
-        .iter()
-        .chain(&sb.warnings)
-        .chain(&body.fit.warnings)
-        .collect();
-    out.set_item("warnings", PyList::new(py, &warnings)?)?;
-    let report = serde_json::json!({
-        "units": "mm",
-        "components": body.components, "fit_components": body.fit_components,
-        "points": {
-            "front": {"valid_pixels": sf.valid_pixels, "kept": sf.kept, "floor_found": sf.floor.is_some()},
-            "back": {"valid_pixels": sb.valid_pixels, "kept": sb.kept, "floor_found": sb.floor.is_some()},
-        },
-        "frames_disagree_mm": body.fit.frames_disagree_mm,
-        "surface_noise_mm": {"front": body.fit.surface_noise_mm[0], "back": body.fit.surface_noise_mm[1]},
-        "data_sigma_mm": {"front": body.fit.data_sigma_mm[0], "back": body.fit.data_sigma_mm[1], "joint": body.fit.data_sigma_mm[2]},
-        "torso_sections": body.measures.sections,
-        "independent": {"front": body.fit.front, "back": body.fit.back},
-        "fits": body.fit.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
-    });
+    out.set_item("warnings", PyList::new(py, body.warnings(&sf, &sb))?)?;
+    let mut report = body.report(&sf, &sb);
+    report.insert("units".into(), "mm".into());
+    report.insert(
+        "torso_sections".into(),
+        serde_json::json!(body.measures.sections),
+    );
+    report.insert(
+        "independent".into(),
+        serde_json::json!({"front": body.fit.front, "back": body.fit.back}),
+    );
+    let report = serde_json::Value::Object(report);
     out.set_item("report", to_py(py, &report)?)?;
     Ok(out)
 }

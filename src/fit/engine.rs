@@ -287,8 +287,6 @@ pub fn usable_vertices(model: &SScape, stride: usize, hands: bool) -> Vec<u32> {
         .collect()
 }
 
-/// Visibility of posed vertices from a sensor at the origin looking along +z: facing the
-/// sensor and within 25 mm of the nearest vertex depth in their cell of an angular grid.
 /// A multiply-rotate hasher (FxHash's) for small integer keys: the default SipHash was a
 /// twentieth of a reconstruction in the visibility test. Lookups only; no order depends on it.
 #[derive(Clone, Copy, Default)]
@@ -313,6 +311,8 @@ impl std::hash::Hasher for Fx {
 
 type FastHash = std::hash::BuildHasherDefault<Fx>;
 
+/// Visibility of posed vertices from a sensor at the origin looking along +z: facing the
+/// sensor and within 25 mm of the nearest vertex depth in their cell of an angular grid.
 pub fn visible_from_origin(pos: &[Vec3], normals: &[Vec3]) -> Vec<bool> {
     const CELL: f64 = 1.0 / 150.0; // about 4 pixels of a Kinect v1 at 2.5 m
     let key = |p: &Vec3| {
@@ -520,7 +520,6 @@ impl Rings {
     }
 }
 
-/// Column layout of the global parameter vector.
 /// The shaped mesh and joints of the last shape asked for ([`SScape::shaped`],
 /// [`SScape::joints`]): a pose stage keeps its shape for every iteration and trial step,
 /// and shaping 50 components over 6,500 vertices was an eighth of a reconstruction.

@@ -363,16 +363,10 @@ pub fn segment_masked(
             ),
         ));
     }
-    let iso = crate::geometry::nearest::isolated(&points, ISOLATED_NEIGHBOURS, ISOLATED_MM)?;
-    let n_iso = iso.iter().filter(|&&b| b).count();
-    if n_iso > 0 {
-        warnings.push(format!(
-            "{}: {n_iso} isolated masked points (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped",
-            mask_path.display()
-        ));
-        let keep = |i: &usize| !iso[*i];
-        points = (0..points.len()).filter(keep).map(|i| points[i]).collect();
-        pixels = (0..pixels.len()).filter(keep).map(|i| pixels[i]).collect();
+    let what = mask_path.display().to_string();
+    if let Some(keep) = not_isolated(&points, &what, "masked points", &mut warnings)? {
+        points = retain(points, &keep);
+        pixels = retain(pixels, &keep);
     }
     Ok(Segmented::of_frame(points, pixels, floor, valid, warnings))
 }
@@ -538,6 +532,34 @@ pub const ISOLATED_MM: f64 = 100.0;
 /// See [`ISOLATED_MM`].
 pub const ISOLATED_NEIGHBOURS: usize = 4;
 
+/// Which of `points` are not isolated ([`ISOLATED_MM`]), or None when none is; a warning
+/// naming `what` and `noun` (e.g. "points") counts the isolated ones.
+fn not_isolated(
+    points: &[Vec3],
+    what: &str,
+    noun: &str,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Vec<bool>>> {
+    let iso = crate::geometry::nearest::isolated(points, ISOLATED_NEIGHBOURS, ISOLATED_MM)?;
+    let n_iso = iso.iter().filter(|&&b| b).count();
+    if n_iso == 0 {
+        return Ok(None);
+    }
+    warnings.push(format!(
+        "{what}: {n_iso} isolated {noun} (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped"
+    ));
+    Ok(Some(iso.iter().map(|&b| !b).collect()))
+}
+
+/// The entries of `v` whose `keep` flag is set.
+fn retain<T>(v: Vec<T>, keep: &[bool]) -> Vec<T> {
+    v.into_iter()
+        .zip(keep)
+        .filter(|(_, &k)| k)
+        .map(|(x, _)| x)
+        .collect()
+}
+
 /// Drop a cloud's isolated points ([`ISOLATED_MM`]) and their normals, with a warning.
 fn drop_isolated(
     points: Vec<Vec3>,
@@ -545,22 +567,10 @@ fn drop_isolated(
     what: &str,
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<Vec3>, Option<Vec<Vec3>>)> {
-    let iso = crate::geometry::nearest::isolated(&points, ISOLATED_NEIGHBOURS, ISOLATED_MM)?;
-    let n_iso = iso.iter().filter(|&&b| b).count();
-    if n_iso == 0 {
-        return Ok((points, normals));
+    match not_isolated(&points, what, "points", warnings)? {
+        None => Ok((points, normals)),
+        Some(keep) => Ok((retain(points, &keep), normals.map(|n| retain(n, &keep)))),
     }
-    warnings.push(format!(
-        "{what}: {n_iso} isolated points (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped"
-    ));
-    let keep = |v: Vec<Vec3>| -> Vec<Vec3> {
-        v.into_iter()
-            .zip(&iso)
-            .filter(|(_, &b)| !b)
-            .map(|(p, _)| p)
-            .collect()
-    };
-    Ok((keep(points), normals.map(keep)))
 }
 
 /// Normals of a point cloud from its 16 nearest neighbours, oriented towards the origin.

@@ -3,7 +3,8 @@
 //!
 //! Reads the dtypes `f4 f8 i1 i2 i4 i8 u1 u2 u4 u8 b1` and `U<n>` (fixed-width UTF-32
 //! strings), little- or big-endian, in C or Fortran order (Fortran-order data is reordered
-//! to C order on read; `b1` reads as `u8` 0/1). Writes little-endian C order. Other members of an `.npz` (e.g. `meta.json`) are plain bytes.
+//! to C order on read; `b1` reads as `u8` 0/1). Writes little-endian C order. Other members
+//! of an `.npz` (e.g. `meta.json`) are plain bytes.
 
 use crate::error::{Error, Result};
 use std::collections::BTreeMap;

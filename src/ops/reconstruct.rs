@@ -54,6 +54,45 @@ pub struct Body {
     pub measures: BodyMeasures,
 }
 
+impl Body {
+    /// Every warning of the reconstruction: each frame's segmentation's (front, back), then
+    /// the fits'.
+    pub fn warnings(&self, front: &Segmented, back: &Segmented) -> Vec<String> {
+        front
+            .warnings
+            .iter()
+            .chain(&back.warnings)
+            .chain(&self.fit.warnings)
+            .cloned()
+            .collect()
+    }
+
+    /// The report fields every front end gives (the CLI's report.json, the Python result):
+    /// components, points per frame, the frames' disagreement, surface noise and data σ
+    /// (mm), each fit stage's report, the warnings.
+    pub fn report(
+        &self,
+        front: &Segmented,
+        back: &Segmented,
+    ) -> serde_json::Map<String, serde_json::Value> {
+        let points = |s: &Segmented| serde_json::json!({"valid_pixels": s.valid_pixels, "kept": s.kept, "floor_found": s.floor.is_some()});
+        let r = &self.fit;
+        let v = serde_json::json!({
+            "components": self.components, "fit_components": self.fit_components,
+            "points": {"front": points(front), "back": points(back)},
+            "warnings": self.warnings(front, back),
+            "frames_disagree_mm": r.frames_disagree_mm,
+            "surface_noise_mm": {"front": r.surface_noise_mm[0], "back": r.surface_noise_mm[1]},
+            "data_sigma_mm": {"front": r.data_sigma_mm[0], "back": r.data_sigma_mm[1], "joint": r.data_sigma_mm[2]},
+            "fits": r.reports.iter().map(|(n, rep)| serde_json::json!({"stage": n, "report": rep})).collect::<Vec<_>>(),
+        });
+        match v {
+            serde_json::Value::Object(m) => m,
+            _ => unreachable!("a JSON object literal"),
+        }
+    }
+}
+
 /// Shape components of the result for `opts` with `model` (see [`BodyOptions::components`]).
 pub fn result_components(model: &SScape, opts: &BodyOptions) -> usize {
     match (opts.components, fit_space(0, opts.fit_components, model)) {

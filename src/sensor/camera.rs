@@ -110,8 +110,7 @@ impl Intrinsics {
         }
         // Open3D's column-major layout, checked the same way as an intrinsics file.
         let m: Vec<f64> = (0..3).flat_map(|c| (0..3).map(move |r| k[r][c])).collect();
-        Intrinsics::check_pinhole(&m, width, height)
-            .map_err(|e| e.replace("'intrinsic_matrix'", "K (column-major)"))?;
+        Intrinsics::check_pinhole(&m, width, height, "K (column-major)")?;
         let i = Intrinsics {
             width,
             height,
@@ -127,27 +126,32 @@ impl Intrinsics {
     /// Check that a column-major 3x3 matrix (Open3D's `intrinsic_matrix`) is a pinhole
     /// camera matrix `[fx 0 cx; 0 fy cy; 0 0 1]` whose principal point lies in a
     /// `width` x `height` frame; say what is wrong otherwise (a row-major matrix, a skew, a
-    /// bottom row other than 0 0 1).
-    fn check_pinhole(m: &[f64], width: usize, height: usize) -> std::result::Result<(), String> {
+    /// bottom row other than 0 0 1); `name` names the matrix in the messages.
+    fn check_pinhole(
+        m: &[f64],
+        width: usize,
+        height: usize,
+        name: &str,
+    ) -> std::result::Result<(), String> {
         let zero = |x: f64| x.abs() <= 1e-9 * (1.0 + m[0].abs());
         if !zero(m[6]) && zero(m[2]) && zero(m[5]) {
             // Fine: column-major with cx, cy in the third column.
         } else if zero(m[6]) && zero(m[7]) && !zero(m[2]) && !zero(m[5]) {
             return Err(format!(
-                "'intrinsic_matrix' {m:?} looks row-major (cx, cy at positions 3 and 6): \
+                "{name} {m:?} looks row-major (cx, cy at positions 3 and 6): \
                  Open3D stores it column-major, [fx, 0, 0, 0, fy, 0, cx, cy, 1]; transpose it"
             ));
         }
         if !zero(m[3]) {
             return Err(format!(
-                "'intrinsic_matrix' has a skew of {} (position 4): only pinhole matrices \
+                "{name} has a skew of {} (position 4): only pinhole matrices \
                  without skew are supported",
                 m[3]
             ));
         }
         if !(zero(m[1]) && zero(m[2]) && zero(m[5]) && (m[8] - 1.0).abs() <= 1e-9) {
             return Err(format!(
-                "'intrinsic_matrix' {m:?} is not a pinhole matrix: the column-major layout \
+                "{name} {m:?} is not a pinhole matrix: the column-major layout \
                  is [fx, 0, 0, 0, fy, 0, cx, cy, 1] (positions 2, 3, 6 must be 0 and 9 must be 1)"
             ));
         }
@@ -310,7 +314,8 @@ impl CameraFile {
             cy: m[7],
         };
         k.validate(path)?;
-        Intrinsics::check_pinhole(&m, k.width, k.height).map_err(|e| Error::parse(path, 0, e))?;
+        Intrinsics::check_pinhole(&m, k.width, k.height, "'intrinsic_matrix'")
+            .map_err(|e| Error::parse(path, 0, e))?;
         let positive = |key: &str| -> Result<Option<f64>> {
             match &v[key] {
                 serde_json::Value::Null => Ok(None),

@@ -448,7 +448,15 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
     }
     if dir.join("shape.ply").exists() {
         let shape = read_mesh(&dir.join("shape.ply"))?;
-        match measured(dir, &shape.positions) {
+        let found = measured(dir, &shape.positions);
+        c.layers.push(mesh_layer(
+            "shape",
+            "standard posture",
+            shape,
+            false,
+            [205, 190, 175],
+        ));
+        match found {
             Ok((values, lines)) => {
                 c.measurements = values;
                 c.layers.push(Layer {
@@ -464,10 +472,6 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
             }
             Err(e) => c.notes.push(format!("measurements not shown: {e}")),
         }
-        c.layers.insert(
-            c.layers.len() - usize::from(!c.measurements.is_empty()),
-            mesh_layer("shape", "standard posture", shape, false, [205, 190, 175]),
-        );
     }
     Ok(c)
 }
