@@ -1,8 +1,9 @@
 //! Release-mode benchmarks behind `bodyfit bench`: each case is run repeatedly on one
 //! thread and reported as median, min and max wall time.
 
+use crate::geometry::Vec3;
 use crate::model::synthetic::synthetic_model;
-use crate::model::Pose;
+use crate::model::{Pose, SScape};
 use std::time::Instant;
 
 /// One benchmark result (milliseconds).
@@ -405,6 +406,28 @@ fn protocol_and_statistics_cases(
     results: &mut Vec<BenchResult>,
     skipped: &mut Vec<String>,
 ) {
+    let Some((model, front)) = protocol_cases(reps, results, skipped) else {
+        return;
+    };
+    kd_tree_cases(reps, results, &model, &front.points);
+    statistics_cases(results, &model);
+}
+
+/// Run `f` on the one-thread pool `one` (on the caller's threads without one).
+fn on_pool(one: &Option<rayon::ThreadPool>, f: &mut (dyn FnMut() + Send)) {
+    match one {
+        Some(pool) => pool.install(f),
+        None => f(),
+    }
+}
+
+/// The protocol's cases, on one thread; returns the model and the segmented front frame
+/// for the cases after (None, with the reason in `skipped`, without the fixtures).
+fn protocol_cases(
+    reps: usize,
+    results: &mut Vec<BenchResult>,
+    skipped: &mut Vec<String>,
+) -> Option<(SScape, crate::fit::segment::Segmented)> {
     use crate::fit::reconstruct::{reconstruct, ReconstructOptions};
     use crate::fit::segment::segment_frame;
     use crate::sensor::camera::Intrinsics;
@@ -424,20 +447,16 @@ fn protocol_and_statistics_cases(
             skipped.push(format!(
                 "protocol cases skipped ({e}; run from the repository root)"
             ));
-            return;
+            return None;
         }
     };
     let p = dir.join("front.png");
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().ok();
-    let run1 = |f: &mut (dyn FnMut() + Send)| match &one {
-        Some(pool) => pool.install(f),
-        None => f(),
-    };
     results.push(measure(
         "segmentation of one 640x480 frame (F1 front, 1 thread)",
         reps,
         || {
-            run1(&mut || {
+            on_pool(&one, &mut || {
                 std::hint::black_box(segment_frame(&p, &f, &k).ok());
             })
         },
@@ -446,86 +465,24 @@ fn protocol_and_statistics_cases(
         segment_frame(&p, &f, &k),
         segment_frame(&dir.join("back.png"), &b, &k),
     ) else {
-        return;
+        return None;
     };
     let o = ReconstructOptions::default();
     results.push(measure(
         "fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components fitted with 50, 1 thread)",
         reps,
         || {
-            run1(&mut || {
+            on_pool(&one, &mut || {
                 std::hint::black_box(reconstruct(&model, &sf, &sb, &o).ok());
             })
         },
     ));
-    if let Ok(tf) = crate::fit::reconstruct::target(&sf, true, o.smooth_neighbours) {
-        let init = crate::fit::reconstruct::initial_pose(
-            &model,
-            &sf,
-            crate::fit::reconstruct::Side::Front,
-        );
-        results.push(measure(
-            "per-frame fit: rigid, pose, shape (F1 front, 1 thread)",
-            reps,
-            || {
-                run1(&mut || {
-                    std::hint::black_box(
-                        crate::fit::reconstruct::fit_frame(&model, &tf, init.clone(), None, &o)
-                            .ok(),
-                    );
-                })
-            },
-        ));
-    }
-    if let Ok(r) = reconstruct(&model, &sf, &sb, &o) {
-        if let (Ok(tf), Ok(tb)) = (
-            crate::fit::reconstruct::target(&sf, true, o.smooth_neighbours),
-            crate::fit::reconstruct::target(&sb, true, o.smooth_neighbours),
-        ) {
-            let frames = [tf, tb];
-            let jo = crate::fit::engine::FitOptions {
-                iterations: o.joint_iterations,
-                gate_start_mm: 60.0,
-                gate_end_mm: o.fit.gate_end_mm,
-                ..o.fit.clone()
-            };
-            let start = crate::fit::engine::FitState {
-                shape: r
-                    .front
-                    .shape
-                    .iter()
-                    .zip(&r.back.shape)
-                    .map(|(a, b)| 0.5 * (a + b))
-                    .collect(),
-                scale: 1.0,
-                poses: vec![r.front.poses[0].clone(), r.back.poses[0].clone()],
-            };
-            results.push(measure(
-                "joint fit: shared shape, a pose per frame (F1, 1 thread)",
-                reps,
-                || {
-                    run1(&mut || {
-                        let mut st = start.clone();
-                        std::hint::black_box(
-                            crate::fit::engine::fit(
-                                &model,
-                                &frames,
-                                &mut st,
-                                &jo,
-                                crate::fit::engine::Free::All,
-                            )
-                            .ok(),
-                        );
-                    })
-                },
-            ));
-        }
-    }
+    fit_stage_cases(reps, results, &model, (&sf, &sb), &o, &one);
     results.push(measure(
         "whole Helten protocol: 2 segmentations + fits (F1, 1 thread)",
         reps,
         || {
-            run1(&mut || {
+            on_pool(&one, &mut || {
                 let a = segment_frame(&p, &f, &k).ok();
                 let c = segment_frame(&dir.join("back.png"), &b, &k).ok();
                 if let (Some(a), Some(c)) = (a, c) {
@@ -534,7 +491,84 @@ fn protocol_and_statistics_cases(
             })
         },
     ));
-    let pts = &sf.points;
+    Some((model, sf))
+}
+
+/// The protocol's fit stages alone: one per-frame fit, the joint fit.
+fn fit_stage_cases(
+    reps: usize,
+    results: &mut Vec<BenchResult>,
+    model: &SScape,
+    (sf, sb): (
+        &crate::fit::segment::Segmented,
+        &crate::fit::segment::Segmented,
+    ),
+    o: &crate::fit::reconstruct::ReconstructOptions,
+    one: &Option<rayon::ThreadPool>,
+) {
+    use crate::fit::reconstruct::{fit_frame, initial_pose, reconstruct, target, Side};
+    if let Ok(tf) = target(sf, true, o.smooth_neighbours) {
+        let init = initial_pose(model, sf, Side::Front);
+        results.push(measure(
+            "per-frame fit: rigid, pose, shape (F1 front, 1 thread)",
+            reps,
+            || {
+                on_pool(one, &mut || {
+                    std::hint::black_box(fit_frame(model, &tf, init.clone(), None, o).ok());
+                })
+            },
+        ));
+    }
+    let Ok(r) = reconstruct(model, sf, sb, o) else {
+        return;
+    };
+    let (Ok(tf), Ok(tb)) = (
+        target(sf, true, o.smooth_neighbours),
+        target(sb, true, o.smooth_neighbours),
+    ) else {
+        return;
+    };
+    let frames = [tf, tb];
+    let jo = crate::fit::engine::FitOptions {
+        iterations: o.joint_iterations,
+        gate_start_mm: 60.0,
+        gate_end_mm: o.fit.gate_end_mm,
+        ..o.fit.clone()
+    };
+    let start = crate::fit::engine::FitState {
+        shape: r
+            .front
+            .shape
+            .iter()
+            .zip(&r.back.shape)
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect(),
+        scale: 1.0,
+        poses: vec![r.front.poses[0].clone(), r.back.poses[0].clone()],
+    };
+    results.push(measure(
+        "joint fit: shared shape, a pose per frame (F1, 1 thread)",
+        reps,
+        || {
+            on_pool(one, &mut || {
+                let mut st = start.clone();
+                std::hint::black_box(
+                    crate::fit::engine::fit(
+                        model,
+                        &frames,
+                        &mut st,
+                        &jo,
+                        crate::fit::engine::Free::All,
+                    )
+                    .ok(),
+                );
+            })
+        },
+    ));
+}
+
+/// Building the k-d tree over a frame's points, and a nearest-one query per model vertex.
+fn kd_tree_cases(reps: usize, results: &mut Vec<BenchResult>, model: &SScape, pts: &[Vec3]) {
     results.push(measure(
         &format!("k-d tree build over {} points", pts.len()),
         reps.max(5),
@@ -543,10 +577,10 @@ fn protocol_and_statistics_cases(
         },
     ));
     if let Ok(index) = crate::geometry::nearest::PointIndex::new(pts) {
-        let q: Vec<crate::geometry::Vec3> = model
+        let q: Vec<Vec3> = model
             .mean
             .chunks_exact(3)
-            .map(|c| crate::geometry::Vec3::new(c[0], c[1], c[2]))
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
             .collect();
         results.push(measure(
             &format!("k-d tree, {} nearest-one queries", q.len()),
@@ -558,9 +592,12 @@ fn protocol_and_statistics_cases(
             },
         ));
     }
-    // Statistics on N = 300 shapes drawn from the broad model (20 components).
+}
+
+/// Generalization and specificity on N = 300 shapes drawn from the model (20 components).
+fn statistics_cases(results: &mut Vec<BenchResult>, model: &SScape) {
     let mut rng = crate::rng::Rng::new(5);
-    let shapes: Vec<Vec<crate::geometry::Vec3>> = (0..300)
+    let shapes: Vec<Vec<Vec3>> = (0..300)
         .map(|_| {
             let c: Vec<f64> = (0..20)
                 .map(|q| rng.normal() * model.eigenvalues[q].sqrt())
@@ -568,7 +605,7 @@ fn protocol_and_statistics_cases(
             model
                 .shaped(&c)
                 .chunks_exact(3)
-                .map(|v| crate::geometry::Vec3::new(v[0], v[1], v[2]))
+                .map(|v| Vec3::new(v[0], v[1], v[2]))
                 .collect()
         })
         .collect();
@@ -584,7 +621,7 @@ fn protocol_and_statistics_cases(
         1,
         || {
             std::hint::black_box(
-                crate::learn::statistics::specificity(&model, &shapes, 50, 1000, 1).ok(),
+                crate::learn::statistics::specificity(model, &shapes, 50, 1000, 1).ok(),
             );
         },
     ));

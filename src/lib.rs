@@ -2,9 +2,10 @@
 //! depth sensors, after Pishchulin et al., "Building Statistical Shape Spaces for 3D Human
 //! Modeling" (Pattern Recognition 2017).
 //!
-//! Layers, bottom to top: [`geometry`] and [`io`]; the body [`model`]; fitting and learning
-//! (later modules); the command line (`src/main.rs`) on top. Units are millimetres inside the
-//! model unless a function says otherwise.
+//! Layers, bottom to top: [`geometry`] and [`io`]; the body [`model`]; sensing, fitting,
+//! registration and learning; the workflows as operations ([`ops`]); the viewer, the command
+//! line (`src/main.rs` over `src/cli/`) and the Python package on top (ARCHITECTURE.md).
+//! Units are millimetres inside the model unless a function says otherwise.
 
 pub mod bench;
 pub mod error;

@@ -1,6 +1,6 @@
 //! Progress of long operations (batches, validation, population generation), reported to
 //! whoever called them: the library never prints; the command line shows a bar on a
-//! terminal and one line per item otherwise (`cli_progress` in `src/progress_cli.rs`).
+//! terminal and one line per item otherwise (`src/cli/progress.rs`).
 //! Items may finish on several threads at once.
 
 /// A receiver of progress events. Every method has a do-nothing default.
@@ -14,6 +14,11 @@ pub trait Progress: Sync {
     fn note(&self, _text: &str) {}
     /// The items of the last `begin` are all done.
     fn end(&self) {}
+    /// A note with the seconds since `t0`, for operations made of long steps
+    /// (`experiment`, `evaluate-model`).
+    fn step(&self, t0: std::time::Instant, what: &str) {
+        self.note(&format!("[{:.0} s] {what}", t0.elapsed().as_secs_f64()));
+    }
 }
 
 /// No progress shown (library callers, tests).

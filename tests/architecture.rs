@@ -1,6 +1,5 @@
 //! The library's layering: no import cycle between top-level modules (`src/<module>/` or
-//! `src/<module>.rs`; the binary's files, `main.rs`, `cmd_*.rs` and `progress_cli.rs`, sit
-//! above everything). A module uses another when its source names `crate::<other>`. And
+//! `src/<module>.rs`; the binary's files, `main.rs` and `cli/`, sit above everything). A module uses another when its source names `crate::<other>`. And
 //! the library does not print: what it has to say goes into its reports and warnings, and
 //! the command line prints them.
 
@@ -22,8 +21,7 @@ fn sources(p: &Path) -> Vec<PathBuf> {
 /// Top-level module -> the top-level modules its files name.
 fn graph() -> BTreeMap<String, BTreeSet<String>> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let binary =
-        |n: &str| n == "main" || n == "lib" || n == "progress_cli" || n.starts_with("cmd_");
+    let binary = |n: &str| n == "main" || n == "lib" || n == "cli";
     let mut modules = BTreeMap::new();
     for e in std::fs::read_dir(&src).unwrap() {
         let p = e.unwrap().path();
@@ -122,9 +120,8 @@ fn the_library_does_not_print() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut printing = Vec::new();
     for f in sources(&src) {
-        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
-        let top = f.strip_prefix(&src).unwrap().components().count() == 1;
-        if top && (name == "main" || name == "progress_cli" || name.starts_with("cmd_")) {
+        let rel = f.strip_prefix(&src).unwrap();
+        if rel == Path::new("main.rs") || rel.starts_with("cli") {
             continue;
         }
         let text = std::fs::read_to_string(&f).unwrap();
@@ -144,4 +141,104 @@ fn the_library_does_not_print() {
         }
     }
     assert!(printing.is_empty(), "the library prints at {printing:#?}");
+}
+
+#[test]
+fn the_binary_is_thin() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let main = std::fs::read_to_string(src.join("main.rs")).unwrap();
+    assert!(
+        main.lines().count() <= 150,
+        "main.rs has {} lines",
+        main.lines().count()
+    );
+    let cmd: Vec<String> = std::fs::read_dir(&src)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("cmd_"))
+        .collect();
+    assert!(cmd.is_empty(), "command files outside src/cli/: {cmd:?}");
+    // Every command file of the CLI calls the library; none holds a workflow of its own
+    // (the longest, the demo and the truth tables, stay well under 200 lines).
+    for f in sources(&src.join("cli")) {
+        let n = std::fs::read_to_string(&f).unwrap().lines().count();
+        assert!(n < 400, "{} has {n} lines", f.display());
+    }
+}
+
+/// Functions (`fn NAME` at any indentation, to the closing brace at the same indentation)
+/// longer than `max` lines in `text`.
+fn long_functions(text: &str, max: usize) -> Vec<(String, usize)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    for (i, l) in lines.iter().enumerate() {
+        let t = l.trim_start();
+        let indent = l.len() - t.len();
+        let t = t
+            .trim_start_matches("pub(crate) ")
+            .trim_start_matches("pub(super) ")
+            .trim_start_matches("pub ")
+            .trim_start_matches("const ");
+        let Some(rest) = t.strip_prefix("fn ") else {
+            continue;
+        };
+        if l.trim_end().ends_with(';') {
+            continue;
+        }
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        let close = format!("{}}}", " ".repeat(indent));
+        if let Some(j) = lines[i + 1..].iter().position(|m| m.trim_end() == close) {
+            if j + 2 > max {
+                out.push((name, j + 2));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_function_is_over_120_lines() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut long = Vec::new();
+    for f in sources(&src) {
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (name, n) in long_functions(&text, 120) {
+            long.push(format!("{}: {name} ({n} lines)", f.display()));
+        }
+    }
+    assert!(long.is_empty(), "functions over 120 lines: {long:#?}");
+    // The scanner finds a long one.
+    let body = "    x();\n".repeat(130);
+    let text = format!("fn short() {{\n}}\n\npub fn long() {{\n{body}}}\n");
+    assert_eq!(long_functions(&text, 120), [("long".to_string(), 132)]);
+}
+
+#[test]
+fn reports_are_typed() {
+    // Untyped JSON (`serde_json::Value`, `json!`) is left only where a file's layout is not
+    // ours to type (third-party assets, user files parsed with per-field messages) or must
+    // stay byte-identical (the recorded fixtures' metadata): at most 10 uses.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut uses = Vec::new();
+    for f in sources(&src) {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        for (k, line) in code.lines().enumerate() {
+            if line.trim_start().starts_with("//") {
+                continue;
+            }
+            let n = line.matches("serde_json::Value").count() + line.matches("json!").count();
+            for _ in 0..n {
+                uses.push(format!("{}:{}", f.display(), k + 1));
+            }
+        }
+    }
+    assert!(
+        uses.len() <= 10,
+        "{} untyped JSON uses: {uses:#?}",
+        uses.len()
+    );
 }

@@ -397,7 +397,7 @@ fn open3d_intrinsic_json_depth_scale_and_trunc_are_honoured() {
     // `intrinsic.json` beside it (the name its recorders write).
     r.depth.write_png(&png, 4000.0).unwrap();
     let k = Intrinsics::kinect_v1();
-    let mut j = k.to_json();
+    let mut j = serde_json::to_value(k.to_json()).unwrap();
     j["depth_scale"] = 4000.0.into();
     std::fs::write(dir.path().join("intrinsic.json"), j.to_string()).unwrap();
     let c = DepthFrame::read_with_camera(&png, None, None).unwrap();

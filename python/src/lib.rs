@@ -7,6 +7,7 @@
 use bodyfit::fit::segment::{segment_frame, segment_masked, Segmented};
 use bodyfit::geometry::{Mesh, Vec3};
 use bodyfit::model::{Pose, SScape};
+use bodyfit::ops::reconstruct::PerFrame;
 use bodyfit::sensor::camera::Intrinsics;
 use bodyfit::sensor::depth::{DepthFrame, Mask};
 use numpy::ndarray::{Array1, Array2, Array3};
@@ -23,6 +24,17 @@ pyo3::create_exception!(
     "An error from bodyfit: bad input (the message names the file or argument and the problem) or a fit that cannot be made."
 );
 
+/// The report of `reconstruct`: the library's, with its units, the torso sections and the
+/// independent fits.
+#[derive(serde::Serialize)]
+struct PyReport<'a> {
+    #[serde(flatten)]
+    body: bodyfit::ops::reconstruct::BodyReport,
+    units: &'static str,
+    torso_sections: &'a bodyfit::measure::TorsoSections,
+    independent: PerFrame<bodyfit::fit::engine::FitState>,
+}
+
 /// A posed mesh: `(vertices (N, 3) float64, faces (F, 3) int64)`.
 type MeshArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 
@@ -30,8 +42,9 @@ fn err(e: impl std::fmt::Display) -> PyErr {
     BodyfitError::new_err(e.to_string())
 }
 
-/// A `serde_json` value as Python objects (through the json module: dicts, lists, floats).
-fn to_py<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+/// A serde value (a report, a pose) as Python objects (through the json module: dicts,
+/// lists, floats).
+fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
     let s = serde_json::to_string(v).map_err(err)?;
     py.import("json")?.call_method1("loads", (s,))
 }
@@ -398,25 +411,20 @@ fn reconstruct<'py>(
     out.set_item("scale", body.fit.joint.scale)?;
     let poses = PyDict::new(py);
     for (name, p) in ["front", "back"].iter().zip(&body.fit.joint.poses) {
-        poses.set_item(name, to_py(py, &serde_json::json!(p))?)?;
+        poses.set_item(name, to_py(py, p)?)?;
     }
     out.set_item("poses", poses)?;
-    out.set_item(
-        "measurements",
-        to_py(py, &serde_json::json!(body.measures.measurements))?,
-    )?;
+    out.set_item("measurements", to_py(py, &body.measures.measurements)?)?;
     out.set_item("warnings", PyList::new(py, body.warnings(&sf, &sb))?)?;
-    let mut report = body.report(&sf, &sb);
-    report.insert("units".into(), "mm".into());
-    report.insert(
-        "torso_sections".into(),
-        serde_json::json!(body.measures.sections),
-    );
-    report.insert(
-        "independent".into(),
-        serde_json::json!({"front": body.fit.front, "back": body.fit.back}),
-    );
-    let report = serde_json::Value::Object(report);
+    let report = PyReport {
+        body: body.report(&sf, &sb),
+        units: "mm",
+        torso_sections: &body.measures.sections,
+        independent: PerFrame {
+            front: body.fit.front.clone(),
+            back: body.fit.back.clone(),
+        },
+    };
     out.set_item("report", to_py(py, &report)?)?;
     Ok(out)
 }
@@ -487,7 +495,7 @@ fn register<'py>(
     out.set_item("faces", faces(py, &tfaces))?;
     let aff = Array3::from_shape_fn((reg.affines.len(), 3, 4), |(i, r, c)| reg.affines[i][r][c]);
     out.set_item("affines", aff.into_pyarray(py))?;
-    out.set_item("report", to_py(py, &serde_json::json!(reg.report))?)?;
+    out.set_item("report", to_py(py, &reg.report)?)?;
     Ok(out)
 }
 
@@ -511,7 +519,7 @@ fn measure<'py>(
     let r = py
         .detach(|| bodyfit::measure::measure(&bodyfit::measure::Topology::of(&m), &v))
         .map_err(err)?;
-    to_py(py, &serde_json::json!(r.measurements))
+    to_py(py, &r.measurements)
 }
 
 #[pymodule]

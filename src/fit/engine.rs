@@ -67,8 +67,8 @@ impl FrameTarget {
     /// The data's surface noise (mm): the median, over every 7th point, of the RMS distance
     /// of its 32 nearest neighbours from their best-fitting plane. Close below the s.d. of
     /// noise along the normal while that is small against the neighbourhood (3 mm on a 4 mm
-    /// grid: 2.6), growing more slowly beyond (8 mm: 5.0). On Kinect v1 frames of one person
-    /// at 2.5 m about 5.3 mm, at 3.2 m 7.7, at 1.8 m 3.2; Kinect v2 at 2.5 m 2.8.
+    /// grid: 2.6), growing more slowly beyond (8 mm: 5.0); figures on Kinect frames in
+    /// BENCHMARKS.md, "Reconstruction defaults".
     pub fn surface_noise_mm(&self) -> f64 {
         let mut r: Vec<f64> = self
             .points
@@ -225,7 +225,7 @@ impl FitState {
 }
 
 /// Summary of a fit.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct FitReport {
     pub iterations: usize,
     pub energy: Vec<f64>,
@@ -383,31 +383,9 @@ fn correspondences(
         }
     }
     if opts.data_to_model > 0.0 && !cand.is_empty() {
-        let cpos: Vec<Vec3> = cand.iter().map(|&i| pos[i as usize]).collect();
-        if let Ok(mi) = PointIndex::new(&cpos) {
-            let step = (frame.points.len() / opts.max_data_points.max(1)).max(1);
-            for j in (0..frame.points.len()).step_by(step) {
-                let (k, d) = mi.nearest(&frame.points[j]);
-                let i = cand[k];
-                let n = normals[i as usize];
-                if d < gate && n.dot(&frame.normals[j]) > cos_max {
-                    let w = opts.data_to_model * robust(d) * step as f64 * 0.5;
-                    let q = frame.points[j];
-                    let target = match rings {
-                        Some(r) => {
-                            q - n * r.below_tangent_plane(pos, &model.faces, i as usize, &n, &q)
-                        }
-                        None => q,
-                    };
-                    acc[i as usize].get_or_insert_with(Quad::zero).add(
-                        w,
-                        &target,
-                        &n,
-                        opts.point_to_point_data,
-                    );
-                }
-            }
-        }
+        data_to_model_pairs(
+            model, pos, &normals, frame, &cand, gate, opts, rings, &mut acc,
+        );
     }
     // Ordered by vertex.
     let mut targets: Vec<(u32, Quad)> = acc
@@ -425,29 +403,8 @@ fn correspondences(
             q.w *= f;
         }
     }
-    // The person stands on the floor: the soles touch it. Depth frames see little of the
-    // feet near the floor (the segmentation cuts the floor band), so without this the fit
-    // leaves the body's lower end free and stature drifts.
-    if let (Some((n, d)), true) = (frame.floor, opts.floor_weight > 0.0) {
-        let feet: Vec<(u32, f64)> = usable
-            .iter()
-            .filter(|&&i| model.regions[i as usize] == Region::Feet)
-            .map(|&i| (i, n.dot(&pos[i as usize]) - d))
-            .collect();
-        let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
-        for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
-            let on_floor = pos[i as usize] - n * h;
-            let k = match targets.binary_search_by_key(&i, |t| t.0) {
-                Ok(k) => k,
-                Err(k) => {
-                    targets.insert(k, (i, Quad::zero()));
-                    k
-                }
-            };
-            targets[k]
-                .1
-                .add(opts.floor_weight, &on_floor, &n, opts.point_to_point);
-        }
+    if let (Some(floor), true) = (frame.floor, opts.floor_weight > 0.0) {
+        add_floor_pairs(model, pos, usable, floor, opts, &mut targets);
     }
     Pairs {
         targets,
@@ -457,6 +414,85 @@ fn correspondences(
             f64::NAN
         },
         count,
+    }
+}
+
+/// The data-to-model pairs: every `step`-th data point (at most `max_data_points`) to its
+/// nearest candidate vertex, within the gate and the normal angle, added to that vertex's
+/// sum in `acc` (with `rings`, the target is the surface under the data point).
+#[allow(clippy::too_many_arguments)]
+fn data_to_model_pairs(
+    model: &SScape,
+    pos: &[Vec3],
+    normals: &[Vec3],
+    frame: &FrameTarget,
+    cand: &[u32],
+    gate: f64,
+    opts: &FitOptions,
+    rings: Option<&Rings>,
+    acc: &mut [Option<Quad>],
+) {
+    let cos_max = opts.max_normal_deg.to_radians().cos();
+    let robust = |d: f64| {
+        let x = d / opts.robust_mm;
+        1.0 / (1.0 + x * x)
+    };
+    let cpos: Vec<Vec3> = cand.iter().map(|&i| pos[i as usize]).collect();
+    let Ok(mi) = PointIndex::new(&cpos) else {
+        return;
+    };
+    let step = (frame.points.len() / opts.max_data_points.max(1)).max(1);
+    for j in (0..frame.points.len()).step_by(step) {
+        let (k, d) = mi.nearest(&frame.points[j]);
+        let i = cand[k];
+        let n = normals[i as usize];
+        if d < gate && n.dot(&frame.normals[j]) > cos_max {
+            let w = opts.data_to_model * robust(d) * step as f64 * 0.5;
+            let q = frame.points[j];
+            let target = match rings {
+                Some(r) => q - n * r.below_tangent_plane(pos, &model.faces, i as usize, &n, &q),
+                None => q,
+            };
+            acc[i as usize].get_or_insert_with(Quad::zero).add(
+                w,
+                &target,
+                &n,
+                opts.point_to_point_data,
+            );
+        }
+    }
+}
+
+/// The person stands on the floor (`n·p = d`): the soles touch it. Depth frames see little
+/// of the feet near the floor (the segmentation cuts the floor band), so without this the
+/// fit leaves the body's lower end free and stature drifts. The lowest feet vertices (within
+/// [`FLOOR_BAND_MM`]) get a pair on the floor, into `targets` (ordered by vertex).
+fn add_floor_pairs(
+    model: &SScape,
+    pos: &[Vec3],
+    usable: &[u32],
+    (n, d): (Vec3, f64),
+    opts: &FitOptions,
+    targets: &mut Vec<(u32, Quad)>,
+) {
+    let feet: Vec<(u32, f64)> = usable
+        .iter()
+        .filter(|&&i| model.regions[i as usize] == Region::Feet)
+        .map(|&i| (i, n.dot(&pos[i as usize]) - d))
+        .collect();
+    let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
+    for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
+        let on_floor = pos[i as usize] - n * h;
+        let k = match targets.binary_search_by_key(&i, |t| t.0) {
+            Ok(k) => k,
+            Err(k) => {
+                targets.insert(k, (i, Quad::zero()));
+                k
+            }
+        };
+        targets[k]
+            .1
+            .add(opts.floor_weight, &on_floor, &n, opts.point_to_point);
     }
 }
 
@@ -651,100 +687,37 @@ pub fn fit(
                 pairs.iter().map(|p| p.targets.len()).min().unwrap_or(0)
             )));
         }
-        // 2. Normal equations.
-        let n = lay.len();
-        let mut h = DMatrix::<f64>::zeros(n, n);
-        let mut g = DVector::<f64>::zeros(n);
-        for (f, (fr, pr)) in frames.iter().zip(&pairs).enumerate() {
-            let mut rows: Vec<u32> = pr.targets.iter().map(|t| t.0).collect();
-            let mut quads: Vec<Quad> = pr.targets.iter().map(|t| t.1).collect();
-            for &(v, l) in &fr.landmarks {
-                rows.push(v);
-                let mut q = Quad::zero();
-                q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
-                quads.push(q);
-            }
-            let c = shaped.at(model, &state.shape);
-            let pos = model.posed_with_jacobian_subset_from(
-                &state.shape,
-                &c.v,
-                &c.joints,
-                &state.pose_with_scale(f),
-                Some(&rows),
-                &mut jac,
-            );
-            let cols = jac.cols;
-            let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c)).collect();
-            // Each pair's term is |Lᵀ (v - A⁻¹b)|² with A = L Lᵀ (A is positive definite:
-            // every pair has a point-to-point share), so the frame's Gauss-Newton matrix is
-            // MᵀM with M the stacked rows Lᵀ J (3 per vertex): one matrix product.
-            let mut m = DMatrix::<f64>::zeros(3 * quads.len(), cols);
-            for (e, q) in quads.iter().enumerate() {
-                let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
-                let grad = q.a * pos[e] - q.b;
-                let l =
-                    q.a.cholesky()
-                        .map(|c| c.l())
-                        .unwrap_or_else(nalgebra::Matrix3::zeros);
-                for c in 0..cols {
-                    let (j0, j1, j2) = (block[c], block[cols + c], block[2 * cols + c]);
-                    if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
-                        continue;
-                    }
-                    g[map[c]] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
-                    for r in 0..3 {
-                        m[(3 * e + r, c)] = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
-                    }
-                }
-            }
-            let hf = m.transpose() * &m;
-            for a in 0..cols {
-                for b in 0..cols {
-                    h[(map[a], map[b])] += hf[(a, b)];
-                }
-            }
-        }
+        // 2. Normal equations, the fixed parameters held.
+        let (mut h, mut g) = normal_equations(
+            model,
+            frames,
+            &pairs,
+            state,
+            &lay,
+            opts,
+            &mut shaped,
+            &mut jac,
+        );
         add_priors(&pw, state, &lay, &mut h, &mut g);
-        let fixed: Vec<bool> = (0..n)
-            .map(|i| match free {
-                Free::All => i == lay.scale() && !opts.free_scale,
-                Free::Pose => i <= lay.scale(),
-                Free::Rigid => !lay.is_rigid(i),
-            })
-            .collect();
-        for i in 0..n {
-            if fixed[i] {
-                for j in 0..n {
-                    h[(i, j)] = 0.0;
-                    h[(j, i)] = 0.0;
-                }
-                h[(i, i)] = 1.0;
-                g[i] = 0.0;
-            }
-        }
+        hold_fixed(&mut h, &mut g, &lay, free, opts.free_scale);
         // 3. Levenberg-Marquardt step with the correspondences held fixed.
         let e0 = energy(model, &mut shaped, frames, &pairs, state, &lay, opts, &pw);
-        let mut accepted = false;
-        for _ in 0..6 {
-            let mut a = h.clone();
-            for i in 0..n {
-                a[(i, i)] += mu * h[(i, i)].max(1e-6) + 1e-9;
-            }
-            let Some(ch) = a.cholesky() else {
-                mu *= 10.0;
-                continue;
-            };
-            let delta = ch.solve(&(-&g));
-            let trial = apply(state, &delta, &lay, &limits);
+        let settings = crate::fit::lm::LmSettings {
+            tries: 6,
+            min_diag: 1e-6,
+            ridge: 1e-9,
+            min_mu: 1e-7,
+            accept_equal: true,
+        };
+        let step = crate::fit::lm::lm_step(&h, &g, e0, &mut mu, &settings, |delta| {
+            let trial = apply(state, delta, &lay, &limits);
             let e1 = energy(model, &mut shaped, frames, &pairs, &trial, &lay, opts, &pw);
-            if e1.is_finite() && e1 <= e0 {
-                *state = trial;
-                mu = (mu * 0.3).max(1e-7);
-                accepted = true;
-                report.energy.push(e1);
-                break;
-            }
-            mu *= 10.0;
+            (trial, e1)
+        });
+        let accepted = step.is_some();
+        if let Some((trial, e1)) = step {
+            *state = trial;
+            report.energy.push(e1);
         }
         report.iterations = it + 1;
         report.mean_pair_mm = pairs.iter().map(|p| p.mean_mm).collect();
@@ -769,6 +742,103 @@ pub fn fit(
     }
     report.seconds = t0.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// The Gauss-Newton matrix and gradient of the data and landmark terms of every frame at
+/// `state`, with the correspondences `pairs` held fixed (`lay.len()` square).
+#[allow(clippy::too_many_arguments)]
+fn normal_equations(
+    model: &SScape,
+    frames: &[FrameTarget],
+    pairs: &[Pairs],
+    state: &FitState,
+    lay: &Layout,
+    opts: &FitOptions,
+    shaped: &mut Shaped,
+    jac: &mut Jacobian,
+) -> (DMatrix<f64>, DVector<f64>) {
+    let n = lay.len();
+    let mut h = DMatrix::<f64>::zeros(n, n);
+    let mut g = DVector::<f64>::zeros(n);
+    for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
+        let mut rows: Vec<u32> = pr.targets.iter().map(|t| t.0).collect();
+        let mut quads: Vec<Quad> = pr.targets.iter().map(|t| t.1).collect();
+        for &(v, l) in &fr.landmarks {
+            rows.push(v);
+            let mut q = Quad::zero();
+            q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
+            quads.push(q);
+        }
+        let c = shaped.at(model, &state.shape);
+        let pos = model.posed_with_jacobian_subset_from(
+            &state.shape,
+            &c.v,
+            &c.joints,
+            &state.pose_with_scale(f),
+            Some(&rows),
+            jac,
+        );
+        let cols = jac.cols;
+        let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c)).collect();
+        // Each pair's term is |Lᵀ (v - A⁻¹b)|² with A = L Lᵀ (A is positive definite:
+        // every pair has a point-to-point share), so the frame's Gauss-Newton matrix is
+        // MᵀM with M the stacked rows Lᵀ J (3 per vertex): one matrix product.
+        let mut m = DMatrix::<f64>::zeros(3 * quads.len(), cols);
+        for (e, q) in quads.iter().enumerate() {
+            let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
+            let grad = q.a * pos[e] - q.b;
+            let l =
+                q.a.cholesky()
+                    .map(|c| c.l())
+                    .unwrap_or_else(nalgebra::Matrix3::zeros);
+            for c in 0..cols {
+                let (j0, j1, j2) = (block[c], block[cols + c], block[2 * cols + c]);
+                if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
+                    continue;
+                }
+                g[map[c]] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
+                for r in 0..3 {
+                    m[(3 * e + r, c)] = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
+                }
+            }
+        }
+        let hf = m.transpose() * &m;
+        for a in 0..cols {
+            for b in 0..cols {
+                h[(map[a], map[b])] += hf[(a, b)];
+            }
+        }
+    }
+    (h, g)
+}
+
+/// Hold the parameters that `free` (and `free_scale`) leave fixed: their rows and columns
+/// of `h` become the identity's, their gradient 0, so the step leaves them.
+fn hold_fixed(
+    h: &mut DMatrix<f64>,
+    g: &mut DVector<f64>,
+    lay: &Layout,
+    free: Free,
+    free_scale: bool,
+) {
+    let n = lay.len();
+    let fixed: Vec<bool> = (0..n)
+        .map(|i| match free {
+            Free::All => i == lay.scale() && !free_scale,
+            Free::Pose => i <= lay.scale(),
+            Free::Rigid => !lay.is_rigid(i),
+        })
+        .collect();
+    for i in 0..n {
+        if fixed[i] {
+            for j in 0..n {
+                h[(i, j)] = 0.0;
+                h[(j, i)] = 0.0;
+            }
+            h[(i, i)] = 1.0;
+            g[i] = 0.0;
+        }
+    }
 }
 
 /// Prior weights (per unit² of shape coefficient, angle, scale) in the data's units (mm²).

@@ -111,15 +111,13 @@ impl Default for ScanFitOptions {
 impl ScanFitOptions {
     /// For clean, complete scans (the project's virtual laser scans), used by `register`:
     /// hands matched, model-to-scan pairs only (a full scan covers the body; scan-to-model
-    /// pairs only pull at unmodelled detail), a weaker shape prior. On `fixtures/scans/S01`
-    /// with the narrow model this takes the fit's mean true correspondence error from 15.0
-    /// to 9.4 mm. No richer space (`fit_components` 0): the fitted mesh itself, not a
+    /// pairs only pull at unmodelled detail), a weaker shape prior. No richer space
+    /// (`fit_components` 0): the fitted mesh itself, not a
     /// projection of a richer fit, seeds the registration. The landmarks weigh 1,000 times
     /// more than in the default (5 per mm²: 65 landmarks then outweigh the surface term),
     /// for a scan's landmarks are placed on the body itself (2 mm per axis in our scans) and
-    /// pin what the surface leaves free: where along a limb a vertex belongs. On the 20
-    /// fixture scans (narrow model, 50 components) this took the initialisation's mean true
-    /// correspondence error from 8.6 to 5.7 mm.
+    /// pin what the surface leaves free: where along a limb a vertex belongs (measured:
+    /// BENCHMARKS.md, "Registration defaults").
     pub fn clean_scan() -> Self {
         ScanFitOptions {
             hands: true,

@@ -16,6 +16,7 @@
 pub mod engine;
 pub mod evaluate;
 pub mod landmarks;
+pub mod lm;
 pub mod reconstruct;
 pub mod segment;
 pub mod solvers;

@@ -28,18 +28,16 @@ pub struct ReconstructOptions {
     /// result keeps the first `components` coefficients: the orthogonal projection of the
     /// richer fit onto them. In the richer space the body's shape beyond `components` is
     /// fitted as shape instead of being taken up by the joint angles, so pose and the
-    /// projected shape both come out closer to the truth (`bodyfit demo`, broad, 20
-    /// components: 12.61 -> 8.65 mm against the laser-scan fit and 18.19 -> 16.56 mm against
-    /// the true body with 50; the laser-scan fit itself 16.37 -> 13.48 mm from the truth).
+    /// projected shape both come out closer to the truth (measured: BENCHMARKS.md,
+    /// "Reconstruction defaults").
     pub fit_components: usize,
     /// Pose-only iterations, then pose-and-shape iterations, of each independent fit.
     pub pose_iterations: usize,
     pub shape_iterations: usize,
     /// Iterations of the joint fit. Its correspondences slide slowly along the valley where
     /// shape and the two poses trade off (energy changes under 1e-4 per iteration while the
-    /// body still moves), so it runs a fixed count: on the six fixtures recorded at 3.2 m
-    /// F1 read 10.17 mm with 12, 9.30 with 24, 8.34 with 40 (5.84 clean); `bodyfit demo`
-    /// 6.44 -> 6.34 mm. About 12 ms an iteration (0.5 s for 40).
+    /// body still moves), so it runs a fixed count, about 12 ms an iteration (the count's
+    /// measurements: BENCHMARKS.md, "Reconstruction defaults").
     pub joint_iterations: usize,
     /// Point-to-point share of the joint fit's pairs (both directions; the independent fits
     /// keep `fit.point_to_point`). Nearest-point pairs pull the surface inwards; once the
@@ -53,20 +51,16 @@ pub struct ReconstructOptions {
     /// exceeds this (mm) is fitted with `fit.data_sigma_mm` times (noise / this)², so noisier
     /// data (a Kinect v1 further away) leans more on the shape and pose priors; the joint fit
     /// uses the two frames' mean noise. 0 turns it off. The default, 5.5 mm, is just above
-    /// the noise of Kinect v1 frames at 2.5 m (4.8-5.4 mm on the fixtures, 4.2-4.7 smoothed), where the other
-    /// settings were chosen, so those are fitted as before. The square is empirical: on a
-    /// generated subject at 3.2 m (noise 7.7 mm), with the data σ at 14 mm at the 2.5 m
-    /// noise, 10.4 mm against the laser-scan fit with a fixed σ, 9.5 with σ ∝ noise, 9.0
-    /// with σ ∝ noise²; with these defaults 11.6 mm off and 9.7 on.
+    /// the noise of Kinect v1 frames at 2.5 m, where the other settings were chosen, so
+    /// those are fitted as before; the square is empirical (BENCHMARKS.md, "Reconstruction
+    /// defaults").
     pub noise_reference_mm: f64,
     /// Each frame's points are smoothed over this many nearest neighbours before the fits
     /// ([`smooth_points`]: moved onto their local plane; below 3 off). Nearest-point pairs
     /// on a noisy cloud stick to the noise, so the shape prior wins over a thick shell of
     /// evidence; smoothed, the shell is thinner (about half with 8). Surface noise (and with it
-    /// the noise-adaptive priors) is measured on the smoothed points. Measured with 12 joint
-    /// iterations, against the laser-scan fit: `bodyfit demo` 6.98 mm unsmoothed, 6.44 with
-    /// 8, 6.59 with 16; the six fixtures at 3.2 m 8.70, 7.33, 7.72; four held-out subjects
-    /// (seeds 101-404) at 2.5 and 3.2 m 6.72, 6.04, 6.45.
+    /// the noise-adaptive priors) is measured on the smoothed points (the neighbour count's
+    /// measurements: BENCHMARKS.md, "Reconstruction defaults").
     pub smooth_neighbours: usize,
     /// Postures the pose stage of each independent fit starts from when a frame has no
     /// landmarks (see [`fit_frame`]); one or none: the starting pose as it is.
@@ -86,11 +80,8 @@ impl Default for ReconstructOptions {
             landmark_weight: 1.0,
             noise_reference_mm: 5.5,
             smooth_neighbours: 8,
-            // Measured on `bodyfit validate` (30 subjects; and on 30 of seed 31337 as a check
-            // nothing was tuned on): hands-on-hips subjects 12.4 -> 6.7 mm fit->truth, all
-            // 8.4 / 8.0 -> 7.3 / 7.8 mm (31337: 8.6 / 9.9 -> 7.7 / 9.3); the six fixtures
-            // unchanged. Arms-down and arms-forward starts gained nothing (the A-pose start
-            // reaches them) and cost time.
+            // The A-pose start reaches arms-down and arms-forward postures; hands on hips
+            // needs its own (BENCHMARKS.md, "Reconstruction defaults").
             posture_starts: vec![
                 crate::population::posture::Posture::APose,
                 crate::population::posture::Posture::HandsOnHips,
@@ -98,13 +89,9 @@ impl Default for ReconstructOptions {
             // Data-to-model pairs weigh 3 (they are what a partial view has: every data
             // point must lie on the model, while model vertices may see data only where the
             // view covers them); a gate that ends at 60 mm and a wider robust loss keep the
-            // pairs at the silhouettes, which fix the body's width and depth. `bodyfit demo`
-            // (broad, 20 components) with the engine's defaults (1, 40 mm, 25 mm): 8.65 mm
-            // against the laser-scan fit, 87.7% below 15 mm, 16.56 mm against the true body;
-            // with these 7.64 mm, 90.0%, 16.26 mm. The soles held on the floor (weight 0.3
-            // per sole vertex): without it stature drifts short (-4 to -20 mm on the six
-            // fixtures, -14 to -36 mm at 3.2 m, where the floor band hides more of the
-            // feet); the six fixtures recorded at 3.2 m: 11.66 -> 10.07 mm on average.
+            // pairs at the silhouettes, which fix the body's width and depth. The soles are
+            // held on the floor (weight 0.3 per sole vertex): without it stature drifts
+            // short. Measurements: BENCHMARKS.md, "Reconstruction defaults".
             fit: FitOptions {
                 data_to_model: 3.0,
                 gate_end_mm: 60.0,
@@ -445,35 +432,9 @@ pub fn reconstruct_with_landmarks(
     tb.landmarks = landmark_pairs(model, landmarks[1]);
     let init_f = initial_pose_with(model, front, Side::Front, &tf.landmarks)?;
     let init_b = initial_pose_with(model, back, Side::Back, &tb.landmarks)?;
-    // Landmarks set the start: a front frame's landmarks that turn the person away from the
-    // sensor (or a back frame's towards it) belong to the other frame.
-    let mut landmark_warnings = Vec::new();
-    for (name, t, s, init, side) in [
-        ("front", &tf, front, &init_f, Side::Front),
-        ("back", &tb, back, &init_b, Side::Back),
-    ] {
-        if t.landmarks.len() >= 4 && faces_sensor(init, s) != (side == Side::Front) {
-            landmark_warnings.push(format!(
-                "the {name} frame's landmarks turn the person {} the sensor: are the front and back landmark files swapped?",
-                if side == Side::Front { "away from" } else { "towards" }
-            ));
-        }
-    }
+    let landmark_warnings = swapped_landmarks(&tf, &tb, front, back, &init_f, &init_b);
     let noise = [tf.surface_noise_mm(), tb.surface_noise_mm()];
-    let sigma = |n: f64| {
-        let r = opts.noise_reference_mm;
-        let f = if r > 0.0 {
-            (n / r).max(1.0).powi(2)
-        } else {
-            1.0
-        };
-        opts.fit.data_sigma_mm * f
-    };
-    let sigmas = [
-        sigma(noise[0]),
-        sigma(noise[1]),
-        sigma(0.5 * (noise[0] + noise[1])),
-    ];
+    let sigmas = data_sigmas(noise, opts);
     let with_sigma = |s: f64| ReconstructOptions {
         fit: FitOptions {
             data_sigma_mm: s,
@@ -498,50 +459,18 @@ pub fn reconstruct_with_landmarks(
         || fit_frame(model, &tb, init_b, turned_b, &opts_b),
     );
     let (ff, fb) = (ff?, fb?);
-    let warnings = match (ff.turned, fb.turned) {
-        (true, true) => vec![
-            "the front frame shows the person's back and the back frame the front: the two look swapped (fitted as they are)".to_string(),
-        ],
-        (true, false) => vec![
-            "the front frame shows the person's back, as does the back frame: two views of one side do not observe the body's depth".to_string(),
-        ],
-        (false, true) => vec![
-            "the back frame shows the person's front, as does the front frame: two views of one side do not observe the body's depth".to_string(),
-        ],
-        (false, false) => Vec::new(),
-    };
+    let mut warnings = turned_warnings(ff.turned, fb.turned);
     let (mut sf, f1, f2) = (ff.state, ff.pose_report, ff.shape_report);
     let (mut sb, b1, b2) = (fb.state, fb.pose_report, fb.shape_report);
     let (a, b) = (standard_posture(model, &sf), standard_posture(model, &sb));
     let disagree = a.iter().zip(&b).map(|(p, q)| (p - q).norm()).sum::<f64>() / a.len() as f64;
-    let mut warnings = warnings;
     warnings.extend(landmark_warnings);
     if disagree > FRAMES_DISAGREE_MM {
         warnings.push(format!(
             "the front and back frames' own fits differ by {disagree:.0} mm per vertex (one person's two frames: 8-23 mm on the fixtures): are they one person, in one posture?"
         ));
     }
-    let shape: Vec<f64> = sf
-        .shape
-        .iter()
-        .zip(&sb.shape)
-        .map(|(a, b)| 0.5 * (a + b))
-        .collect();
-    let mut joint = FitState {
-        shape,
-        scale: 0.5 * (sf.scale + sb.scale),
-        poses: vec![sf.poses[0].clone(), sb.poses[0].clone()],
-    };
-    let jo = FitOptions {
-        iterations: opts.joint_iterations,
-        gate_start_mm: 60.0,
-        gate_end_mm: opts.fit.gate_end_mm,
-        landmark_weight: 0.1 * opts.landmark_weight,
-        data_sigma_mm: sigmas[2],
-        point_to_point: opts.joint_point_to_point,
-        point_to_point_data: opts.joint_point_to_point,
-        ..opts.fit.clone()
-    };
+    let (mut joint, jo) = joint_start(&sf, &sb, sigmas[2], opts);
     let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
     for st in [&mut sf, &mut sb, &mut joint] {
         st.shape.truncate(k_out);
@@ -562,6 +491,100 @@ pub fn reconstruct_with_landmarks(
         frames_disagree_mm: disagree,
         warnings,
     })
+}
+
+/// Warnings for landmarks that set a start facing the wrong way: a front frame's landmarks
+/// that turn the person away from the sensor (or a back frame's towards it) belong to the
+/// other frame.
+fn swapped_landmarks(
+    tf: &FrameTarget,
+    tb: &FrameTarget,
+    front: &Segmented,
+    back: &Segmented,
+    init_f: &Pose,
+    init_b: &Pose,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for (name, t, s, init, side) in [
+        ("front", tf, front, init_f, Side::Front),
+        ("back", tb, back, init_b, Side::Back),
+    ] {
+        if t.landmarks.len() >= 4 && faces_sensor(init, s) != (side == Side::Front) {
+            warnings.push(format!(
+                "the {name} frame's landmarks turn the person {} the sensor: are the front and back landmark files swapped?",
+                if side == Side::Front { "away from" } else { "towards" }
+            ));
+        }
+    }
+    warnings
+}
+
+/// The data σ of the front, back and joint fits: the option's σ, raised with the square of
+/// each frame's surface noise above the reference noise (the joint fit: their mean).
+fn data_sigmas(noise: [f64; 2], opts: &ReconstructOptions) -> [f64; 3] {
+    let sigma = |n: f64| {
+        let r = opts.noise_reference_mm;
+        let f = if r > 0.0 {
+            (n / r).max(1.0).powi(2)
+        } else {
+            1.0
+        };
+        opts.fit.data_sigma_mm * f
+    };
+    [
+        sigma(noise[0]),
+        sigma(noise[1]),
+        sigma(0.5 * (noise[0] + noise[1])),
+    ]
+}
+
+/// What the frames' own fits say about their order: a frame fitted turned shows the other
+/// side.
+fn turned_warnings(front_turned: bool, back_turned: bool) -> Vec<String> {
+    match (front_turned, back_turned) {
+        (true, true) => vec![
+            "the front frame shows the person's back and the back frame the front: the two look swapped (fitted as they are)".to_string(),
+        ],
+        (true, false) => vec![
+            "the front frame shows the person's back, as does the back frame: two views of one side do not observe the body's depth".to_string(),
+        ],
+        (false, true) => vec![
+            "the back frame shows the person's front, as does the front frame: two views of one side do not observe the body's depth".to_string(),
+        ],
+        (false, false) => Vec::new(),
+    }
+}
+
+/// The joint fit's start (the mean of the frames' shapes and scales, each frame's pose) and
+/// options (data σ `sigma`).
+fn joint_start(
+    sf: &FitState,
+    sb: &FitState,
+    sigma: f64,
+    opts: &ReconstructOptions,
+) -> (FitState, FitOptions) {
+    let shape: Vec<f64> = sf
+        .shape
+        .iter()
+        .zip(&sb.shape)
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let joint = FitState {
+        shape,
+        scale: 0.5 * (sf.scale + sb.scale),
+        poses: vec![sf.poses[0].clone(), sb.poses[0].clone()],
+    };
+    let jo = FitOptions {
+        iterations: opts.joint_iterations,
+        gate_start_mm: 60.0,
+        gate_end_mm: opts.fit.gate_end_mm,
+        landmark_weight: 0.1 * opts.landmark_weight,
+        data_sigma_mm: sigma,
+        point_to_point: opts.joint_point_to_point,
+        point_to_point_data: opts.joint_point_to_point,
+        ..opts.fit.clone()
+    };
+    (joint, jo)
 }
 
 /// The standard-posture mesh of a fitted state (zero pose, the fitted scale), N vertices mm.

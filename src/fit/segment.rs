@@ -102,14 +102,16 @@ pub fn long_axis(points: &[Vec3]) -> Vec3 {
     }
 }
 
-/// Segment the person of a raw frame (`path` names it in errors).
+/// Segment the person of a raw frame (`path` names it in errors): remove the floor, split
+/// the rest into connected regions, find the one person-sized region (with the fragments
+/// of the same person beside it), and keep all of it.
 pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segmented> {
     f.check(path, k)?;
     let (cloud, pix) = f.to_points(k, None);
     let valid = cloud.len();
     let floor = find_floor(&cloud.positions, 17);
-    // Label pixels: 0 = dropped, 1 = candidate.
     let (w, h) = (f.width, f.height);
+    // Pixel -> its point when it is above the floor (candidates), else usize::MAX.
     let mut point_of = vec![usize::MAX; w * h];
     for (e, &p) in pix.iter().enumerate() {
         let above = floor
@@ -119,7 +121,62 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             point_of[p] = e;
         }
     }
-    // Connected regions: 4-neighbours closer than 40 mm in 3D.
+    let g = Grid {
+        w,
+        h,
+        point_of: &point_of,
+        positions: &cloud.positions,
+    };
+    let (mut comp, mut regions) = connected_regions(&g);
+    let up_guess = floor.map(|f| f.0).unwrap_or(Vec3::new(0.0, -1.0, 0.0));
+    let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
+        (0..regions.len())
+            .filter(|&r| is_human(&g, &regions[r], up_guess))
+            .collect()
+    };
+    let mut human = humans(&regions);
+    if human.is_empty() {
+        // A person broken into fragments (dropouts across a limb or the body): join regions
+        // that come within a few pixels and 60 mm of each other, then look again.
+        regions = join_fragments(&regions, &mut comp, &point_of, &cloud.positions, w, h);
+        human = humans(&regions);
+    }
+    if human.is_empty() {
+        return Err(Error::parse(
+            path,
+            0,
+            format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels); with a person in view, check the intrinsics and the depth scale (units per metre)", regions.len()),
+        ));
+    }
+    let members = person_regions(path, &g, &regions, &human, up_guess)?;
+    let (points, pixels) = keep_regions(path, &g, &comp, &regions, &members)?;
+    Ok(Segmented::of_frame(
+        points,
+        pixels,
+        floor,
+        valid,
+        Vec::new(),
+    ))
+}
+
+/// A frame's pixel grid: its size, each pixel's point (usize::MAX: none) and the points.
+struct Grid<'a> {
+    w: usize,
+    h: usize,
+    point_of: &'a [usize],
+    positions: &'a [Vec3],
+}
+
+impl Grid<'_> {
+    fn point(&self, pixel: usize) -> Vec3 {
+        self.positions[self.point_of[pixel]]
+    }
+}
+
+/// Connected regions of the grid's points: 4-neighbours closer than 40 mm in 3D. Returns
+/// each pixel's region (u32::MAX: none) and each region's pixels.
+fn connected_regions(g: &Grid) -> (Vec<u32>, Vec<Vec<usize>>) {
+    let (w, h, point_of) = (g.w, g.h, g.point_of);
     let mut comp = vec![u32::MAX; w * h];
     let mut regions: Vec<Vec<usize>> = Vec::new();
     for start in 0..w * h {
@@ -133,11 +190,11 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         while let Some(p) = stack.pop() {
             members.push(p);
             let (u, v) = (p % w, p / w);
-            let here = cloud.positions[point_of[p]];
+            let here = g.point(p);
             let mut visit = |q: usize| {
                 if point_of[q] != usize::MAX
                     && comp[q] == u32::MAX
-                    && (cloud.positions[point_of[q]] - here).norm() < 40.0
+                    && (g.point(q) - here).norm() < 40.0
                 {
                     comp[q] = id;
                     stack.push(q);
@@ -158,68 +215,63 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         }
         regions.push(members);
     }
-    let up_guess = floor.map(|f| f.0).unwrap_or(Vec3::new(0.0, -1.0, 0.0));
-    let is_human = |m: &[usize]| {
-        if m.len() < 1000 {
-            return false;
-        }
-        let pts: Vec<Vec3> = m.iter().map(|&p| cloud.positions[point_of[p]]).collect();
-        let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up_guess)).collect();
-        let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - hs.iter().cloned().fold(f64::INFINITY, f64::min);
-        let side = Vec3::new(1.0, 0.0, 0.0) - up_guess * up_guess.x;
-        let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
-        let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - xs.iter().cloned().fold(f64::INFINITY, f64::min);
-        // Not a plane: walls and doors split by the person are flat. The region's distances
-        // from its best plane, averaged over 8 x 8 pixel blocks: sensor noise averages out
-        // (a Kinect v1's lattice noise is 20-25 mm at 3.5-4 m, as much as a slim person's
-        // back view spreads about its plane), a body's relief does not.
-        let (c, ax) = principal_axes(&pts, 4);
-        let n = principal_axis(&ax, true);
-        let mut blocks: std::collections::HashMap<(usize, usize), (f64, usize)> =
-            std::collections::HashMap::new();
-        for (&pix, q) in m.iter().zip(&pts) {
-            let e = blocks
-                .entry(((pix % w) / 8, (pix / w) / 8))
-                .or_insert((0.0, 0));
-            e.0 += n.dot(&(q - c));
-            e.1 += 1;
-        }
-        let relief = (blocks
-            .values()
-            .map(|&(sum, k)| sum * sum / k as f64)
-            .sum::<f64>()
-            / m.len() as f64)
-            .sqrt();
-        (800.0..2500.0).contains(&extent) && width < 1600.0 && relief > 12.0
-    };
-    let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
-        (0..regions.len())
-            .filter(|&r| is_human(&regions[r]))
-            .collect()
-    };
-    let mut human = humans(&regions);
-    if human.is_empty() {
-        // A person broken into fragments (dropouts across a limb or the body): join regions
-        // that come within a few pixels and 60 mm of each other, then look again.
-        regions = join_fragments(&regions, &mut comp, &point_of, &cloud.positions, w, h);
-        human = humans(&regions);
+    (comp, regions)
+}
+
+/// Whether region `m` (pixels) is person-sized: 1000+ pixels, 0.8-2.5 m along `up`, under
+/// 1.6 m wide, and not a plane.
+fn is_human(g: &Grid, m: &[usize], up: Vec3) -> bool {
+    if m.len() < 1000 {
+        return false;
     }
-    if human.is_empty() {
-        return Err(Error::parse(
-            path,
-            0,
-            format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels); with a person in view, check the intrinsics and the depth scale (units per metre)", regions.len()),
-        ));
+    let w = g.w;
+    let pts: Vec<Vec3> = m.iter().map(|&p| g.point(p)).collect();
+    let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up)).collect();
+    let extent = hs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - hs.iter().cloned().fold(f64::INFINITY, f64::min);
+    let side = Vec3::new(1.0, 0.0, 0.0) - up * up.x;
+    let xs: Vec<f64> = pts.iter().map(|p| p.dot(&side.normalize())).collect();
+    let width = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        - xs.iter().cloned().fold(f64::INFINITY, f64::min);
+    // Not a plane: walls and doors split by the person are flat. The region's distances
+    // from its best plane, averaged over 8 x 8 pixel blocks: sensor noise averages out
+    // (a Kinect v1's lattice noise is 20-25 mm at 3.5-4 m, as much as a slim person's
+    // back view spreads about its plane), a body's relief does not.
+    let (c, ax) = principal_axes(&pts, 4);
+    let n = principal_axis(&ax, true);
+    let mut blocks: std::collections::HashMap<(usize, usize), (f64, usize)> =
+        std::collections::HashMap::new();
+    for (&pix, q) in m.iter().zip(&pts) {
+        let e = blocks
+            .entry(((pix % w) / 8, (pix / w) / 8))
+            .or_insert((0.0, 0));
+        e.0 += n.dot(&(q - c));
+        e.1 += 1;
     }
-    // The largest human-sized region is the person; other regions whose centre lies within
-    // 0.4 m of it (sideways and in depth) are parts of the same person (a limb cut off by a
-    // shadow band); a second human-sized region elsewhere is a second person.
+    let relief = (blocks
+        .values()
+        .map(|&(sum, k)| sum * sum / k as f64)
+        .sum::<f64>()
+        / m.len() as f64)
+        .sqrt();
+    (800.0..2500.0).contains(&extent) && width < 1600.0 && relief > 12.0
+}
+
+/// The regions of the one person among the person-sized regions `human`: the largest, and
+/// other regions (200+ pixels) whose centre lies within 0.4 m of it (sideways and in
+/// depth), parts of the same person (a limb cut off by a shadow band). A second
+/// person-sized region elsewhere is a second person: an error.
+fn person_regions(
+    path: &Path,
+    g: &Grid,
+    regions: &[Vec<usize>],
+    human: &[usize],
+    up: Vec3,
+) -> Result<Vec<usize>> {
     let centre = |r: usize| {
         regions[r]
             .iter()
-            .fold(Vec3::zeros(), |a, &p| a + cloud.positions[point_of[p]])
+            .fold(Vec3::zeros(), |a, &p| a + g.point(p))
             / regions[r].len() as f64
     };
     let main = *human
@@ -227,7 +279,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         .max_by_key(|&&r| regions[r].len())
         .expect("non-empty");
     let c0 = centre(main);
-    let flat = |v: Vec3| v - up_guess * up_guess.dot(&v);
+    let flat = |v: Vec3| v - up * up.dot(&v);
     let near = |r: usize| flat(centre(r) - c0).norm() < 400.0;
     let others: Vec<usize> = human
         .iter()
@@ -259,19 +311,29 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             ),
         ));
     }
-    let members: Vec<usize> = (0..regions.len())
+    Ok((0..regions.len())
         .filter(|&r| r == main || (regions[r].len() >= 200 && near(r)))
-        .collect();
+        .collect())
+}
+
+/// The points and pixels of the person's regions `members`, the boundary pixels too:
+/// dropping them (against mixed and flying pixels) thinned every fit, as the outermost ring
+/// of a silhouette fixes the body's width and depth (one pixel is 6 mm at 3.2 m). Flying
+/// pixels further than the link distance behind the body are not in the region anyway, and
+/// the fit's robust loss takes the nearer ones. Under 1000 pixels off the regions' edges is
+/// an error: fragments or an outline, not a body.
+fn keep_regions(
+    path: &Path,
+    g: &Grid,
+    comp: &[u32],
+    regions: &[Vec<usize>],
+    members: &[usize],
+) -> Result<(Vec<Vec3>, Vec<usize>)> {
+    let (w, h) = (g.w, g.h);
     let mut keep = vec![false; regions.len()];
-    for &r in &members {
+    for &r in members {
         keep[r] = true;
     }
-    // Keep the whole region, its boundary pixels too. Dropping them (against mixed and
-    // flying pixels) thinned every fit: the outermost ring of a silhouette fixes the body's
-    // width and depth, and without it the model's edge vertices are pulled one pixel inwards
-    // (6 mm at 3.2 m). Flying pixels further than the link distance behind the body are not
-    // in the region anyway, and the fit's robust loss takes the nearer ones. `bodyfit demo`:
-    // 7.31 -> 6.98 mm against the laser-scan fit; the six fixtures at 3.2 m 10.07 -> 8.70.
     let mut points = Vec::new();
     let mut pixels = Vec::new();
     let mut interior = 0usize;
@@ -284,7 +346,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             && v + 1 < h
             && [p - 1, p + 1, p - w, p + w].iter().all(|&q| same(q));
         interior += inside as usize;
-        points.push(cloud.positions[point_of[p]]);
+        points.push(g.point(p));
         pixels.push(p);
     }
     if interior < 1000 {
@@ -296,13 +358,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             ),
         ));
     }
-    Ok(Segmented::of_frame(
-        points,
-        pixels,
-        floor,
-        valid,
-        Vec::new(),
-    ))
+    Ok((points, pixels))
 }
 
 /// Fewest person pixels (with a reading) a mask must mark.

@@ -103,26 +103,22 @@ impl DenseFit<'_> {
         while it < max_iter {
             it += 1;
             let (e, g, h) = self.linearise(&x, true);
-            let mut done = true;
-            for _ in 0..8 {
-                let mut a = h.clone();
-                for i in 0..a.nrows() {
-                    a[(i, i)] += mu * h[(i, i)].max(1e-9);
-                }
-                let Some(ch) = a.cholesky() else {
-                    mu *= 10.0;
-                    continue;
-                };
-                let d = ch.solve(&(-&g));
+            let settings = crate::fit::lm::LmSettings {
+                tries: 8,
+                min_diag: 1e-9,
+                ridge: 0.0,
+                min_mu: 1e-9,
+                accept_equal: false,
+            };
+            let step = crate::fit::lm::lm_step(&h, &g, e, &mut mu, &settings, |d| {
                 let trial: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + b).collect();
                 let e1 = self.energy(&trial);
-                if e1 < e {
-                    done = (e - e1) < 1e-10 * e;
-                    x = trial;
-                    mu = (mu * 0.3).max(1e-9);
-                    break;
-                }
-                mu *= 10.0;
+                (trial, e1)
+            });
+            let mut done = true;
+            if let Some((trial, e1)) = step {
+                done = (e - e1) < 1e-10 * e;
+                x = trial;
             }
             if done {
                 break;

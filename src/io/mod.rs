@@ -7,6 +7,7 @@ pub mod npy;
 pub mod obj;
 pub mod output;
 pub mod ply;
+pub mod units;
 
 use crate::error::{Error, Result};
 use crate::geometry::Mesh;

@@ -231,7 +231,26 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
             body.len()
         )));
     }
-    let body = &body[..need];
+    let data = decode_elements(&body[..need], kind, size, big, n, &err)
+        .and_then(|d| d.ok_or_else(|| err(format!("unsupported dtype {descr:?}"))))?;
+    let data = if fortran {
+        data.fortran_to_c(&shape)
+    } else {
+        data
+    };
+    Ok(NpyArray { shape, data })
+}
+
+/// The `n` elements of `body` of dtype kind `kind` (`f`, `i`, `u`, `b`, `U`), `size` bytes
+/// each (big-endian when `big`); `None` for a dtype not read.
+fn decode_elements(
+    body: &[u8],
+    kind: char,
+    size: usize,
+    big: bool,
+    n: usize,
+    err: &dyn Fn(String) -> Error,
+) -> Result<Option<NpyData>> {
     // Each element's bytes in little-endian order, whatever the file's byte order.
     let le = |c: &[u8]| -> [u8; 8] {
         let mut b = [0u8; 8];
@@ -242,7 +261,7 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
         b
     };
     let chunks = |k: usize| body.chunks_exact(k);
-    let data = match kind {
+    Ok(Some(match kind {
         'f' if size == 4 => NpyData::F32(
             chunks(4)
                 .map(|c| f32::from_le_bytes(le(c)[..4].try_into().unwrap()))
@@ -296,14 +315,8 @@ pub fn decode_npy(path: &Path, what: &str, data: &[u8]) -> Result<NpyArray> {
             }
             NpyData::Str(v)
         }
-        _ => return Err(err(format!("unsupported dtype {descr:?}"))),
-    };
-    let data = if fortran {
-        data.fortran_to_c(&shape)
-    } else {
-        data
-    };
-    Ok(NpyArray { shape, data })
+        _ => return Ok(None),
+    }))
 }
 
 /// `(kind, bytes per element, big-endian)` of a dtype string such as `<f8`, `>i4`, `|b1`,

@@ -266,20 +266,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
         }
         match words.first().copied() {
             None => continue,
-            Some("format") => {
-                format = Some(match words.get(1).copied() {
-                    Some("ascii") => Format::Ascii,
-                    Some("binary_little_endian") => Format::BinaryLe,
-                    Some("binary_big_endian") => Format::BinaryBe,
-                    other => {
-                        return Err(Error::parse(
-                            path,
-                            line_no,
-                            format!("unknown format {:?}", other.unwrap_or("")),
-                        ))
-                    }
-                })
-            }
+            Some("format") => format = Some(parse_format(path, line_no, &words)?),
             Some("comment") | Some("obj_info") => comments.push(
                 line.split_once(' ')
                     .map(|x| x.1)
@@ -287,63 +274,12 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
                     .trim()
                     .into(),
             ),
-            Some("element") => {
-                if words.len() != 3 {
-                    return Err(Error::parse(path, line_no, "expected 'element NAME COUNT'"));
-                }
-                let count: u64 = words[2].parse().map_err(|_| {
-                    Error::parse(path, line_no, format!("bad element count {:?}", words[2]))
-                })?;
-                if count > MAX_ELEMENTS {
-                    return Err(Error::parse(
-                        path,
-                        line_no,
-                        format!("element count {count} exceeds the limit of {MAX_ELEMENTS}"),
-                    ));
-                }
-                elements.push(Element {
-                    name: words[1].into(),
-                    count: count as usize,
-                    props: Vec::new(),
-                });
-            }
+            Some("element") => elements.push(parse_element(path, line_no, &words)?),
             Some("property") => {
                 let el = elements
                     .last_mut()
                     .ok_or_else(|| Error::parse(path, line_no, "property before any element"))?;
-                let bad = |t: &str| Error::parse(path, line_no, format!("unknown type {t:?}"));
-                let prop = if words.get(1) == Some(&"list") {
-                    if words.len() != 5 {
-                        return Err(Error::parse(
-                            path,
-                            line_no,
-                            "expected 'property list COUNT_TYPE ITEM_TYPE NAME'",
-                        ));
-                    }
-                    let c = Scalar::parse(words[2]).ok_or_else(|| bad(words[2]))?;
-                    let i = Scalar::parse(words[3]).ok_or_else(|| bad(words[3]))?;
-                    if !c.is_int() {
-                        return Err(Error::parse(
-                            path,
-                            line_no,
-                            "list count type must be an integer",
-                        ));
-                    }
-                    Property {
-                        name: words[4].into(),
-                        kind: PropKind::List(c, i),
-                    }
-                } else {
-                    if words.len() != 3 {
-                        return Err(Error::parse(path, line_no, "expected 'property TYPE NAME'"));
-                    }
-                    let s = Scalar::parse(words[1]).ok_or_else(|| bad(words[1]))?;
-                    Property {
-                        name: words[2].into(),
-                        kind: PropKind::Scalar(s),
-                    }
-                };
-                el.props.push(prop);
+                el.props.push(parse_property(path, line_no, &words)?);
             }
             Some("end_header") => break,
             Some(w) => {
@@ -357,6 +293,78 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header> {
     }
     let format = format.ok_or_else(|| Error::parse(path, line_no, "no 'format' line in header"))?;
     Ok((format, elements, comments, pos, line_no))
+}
+
+/// `format ascii|binary_little_endian|binary_big_endian 1.0`.
+fn parse_format(path: &Path, line_no: usize, words: &[&str]) -> Result<Format> {
+    match words.get(1).copied() {
+        Some("ascii") => Ok(Format::Ascii),
+        Some("binary_little_endian") => Ok(Format::BinaryLe),
+        Some("binary_big_endian") => Ok(Format::BinaryBe),
+        other => Err(Error::parse(
+            path,
+            line_no,
+            format!("unknown format {:?}", other.unwrap_or("")),
+        )),
+    }
+}
+
+/// `element NAME COUNT` (at most [`MAX_ELEMENTS`]).
+fn parse_element(path: &Path, line_no: usize, words: &[&str]) -> Result<Element> {
+    if words.len() != 3 {
+        return Err(Error::parse(path, line_no, "expected 'element NAME COUNT'"));
+    }
+    let count: u64 = words[2]
+        .parse()
+        .map_err(|_| Error::parse(path, line_no, format!("bad element count {:?}", words[2])))?;
+    if count > MAX_ELEMENTS {
+        return Err(Error::parse(
+            path,
+            line_no,
+            format!("element count {count} exceeds the limit of {MAX_ELEMENTS}"),
+        ));
+    }
+    Ok(Element {
+        name: words[1].into(),
+        count: count as usize,
+        props: Vec::new(),
+    })
+}
+
+/// `property TYPE NAME` or `property list COUNT_TYPE ITEM_TYPE NAME`.
+fn parse_property(path: &Path, line_no: usize, words: &[&str]) -> Result<Property> {
+    let bad = |t: &str| Error::parse(path, line_no, format!("unknown type {t:?}"));
+    if words.get(1) == Some(&"list") {
+        if words.len() != 5 {
+            return Err(Error::parse(
+                path,
+                line_no,
+                "expected 'property list COUNT_TYPE ITEM_TYPE NAME'",
+            ));
+        }
+        let c = Scalar::parse(words[2]).ok_or_else(|| bad(words[2]))?;
+        let i = Scalar::parse(words[3]).ok_or_else(|| bad(words[3]))?;
+        if !c.is_int() {
+            return Err(Error::parse(
+                path,
+                line_no,
+                "list count type must be an integer",
+            ));
+        }
+        Ok(Property {
+            name: words[4].into(),
+            kind: PropKind::List(c, i),
+        })
+    } else {
+        if words.len() != 3 {
+            return Err(Error::parse(path, line_no, "expected 'property TYPE NAME'"));
+        }
+        let s = Scalar::parse(words[1]).ok_or_else(|| bad(words[1]))?;
+        Ok(Property {
+            name: words[2].into(),
+            kind: PropKind::Scalar(s),
+        })
+    }
 }
 
 enum Reader<'a> {

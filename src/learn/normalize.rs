@@ -27,9 +27,8 @@ use nalgebra::{Matrix3, Rotation3};
 pub struct NhOptions {
     /// Shape components used in the pose fit (capped at the model's; default: all of them).
     /// The pose is only as good as the space's fit to the body: the residual shape the space
-    /// cannot express is taken up by the joint angles. On a held-out generated body (test
-    /// `nh_posture_normalization_*`): 50 of a 200-body space's components 7.0 mm, 199 of them
-    /// 2.1 mm; 199 of a 400-body space's 1.3 mm, all 399 1.1 mm.
+    /// cannot express is taken up by the joint angles (figures: BENCHMARKS.md, "NH
+    /// normalization").
     pub components: usize,
     /// LM iterations of the pose fit.
     pub iterations: usize,

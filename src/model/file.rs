@@ -322,6 +322,47 @@ fn check_shape(path: &Path, name: &str, a: &NpyArray, shape: &[Option<usize>]) -
 
 /// Decode a model from an `.npz` archive; `path` names it in errors.
 pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
+    let meta = read_meta(path, z)?;
+    let (ms, mean) = floats(path, z, "mean", &[None, Some(3)])?;
+    let n = ms[0];
+    let (es, eigenvalues) = floats(path, z, "eigenvalues", &[None])?;
+    let d = es[0];
+    let (_, basis_t) = floats(path, z, "basis", &[Some(d), Some(3 * n)])?;
+    let mut basis = vec![0f32; 3 * n * d];
+    for k in 0..d {
+        for r in 0..3 * n {
+            basis[k * 3 * n + r] = basis_t[k * 3 * n + r] as f32;
+        }
+    }
+    let faces = read_faces(path, z, n)?;
+    let skeleton = read_skeleton(path, z)?;
+    let nj = skeleton.len();
+    let weights = read_weights(path, z, n, nj)?;
+    let landmarks = read_landmarks(path, z, n)?;
+    let (_, rv) = ints(path, z, "regions", &[Some(n)])?;
+    let regions = rv
+        .iter()
+        .map(|&c| u8::try_from(c).ok().and_then(Region::from_code))
+        .collect::<Option<Vec<_>>>()
+        .ok_or_else(|| Error::parse(path, 0, "regions: unknown region code"))?;
+    let regressor = read_regressor(path, z, n, nj)?;
+    SScape::new(SScapeParts {
+        mean,
+        basis,
+        eigenvalues,
+        faces,
+        skeleton,
+        weights,
+        landmarks,
+        regions,
+        info: meta.info,
+        regressor,
+    })
+    .map_err(|e| Error::parse(path, 0, e.to_string()))
+}
+
+/// `meta.json`: this format, a version this bodyfit reads, mm.
+fn read_meta(path: &Path, z: &Npz) -> Result<Meta> {
     let meta_bytes = z.files.get("meta.json").ok_or_else(|| {
         Error::parse(path, 0, "missing member 'meta.json' (not a bodyfit model?)")
     })?;
@@ -351,17 +392,11 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
             format!("model units {:?}, expected \"mm\"", meta.units),
         ));
     }
-    let (ms, mean) = floats(path, z, "mean", &[None, Some(3)])?;
-    let n = ms[0];
-    let (es, eigenvalues) = floats(path, z, "eigenvalues", &[None])?;
-    let d = es[0];
-    let (_, basis_t) = floats(path, z, "basis", &[Some(d), Some(3 * n)])?;
-    let mut basis = vec![0f32; 3 * n * d];
-    for k in 0..d {
-        for r in 0..3 * n {
-            basis[k * 3 * n + r] = basis_t[k * 3 * n + r] as f32;
-        }
-    }
+    Ok(meta)
+}
+
+/// `faces` (F x 3), each vertex below `n`.
+fn read_faces(path: &Path, z: &Npz, n: usize) -> Result<Vec<[u32; 3]>> {
     let (fs, fv) = ints(path, z, "faces", &[None, Some(3)])?;
     let mut faces = Vec::with_capacity(fs[0]);
     for (f, t) in fv.chunks_exact(3).enumerate() {
@@ -374,6 +409,12 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
         }
         faces.push([t[0] as u32, t[1] as u32, t[2] as u32]);
     }
+    Ok(faces)
+}
+
+/// The skeleton: `joint_parents` (-1: the root), `joint_names`, `joint_axes`,
+/// `joint_positions`.
+fn read_skeleton(path: &Path, z: &Npz) -> Result<Skeleton> {
     let (ps, parents) = ints(path, z, "joint_parents", &[None])?;
     let nj = ps[0];
     let names = strings(path, z, "joint_names", nj)?;
@@ -399,7 +440,11 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
             rest: Vec3::new(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2]),
         });
     }
-    let skeleton = Skeleton::new(joints).map_err(|e| Error::parse(path, 0, e.to_string()))?;
+    Skeleton::new(joints).map_err(|e| Error::parse(path, 0, e.to_string()))
+}
+
+/// The skinning weights: `skin_joints` (N x K, -1: an unused slot) and `skin_weights`.
+fn read_weights(path: &Path, z: &Npz, n: usize, nj: usize) -> Result<SkinWeights> {
     let (ss, sj) = ints(path, z, "skin_joints", &[Some(n), None])?;
     let kmax = ss[1];
     let (_, sw) = floats(path, z, "skin_weights", &[Some(n), Some(kmax)])?;
@@ -422,8 +467,11 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
         }
         lists.push(l);
     }
-    let weights =
-        SkinWeights::from_lists(&lists, nj).map_err(|e| Error::parse(path, 0, e.to_string()))?;
+    SkinWeights::from_lists(&lists, nj).map_err(|e| Error::parse(path, 0, e.to_string()))
+}
+
+/// The landmarks: `landmark_names` and `landmark_vertices` (below `n`).
+fn read_landmarks(path: &Path, z: &Npz, n: usize) -> Result<Vec<(String, u32)>> {
     let (ls, lv) = ints(path, z, "landmark_vertices", &[None])?;
     let lnames = strings(path, z, "landmark_names", ls[0])?;
     let mut landmarks = Vec::with_capacity(ls[0]);
@@ -437,47 +485,40 @@ pub fn from_npz(path: &Path, z: &Npz) -> Result<SScape> {
         }
         landmarks.push((name, v as u32));
     }
-    let (_, rv) = ints(path, z, "regions", &[Some(n)])?;
-    let regions = rv
-        .iter()
-        .map(|&c| u8::try_from(c).ok().and_then(Region::from_code))
-        .collect::<Option<Vec<_>>>()
-        .ok_or_else(|| Error::parse(path, 0, "regions: unknown region code"))?;
-    let regressor = if z.arrays.contains_key("joint_regressor_weight") {
-        let (rs, rj) = ints(path, z, "joint_regressor_joint", &[None])?;
-        let (_, rv) = ints(path, z, "joint_regressor_vertex", &[Some(rs[0])])?;
-        let (_, rw) = floats(path, z, "joint_regressor_weight", &[Some(rs[0])])?;
-        let (_, ro) = floats(path, z, "joint_regressor_offset", &[Some(nj), Some(3)])?;
-        let mut rows = vec![Vec::new(); nj];
-        for ((&j, &v), &w) in rj.iter().zip(&rv).zip(&rw) {
-            if j < 0 || j as usize >= nj || v < 0 || v as usize >= n {
-                return Err(Error::parse(
-                    path,
-                    0,
-                    format!("joint regressor: entry ({j}, {v}) outside {nj} joints x {n} vertices"),
-                ));
-            }
-            rows[j as usize].push((v as u32, w));
+    Ok(landmarks)
+}
+
+/// The learned joint regressor, when the file has one (`joint_regressor_*`).
+fn read_regressor(
+    path: &Path,
+    z: &Npz,
+    n: usize,
+    nj: usize,
+) -> Result<Option<crate::model::skeleton::JointRegressor>> {
+    if !z.arrays.contains_key("joint_regressor_weight") {
+        return Ok(None);
+    }
+    let (rs, rj) = ints(path, z, "joint_regressor_joint", &[None])?;
+    let (_, rv) = ints(path, z, "joint_regressor_vertex", &[Some(rs[0])])?;
+    let (_, rw) = floats(path, z, "joint_regressor_weight", &[Some(rs[0])])?;
+    let (_, ro) = floats(path, z, "joint_regressor_offset", &[Some(nj), Some(3)])?;
+    let mut rows = vec![Vec::new(); nj];
+    for ((&j, &v), &w) in rj.iter().zip(&rv).zip(&rw) {
+        if j < 0 || j as usize >= nj || v < 0 || v as usize >= n {
+            return Err(Error::parse(
+                path,
+                0,
+                format!("joint regressor: entry ({j}, {v}) outside {nj} joints x {n} vertices"),
+            ));
         }
-        let offsets = ro
-            .chunks_exact(3)
-            .map(|c| Vec3::new(c[0], c[1], c[2]))
-            .collect();
-        Some(crate::model::skeleton::JointRegressor { rows, offsets })
-    } else {
-        None
-    };
-    SScape::new(SScapeParts {
-        mean,
-        basis,
-        eigenvalues,
-        faces,
-        skeleton,
-        weights,
-        landmarks,
-        regions,
-        info: meta.info,
-        regressor,
-    })
-    .map_err(|e| Error::parse(path, 0, e.to_string()))
+        rows[j as usize].push((v as u32, w));
+    }
+    let offsets = ro
+        .chunks_exact(3)
+        .map(|c| Vec3::new(c[0], c[1], c[2]))
+        .collect();
+    Ok(Some(crate::model::skeleton::JointRegressor {
+        rows,
+        offsets,
+    }))
 }

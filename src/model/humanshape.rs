@@ -64,14 +64,17 @@ pub fn read_model_dat(path: &Path) -> Result<ModelDat> {
     parse_model_dat(path, text)
 }
 
-/// Parse `model.dat` text; `path` is used in errors.
-pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let mut next = |what: &str| -> Result<(usize, Vec<f64>)> {
-        let (i, l) = lines.next().ok_or_else(|| {
+/// The non-empty lines of `model.dat`, each read as numbers.
+struct DatLines<'a, I: Iterator<Item = (usize, &'a str)>> {
+    path: &'a Path,
+    lines: I,
+}
+
+impl<'a, I: Iterator<Item = (usize, &'a str)>> DatLines<'a, I> {
+    /// The next line's numbers and its 1-based line number; `what` names it in errors.
+    fn next(&mut self, what: &str) -> Result<(usize, Vec<f64>)> {
+        let path = self.path;
+        let (i, l) = self.lines.next().ok_or_else(|| {
             Error::parse(
                 path,
                 0,
@@ -98,8 +101,19 @@ pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
             ));
         }
         Ok((i + 1, nums))
+    }
+}
+
+/// Parse `model.dat` text; `path` is used in errors.
+pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
+    let mut lines = DatLines {
+        path,
+        lines: text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty()),
     };
-    let (hl, h) = next("the header 'nVertices nTriangles nJoints maxInfluences'")?;
+    let (hl, h) = lines.next("the header 'nVertices nTriangles nJoints maxInfluences'")?;
     let as_count = |x: f64| {
         (x >= 0.0 && x.fract() == 0.0 && x <= MAX_DAT_VERTICES as f64).then_some(x as usize)
     };
@@ -118,35 +132,14 @@ pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
     let mut vertices = Vec::with_capacity(nv.min(1 << 20));
     let mut weights = Vec::with_capacity(nv.min(1 << 20));
     for v in 0..nv {
-        let (l, x) = next(&format!("vertex {v} of {nv}"))?;
-        if x.len() != 3 + 2 * k {
-            return Err(Error::parse(
-                path,
-                l,
-                format!("vertex {v}: {} values, expected 3 + 2 x {k}", x.len()),
-            ));
-        }
-        vertices.push(Vec3::new(x[0], x[1], x[2]));
-        let mut w = Vec::new();
-        for s in 0..k {
-            let (id, wt) = (x[3 + 2 * s], x[4 + 2 * s]);
-            if wt == 0.0 {
-                continue;
-            }
-            if id.fract() != 0.0 || id < 1.0 || id > nj as f64 {
-                return Err(Error::parse(
-                    path,
-                    l,
-                    format!("vertex {v}: unknown joint id {id} (joints are 1..={nj})"),
-                ));
-            }
-            w.push((id as u32 - 1, wt));
-        }
+        let (l, x) = lines.next(&format!("vertex {v} of {nv}"))?;
+        let (p, w) = dat_vertex(path, l, &x, v, k, nj)?;
+        vertices.push(p);
         weights.push(w);
     }
     let mut faces = Vec::with_capacity(nt.min(1 << 21));
     for f in 0..nt {
-        let (l, x) = next(&format!("triangle {f} of {nt}"))?;
+        let (l, x) = lines.next(&format!("triangle {f} of {nt}"))?;
         if x.len() != 3
             || x.iter()
                 .any(|&i| i < 0.0 || i.fract() != 0.0 || i >= nv as f64)
@@ -162,26 +155,8 @@ pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
     let mut joints = vec![(Vec3::zeros(), Vec3::zeros(), None); nj];
     let mut seen = vec![false; nj];
     for j in 0..nj {
-        let (l, x) = next(&format!("joint {j} of {nj}"))?;
-        if x.len() != 8 {
-            return Err(Error::parse(
-                path,
-                l,
-                format!(
-                    "joint line has {} values, expected 'id ax ay az px py pz parent'",
-                    x.len()
-                ),
-            ));
-        }
-        let id = x[0];
-        if id.fract() != 0.0 || id < 1.0 || id > nj as f64 {
-            return Err(Error::parse(
-                path,
-                l,
-                format!("unknown joint id {id} (joints are 1..={nj})"),
-            ));
-        }
-        let id = id as usize - 1;
+        let (l, x) = lines.next(&format!("joint {j} of {nj}"))?;
+        let (id, joint) = dat_joint(path, l, &x, nj)?;
         if seen[id] {
             return Err(Error::parse(
                 path,
@@ -190,27 +165,7 @@ pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
             ));
         }
         seen[id] = true;
-        let parent = x[7];
-        let parent = if parent == 0.0 {
-            None
-        } else if parent.fract() == 0.0
-            && parent >= 1.0
-            && parent <= nj as f64
-            && parent as usize - 1 != id
-        {
-            Some(parent as usize - 1)
-        } else {
-            return Err(Error::parse(
-                path,
-                l,
-                format!("joint {}: unknown parent id {parent}", id + 1),
-            ));
-        };
-        joints[id] = (
-            Vec3::new(x[1], x[2], x[3]),
-            Vec3::new(x[4], x[5], x[6]),
-            parent,
-        );
+        joints[id] = joint;
     }
     Ok(ModelDat {
         vertices,
@@ -220,84 +175,103 @@ pub fn parse_model_dat(path: &Path, text: &str) -> Result<ModelDat> {
     })
 }
 
+/// A vertex line `x y z j1 w1 .. jk wk` (line `l`, vertex `v`): its position and weights
+/// (0-based joints; zero weights skipped).
+fn dat_vertex(
+    path: &Path,
+    l: usize,
+    x: &[f64],
+    v: usize,
+    k: usize,
+    nj: usize,
+) -> Result<(Vec3, Vec<(u32, f64)>)> {
+    if x.len() != 3 + 2 * k {
+        return Err(Error::parse(
+            path,
+            l,
+            format!("vertex {v}: {} values, expected 3 + 2 x {k}", x.len()),
+        ));
+    }
+    let mut w = Vec::new();
+    for s in 0..k {
+        let (id, wt) = (x[3 + 2 * s], x[4 + 2 * s]);
+        if wt == 0.0 {
+            continue;
+        }
+        if id.fract() != 0.0 || id < 1.0 || id > nj as f64 {
+            return Err(Error::parse(
+                path,
+                l,
+                format!("vertex {v}: unknown joint id {id} (joints are 1..={nj})"),
+            ));
+        }
+        w.push((id as u32 - 1, wt));
+    }
+    Ok((Vec3::new(x[0], x[1], x[2]), w))
+}
+
+/// A joint line `id ax ay az px py pz parent` (line `l`; 1-based ids, parent 0: the root):
+/// its 0-based id and (axis, position, parent).
+#[allow(clippy::type_complexity)]
+fn dat_joint(
+    path: &Path,
+    l: usize,
+    x: &[f64],
+    nj: usize,
+) -> Result<(usize, (Vec3, Vec3, Option<usize>))> {
+    if x.len() != 8 {
+        return Err(Error::parse(
+            path,
+            l,
+            format!(
+                "joint line has {} values, expected 'id ax ay az px py pz parent'",
+                x.len()
+            ),
+        ));
+    }
+    let id = x[0];
+    if id.fract() != 0.0 || id < 1.0 || id > nj as f64 {
+        return Err(Error::parse(
+            path,
+            l,
+            format!("unknown joint id {id} (joints are 1..={nj})"),
+        ));
+    }
+    let id = id as usize - 1;
+    let parent = x[7];
+    let parent = if parent == 0.0 {
+        None
+    } else if parent.fract() == 0.0
+        && parent >= 1.0
+        && parent <= nj as f64
+        && parent as usize - 1 != id
+    {
+        Some(parent as usize - 1)
+    } else {
+        return Err(Error::parse(
+            path,
+            l,
+            format!("joint {}: unknown parent id {parent}", id + 1),
+        ));
+    };
+    Ok((
+        id,
+        (
+            Vec3::new(x[1], x[2], x[3]),
+            Vec3::new(x[4], x[5], x[6]),
+            parent,
+        ),
+    ))
+}
+
 /// Import a release model directory `dir` as an S-SCAPE model.
 pub fn import_humanshape(dir: &Path) -> Result<SScape> {
     let dat_path = dir.join("model.dat");
     let dat = read_model_dat(&dat_path)?;
     let n = dat.vertices.len();
     let nj = dat.joints.len();
-    let mean_path = dir.join("meanShape.mat");
-    let mean: Vec<f64> = if mean_path.exists() {
-        let a = mat5::read_mat_var(&mean_path, "points")?;
-        if a.dims.len() != 2 || a.dims[0] != n || a.dims[1] != 3 {
-            return Err(Error::parse(
-                &mean_path,
-                0,
-                format!(
-                    "points is {:?}, expected {n} x 3 (model.dat has {n} vertices)",
-                    a.dims
-                ),
-            ));
-        }
-        (0..n)
-            .flat_map(|i| (0..3).map(move |c| (i, c)))
-            .map(|(i, c)| a.at(i, c))
-            .collect()
-    } else {
-        dat.vertices
-            .iter()
-            .flat_map(|v| v.iter().copied())
-            .collect()
-    };
-    if let Some(x) = mean.iter().find(|x| !x.is_finite()) {
-        return Err(Error::parse(
-            &mean_path,
-            0,
-            format!("points: non-finite value {x}"),
-        ));
-    }
-    let ev_path = dir.join("evectors.mat");
-    let el_path = dir.join("evalues.mat");
-    let (basis, eigenvalues) = match (ev_path.exists(), el_path.exists()) {
-        (false, false) => (Vec::new(), Vec::new()),
-        (true, false) | (false, true) => {
-            let missing = if ev_path.exists() { &el_path } else { &ev_path };
-            return Err(Error::parse(
-                missing,
-                0,
-                "missing: evectors.mat and evalues.mat go together",
-            ));
-        }
-        (true, true) => {
-            let ev = mat5::read_mat_var(&ev_path, "evectors")?;
-            let el = mat5::read_mat_var(&el_path, "evalues")?;
-            let d = el.data.len();
-            if ev.dims.len() != 2 || ev.dims[0] != d || ev.dims[1] != 3 * n {
-                return Err(Error::parse(
-                    &ev_path,
-                    0,
-                    format!(
-                        "evectors is {:?}, expected {d} x {} (components x 3·vertices)",
-                        ev.dims,
-                        3 * n
-                    ),
-                ));
-            }
-            if let Some(x) = ev.data.iter().chain(&el.data).find(|x| !x.is_finite()) {
-                return Err(Error::parse(&ev_path, 0, format!("non-finite value {x}")));
-            }
-            // Row k of evectors: all x, then all y, then all z. To vertex-major 3N x D.
-            let mut basis = vec![0f32; 3 * n * d];
-            for k in 0..d {
-                for c in 0..3 {
-                    for i in 0..n {
-                        basis[k * 3 * n + 3 * i + c] = ev.at(k, c * n + i) as f32;
-                    }
-                }
-            }
-            (basis, el.data)
-        }
-    };
+    let mean = read_release_mean(dir, &dat)?;
+    let (basis, eigenvalues) = read_release_basis(dir, n)?;
     let names: Vec<String> = (0..nj)
         .map(|j| {
             if nj == 25 {
@@ -354,6 +328,91 @@ pub fn import_humanshape(dir: &Path) -> Result<SScape> {
         },
         regressor: None,
     })
+}
+
+/// The mean shape: `meanShape.mat` (`points`, N x 3, mm) if present, else model.dat's
+/// vertices.
+fn read_release_mean(dir: &Path, dat: &ModelDat) -> Result<Vec<f64>> {
+    let n = dat.vertices.len();
+    let mean_path = dir.join("meanShape.mat");
+    let mean: Vec<f64> = if mean_path.exists() {
+        let a = mat5::read_mat_var(&mean_path, "points")?;
+        if a.dims.len() != 2 || a.dims[0] != n || a.dims[1] != 3 {
+            return Err(Error::parse(
+                &mean_path,
+                0,
+                format!(
+                    "points is {:?}, expected {n} x 3 (model.dat has {n} vertices)",
+                    a.dims
+                ),
+            ));
+        }
+        (0..n)
+            .flat_map(|i| (0..3).map(move |c| (i, c)))
+            .map(|(i, c)| a.at(i, c))
+            .collect()
+    } else {
+        dat.vertices
+            .iter()
+            .flat_map(|v| v.iter().copied())
+            .collect()
+    };
+    if let Some(x) = mean.iter().find(|x| !x.is_finite()) {
+        return Err(Error::parse(
+            &mean_path,
+            0,
+            format!("points: non-finite value {x}"),
+        ));
+    }
+    Ok(mean)
+}
+
+/// The shape space: `evectors.mat` (D x 3N, each row all x, then all y, then all z) and
+/// `evalues.mat` (D variances, mm²), together or neither (a pose-only model). Returns the
+/// basis vertex-major (f32, D x 3N) and the eigenvalues.
+fn read_release_basis(dir: &Path, n: usize) -> Result<(Vec<f32>, Vec<f64>)> {
+    let ev_path = dir.join("evectors.mat");
+    let el_path = dir.join("evalues.mat");
+    match (ev_path.exists(), el_path.exists()) {
+        (false, false) => Ok((Vec::new(), Vec::new())),
+        (true, false) | (false, true) => {
+            let missing = if ev_path.exists() { &el_path } else { &ev_path };
+            Err(Error::parse(
+                missing,
+                0,
+                "missing: evectors.mat and evalues.mat go together",
+            ))
+        }
+        (true, true) => {
+            let ev = mat5::read_mat_var(&ev_path, "evectors")?;
+            let el = mat5::read_mat_var(&el_path, "evalues")?;
+            let d = el.data.len();
+            if ev.dims.len() != 2 || ev.dims[0] != d || ev.dims[1] != 3 * n {
+                return Err(Error::parse(
+                    &ev_path,
+                    0,
+                    format!(
+                        "evectors is {:?}, expected {d} x {} (components x 3·vertices)",
+                        ev.dims,
+                        3 * n
+                    ),
+                ));
+            }
+            if let Some(x) = ev.data.iter().chain(&el.data).find(|x| !x.is_finite()) {
+                return Err(Error::parse(&ev_path, 0, format!("non-finite value {x}")));
+            }
+            // Row k of evectors: all x, then all y, then all z. To vertex-major 3N x D.
+            let mut basis = vec![0f32; 3 * n * d];
+            for k in 0..d {
+                for c in 0..3 {
+                    for i in 0..n {
+                        basis[k * 3 * n + 3 * i + c] = ev.at(k, c * n + i) as f32;
+                    }
+                }
+            }
+            Ok((basis, el.data))
+        }
+    }
 }
 
 /// `landmarksIdxs73.mat` (73 1-based vertex indices, NaN for missing) if present, with the

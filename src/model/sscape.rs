@@ -118,6 +118,70 @@ impl Jacobian {
     }
 }
 
+/// The parts' per-vertex tables against `n` vertices: weights (naming joints of the
+/// skeleton), regions, faces and landmarks.
+fn check_topology(p: &SScapeParts, n: usize) -> Result<()> {
+    if p.weights.len() != n {
+        return Err(Error::invalid(format!(
+            "{} skinning weight rows for {n} vertices",
+            p.weights.len()
+        )));
+    }
+    if let Some(&j) = p
+        .weights
+        .joints
+        .iter()
+        .find(|&&j| j as usize >= p.skeleton.len())
+    {
+        return Err(Error::invalid(format!(
+            "skinning weights name unknown joint {j}"
+        )));
+    }
+    if p.regions.len() != n {
+        return Err(Error::invalid(format!(
+            "{} region labels for {n} vertices",
+            p.regions.len()
+        )));
+    }
+    if let Some((f, t)) = p
+        .faces
+        .iter()
+        .enumerate()
+        .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
+    {
+        return Err(Error::invalid(format!(
+            "face {f} {t:?} refers to a vertex >= {n}"
+        )));
+    }
+    if let Some((name, v)) = p.landmarks.iter().find(|(_, v)| *v as usize >= n) {
+        return Err(Error::invalid(format!(
+            "landmark {name} is vertex {v}, but there are {n} vertices"
+        )));
+    }
+    Ok(())
+}
+
+/// A learned joint regressor checked against `nj` joints and `n` vertices.
+fn check_regressor(r: JointRegressor, nj: usize, n: usize) -> Result<JointRegressor> {
+    if r.rows.len() != nj || r.offsets.len() != nj {
+        return Err(Error::invalid(format!(
+            "joint regressor has {} rows for {nj} joints",
+            r.rows.len()
+        )));
+    }
+    if let Some(&(i, _)) = r
+        .rows
+        .iter()
+        .flatten()
+        .find(|(i, w)| *i as usize >= n || !w.is_finite())
+    {
+        return Err(Error::invalid(format!(
+            "joint regressor names vertex {i} (of {n}) or holds a non-finite weight"
+        )));
+    }
+    Ok(r)
+}
+
 impl SScape {
     /// Validate the parts and derive the joint regressor.
     pub fn new(p: SScapeParts) -> Result<SScape> {
@@ -151,65 +215,11 @@ impl SScape {
                 "model has a negative eigenvalue (variances must be >= 0)",
             ));
         }
-        if p.weights.len() != n {
-            return Err(Error::invalid(format!(
-                "{} skinning weight rows for {n} vertices",
-                p.weights.len()
-            )));
-        }
-        if let Some(&j) = p
-            .weights
-            .joints
-            .iter()
-            .find(|&&j| j as usize >= p.skeleton.len())
-        {
-            return Err(Error::invalid(format!(
-                "skinning weights name unknown joint {j}"
-            )));
-        }
-        if p.regions.len() != n {
-            return Err(Error::invalid(format!(
-                "{} region labels for {n} vertices",
-                p.regions.len()
-            )));
-        }
-        if let Some((f, t)) = p
-            .faces
-            .iter()
-            .enumerate()
-            .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
-        {
-            return Err(Error::invalid(format!(
-                "face {f} {t:?} refers to a vertex >= {n}"
-            )));
-        }
-        if let Some((name, v)) = p.landmarks.iter().find(|(_, v)| *v as usize >= n) {
-            return Err(Error::invalid(format!(
-                "landmark {name} is vertex {v}, but there are {n} vertices"
-            )));
-        }
+        check_topology(&p, n)?;
         let nj = p.skeleton.len();
         let regressor_learned = p.regressor.is_some();
         let regressor = match p.regressor {
-            Some(r) => {
-                if r.rows.len() != nj || r.offsets.len() != nj {
-                    return Err(Error::invalid(format!(
-                        "joint regressor has {} rows for {nj} joints",
-                        r.rows.len()
-                    )));
-                }
-                if let Some(&(i, _)) = r
-                    .rows
-                    .iter()
-                    .flatten()
-                    .find(|(i, w)| *i as usize >= n || !w.is_finite())
-                {
-                    return Err(Error::invalid(format!(
-                        "joint regressor names vertex {i} (of {n}) or holds a non-finite weight"
-                    )));
-                }
-                r
-            }
+            Some(r) => check_regressor(r, nj, n)?,
             None => JointRegressor::min_weight_rule(&p.skeleton, &p.weights),
         };
         let joint_mean = regressor.apply(&p.mean);
@@ -406,43 +416,14 @@ impl SScape {
         let vertex = |e: usize| subset.map(|s| s[e] as usize).unwrap_or(e);
         let d = self.n_components();
         let k = shape.len();
-        let nj = self.n_joints();
         let root = self.skeleton.root;
         let cols = k + self.n_pose() + 1;
         let g = self.transforms(joints, pose);
         let j0 = joints[root];
         let s = pose.scale;
-        // World axes a_j and centres c_j of the non-root joints.
-        let mut axis_w = vec![Vec3::zeros(); nj];
-        let mut centre_w = vec![Vec3::zeros(); nj];
-        for j in 0..nj {
-            if j != root {
-                axis_w[j] = g[j].0 * self.skeleton.joints[j].axis;
-                centre_w[j] = g[j].0 * joints[j] + g[j].1;
-            }
-        }
-        // T_j (3 x K): derivative of t_j with respect to shape; T_j = T_p + (R_p - R_j) JB_j.
+        let (axis_w, centre_w) = self.world_axes(&g, joints);
         let jb = |j: usize, c: usize| &self.joint_basis[(j * 3 + c) * d..(j * 3 + c) * d + k];
-        let mut tj = vec![vec![0.0; 3 * k]; nj];
-        for &j in &self.skeleton.order {
-            let (rp, base) = match self.skeleton.joints[j].parent {
-                None => (Matrix3::identity(), vec![0.0; 3 * k]),
-                Some(p) => (g[p].0, tj[p].clone()),
-            };
-            let m = rp - g[j].0;
-            let mut t = base;
-            for r in 0..3 {
-                for c in 0..3 {
-                    let mrc = m[(r, c)];
-                    if mrc != 0.0 {
-                        for (dst, src) in t[r * k..(r + 1) * k].iter_mut().zip(jb(j, c)) {
-                            *dst += mrc * src;
-                        }
-                    }
-                }
-            }
-            tj[j] = t;
-        }
+        let tj = self.joint_shape_jacobians(&g, k);
         let jl = left_jacobian_so3(&pose.rotation);
         let angle_col = |j: usize| k + 6 + j - usize::from(j > root);
         let mut out = Vec::with_capacity(n);
@@ -457,25 +438,13 @@ impl SScape {
         // order (tile[(local vertex * 3 + c) * k + q]) so the per-vertex loop reads it in rows.
         // With a subset, each vertex's rows are gathered into the tile's first slot instead.
         const TILE: usize = 64;
-        let n3 = 3 * n_all;
         let mut tile = vec![0.0f64; TILE * 3 * k];
         for e in 0..n {
             let i = vertex(e);
             let slot = if subset.is_some() { 0 } else { e % TILE };
-            if k > 0 && subset.is_some() {
-                for c in 0..3 {
-                    for q in 0..k {
-                        tile[c * k + q] = f64::from(self.basis[q * n3 + 3 * i + c]);
-                    }
-                }
-            } else if e % TILE == 0 && k > 0 {
-                let len = 3 * TILE.min(n - e);
-                for q in 0..k {
-                    let src = &self.basis[q * n3 + 3 * i..q * n3 + 3 * i + len];
-                    for (x, &b) in src.iter().enumerate() {
-                        tile[x * k + q] = f64::from(b);
-                    }
-                }
+            if k > 0 && (subset.is_some() || e % TILE == 0) {
+                let count = if subset.is_some() { 1 } else { TILE.min(n - e) };
+                self.fill_tile(&mut tile, i, count, k, subset.is_some());
             }
             let vi = Vec3::new(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
             let mut y = Vec3::zeros();
@@ -533,6 +502,72 @@ impl SScape {
             }
         }
         out
+    }
+
+    /// World axes `a_j` and centres `c_j` of the non-root joints under the transforms `g`
+    /// (zero for the root).
+    fn world_axes(&self, g: &[(Matrix3<f64>, Vec3)], joints: &[Vec3]) -> (Vec<Vec3>, Vec<Vec3>) {
+        let nj = self.n_joints();
+        let mut axis_w = vec![Vec3::zeros(); nj];
+        let mut centre_w = vec![Vec3::zeros(); nj];
+        for j in 0..nj {
+            if j != self.skeleton.root {
+                axis_w[j] = g[j].0 * self.skeleton.joints[j].axis;
+                centre_w[j] = g[j].0 * joints[j] + g[j].1;
+            }
+        }
+        (axis_w, centre_w)
+    }
+
+    /// `T_j` (3 x K, row-major) for every joint: the derivative of its translation `t_j`
+    /// with respect to the first `k` shape coefficients, `T_j = T_p + (R_p - R_j) JB_j` down
+    /// the skeleton (`JB_j`: the joint regressor applied to the basis).
+    fn joint_shape_jacobians(&self, g: &[(Matrix3<f64>, Vec3)], k: usize) -> Vec<Vec<f64>> {
+        let d = self.n_components();
+        let jb = |j: usize, c: usize| &self.joint_basis[(j * 3 + c) * d..(j * 3 + c) * d + k];
+        let mut tj = vec![vec![0.0; 3 * k]; self.n_joints()];
+        for &j in &self.skeleton.order {
+            let (rp, base) = match self.skeleton.joints[j].parent {
+                None => (Matrix3::identity(), vec![0.0; 3 * k]),
+                Some(p) => (g[p].0, tj[p].clone()),
+            };
+            let m = rp - g[j].0;
+            let mut t = base;
+            for r in 0..3 {
+                for c in 0..3 {
+                    let mrc = m[(r, c)];
+                    if mrc != 0.0 {
+                        for (dst, src) in t[r * k..(r + 1) * k].iter_mut().zip(jb(j, c)) {
+                            *dst += mrc * src;
+                        }
+                    }
+                }
+            }
+            tj[j] = t;
+        }
+        tj
+    }
+
+    /// Copy the first `k` basis rows of `count` vertices from vertex `i` on into `tile` in
+    /// vertex-major order (`tile[(local vertex * 3 + c) * k + q]`); `single`: vertex `i`
+    /// alone, gathered into the first slot.
+    fn fill_tile(&self, tile: &mut [f64], i: usize, count: usize, k: usize, single: bool) {
+        let n3 = 3 * self.n_vertices();
+        if single {
+            for c in 0..3 {
+                for q in 0..k {
+                    tile[c * k + q] = f64::from(self.basis[q * n3 + 3 * i + c]);
+                }
+            }
+            return;
+        }
+        let len = 3 * count;
+        for q in 0..k {
+            let src = &self.basis[q * n3 + 3 * i..q * n3 + 3 * i + len];
+            for (x, &b) in src.iter().enumerate() {
+                tile[x * k + q] = f64::from(b);
+            }
+        }
     }
 
     /// The shaped mean as a mesh in the rest posture (mm), with normals.

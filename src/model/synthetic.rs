@@ -70,156 +70,183 @@ fn joint_table() -> Vec<(usize, Option<usize>, Vec3, Vec3)> {
 
 /// The synthetic test model with `n_components` shape components (at most 90), seeded.
 /// About 6,800 vertices and 13,500 triangles, stature about 1.75 m.
-pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
-    let table = joint_table();
-    let pos = |j: usize| table[j].3;
+/// Where a bone end or a landmark target lies: a joint's position, a fixed point, a joint's
+/// position plus an offset, or a hand's tip (the wrist plus 180 mm along that side's arm).
+#[derive(Clone, Copy)]
+enum At {
+    Joint(usize),
+    Point(f64, f64, f64),
+    Offset(usize, f64, f64, f64),
+    HandTip(usize, f64),
+}
+
+/// One tube of the model: its joint, ends, radius (mm), blend neighbours and region.
+struct BoneSpec {
+    joint: usize,
+    a: At,
+    b: At,
+    radius: f64,
+    parent_bone: Option<usize>,
+    child_bone: Option<usize>,
+    region: Region,
+}
+
+/// The bones: 0 pelvis, 1 torso, 2 head, 3/4 thighs, 5/6 shanks, 7/8 feet, 9/10 upper arms,
+/// 11/12 forearms, 13/14 hands.
+const BONES: [BoneSpec; 15] = {
+    use At::*;
+    const fn b(
+        joint: usize,
+        a: At,
+        b: At,
+        radius: f64,
+        parent_bone: Option<usize>,
+        child_bone: Option<usize>,
+        region: Region,
+    ) -> BoneSpec {
+        BoneSpec {
+            joint,
+            a,
+            b,
+            radius,
+            parent_bone,
+            child_bone,
+            region,
+        }
+    }
+    const BODY: Region = Region::Body;
+    [
+        b(
+            0,
+            Point(0.0, 0.0, 870.0),
+            Joint(9),
+            135.0,
+            None,
+            Some(1),
+            BODY,
+        ),
+        b(10, Joint(9), Joint(11), 140.0, Some(0), Some(2), BODY),
+        b(
+            11,
+            Joint(11),
+            Point(0.0, 0.0, 1750.0),
+            85.0,
+            Some(1),
+            None,
+            Region::Head,
+        ),
+        b(23, Joint(1), Joint(3), 75.0, Some(0), Some(5), BODY),
+        b(22, Joint(5), Joint(7), 75.0, Some(0), Some(6), BODY),
+        b(3, Joint(3), Joint(4), 52.0, Some(3), Some(7), BODY),
+        b(7, Joint(7), Joint(8), 52.0, Some(4), Some(8), BODY),
+        b(
+            4,
+            Joint(4),
+            Offset(4, 0.0, -170.0, -60.0),
+            38.0,
+            Some(5),
+            None,
+            Region::Feet,
+        ),
+        b(
+            8,
+            Joint(8),
+            Offset(8, 0.0, -170.0, -60.0),
+            38.0,
+            Some(6),
+            None,
+            Region::Feet,
+        ),
+        b(14, Joint(14), Joint(15), 44.0, Some(1), Some(11), BODY),
+        b(19, Joint(19), Joint(20), 44.0, Some(1), Some(12), BODY),
+        b(15, Joint(15), Joint(16), 36.0, Some(9), Some(13), BODY),
+        b(20, Joint(20), Joint(21), 36.0, Some(10), Some(14), BODY),
+        b(
+            16,
+            Joint(16),
+            HandTip(16, 1.0),
+            28.0,
+            Some(11),
+            None,
+            Region::Hands,
+        ),
+        b(
+            21,
+            Joint(21),
+            HandTip(21, -1.0),
+            28.0,
+            Some(12),
+            None,
+            Region::Hands,
+        ),
+    ]
+};
+
+/// The CAESAR landmarks the model carries: each at the vertex nearest its target.
+const LANDMARK_TARGETS: [(&str, At); 16] = {
+    use At::*;
+    [
+        ("Sellion", Point(0.0, -90.0, 1650.0)),
+        ("Suprasternale", Point(0.0, -140.0, 1440.0)),
+        ("Cervicale", Point(0.0, 140.0, 1470.0)),
+        ("Rt. Acromion", Point(-190.0, 0.0, 1470.0)),
+        ("Lt. Acromion", Point(190.0, 0.0, 1470.0)),
+        ("Rt. Radial Styloid", Offset(21, 0.0, -40.0, 0.0)),
+        ("Lt. Radial Styloid", Offset(16, 0.0, -40.0, 0.0)),
+        ("Rt. Olecranon", Offset(20, 0.0, 45.0, 0.0)),
+        ("Lt. Olecranon", Offset(15, 0.0, 45.0, 0.0)),
+        ("Rt. ASIS", Point(-110.0, -130.0, 1000.0)),
+        ("Lt. ASIS", Point(110.0, -130.0, 1000.0)),
+        ("Rt. Femoral Lateral Epicn", Offset(7, -60.0, 0.0, 0.0)),
+        ("Lt. Femoral Lateral Epicn", Offset(3, 60.0, 0.0, 0.0)),
+        ("Rt. Lateral Malleolus", Offset(8, -45.0, 0.0, 0.0)),
+        ("Lt. Lateral Malleolus", Offset(4, 45.0, 0.0, 0.0)),
+        ("Crotch", Point(0.0, 0.0, 860.0)),
+    ]
+};
+
+/// The position of `at` with the joint positions of `table`.
+fn resolve(at: At, table: &[(usize, Option<usize>, Vec3, Vec3)]) -> Vec3 {
     let arm = |s: f64| normalize_or_zero(v(s * 110.0, 0.0, -270.0));
-    // Bones: 0 pelvis, 1 torso, 2 head, 3/4 thighs, 5/6 shanks, 7/8 feet, 9/10 upper arms,
-    // 11/12 forearms, 13/14 hands.
-    let bones = vec![
-        Bone {
-            joint: 0,
-            a: v(0.0, 0.0, 870.0),
-            b: pos(9),
-            radius: 135.0,
-            parent_bone: None,
-            child_bone: Some(1),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 10,
-            a: pos(9),
-            b: pos(11),
-            radius: 140.0,
-            parent_bone: Some(0),
-            child_bone: Some(2),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 11,
-            a: pos(11),
-            b: v(0.0, 0.0, 1750.0),
-            radius: 85.0,
-            parent_bone: Some(1),
-            child_bone: None,
-            region: Region::Head,
-        },
-        Bone {
-            joint: 23,
-            a: pos(1),
-            b: pos(3),
-            radius: 75.0,
-            parent_bone: Some(0),
-            child_bone: Some(5),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 22,
-            a: pos(5),
-            b: pos(7),
-            radius: 75.0,
-            parent_bone: Some(0),
-            child_bone: Some(6),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 3,
-            a: pos(3),
-            b: pos(4),
-            radius: 52.0,
-            parent_bone: Some(3),
-            child_bone: Some(7),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 7,
-            a: pos(7),
-            b: pos(8),
-            radius: 52.0,
-            parent_bone: Some(4),
-            child_bone: Some(8),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 4,
-            a: pos(4),
-            b: pos(4) + v(0.0, -170.0, -60.0),
-            radius: 38.0,
-            parent_bone: Some(5),
-            child_bone: None,
-            region: Region::Feet,
-        },
-        Bone {
-            joint: 8,
-            a: pos(8),
-            b: pos(8) + v(0.0, -170.0, -60.0),
-            radius: 38.0,
-            parent_bone: Some(6),
-            child_bone: None,
-            region: Region::Feet,
-        },
-        Bone {
-            joint: 14,
-            a: pos(14),
-            b: pos(15),
-            radius: 44.0,
-            parent_bone: Some(1),
-            child_bone: Some(11),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 19,
-            a: pos(19),
-            b: pos(20),
-            radius: 44.0,
-            parent_bone: Some(1),
-            child_bone: Some(12),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 15,
-            a: pos(15),
-            b: pos(16),
-            radius: 36.0,
-            parent_bone: Some(9),
-            child_bone: Some(13),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 20,
-            a: pos(20),
-            b: pos(21),
-            radius: 36.0,
-            parent_bone: Some(10),
-            child_bone: Some(14),
-            region: Region::Body,
-        },
-        Bone {
-            joint: 16,
-            a: pos(16),
-            b: pos(16) + arm(1.0) * 180.0,
-            radius: 28.0,
-            parent_bone: Some(11),
-            child_bone: None,
-            region: Region::Hands,
-        },
-        Bone {
-            joint: 21,
-            a: pos(21),
-            b: pos(21) + arm(-1.0) * 180.0,
-            radius: 28.0,
-            parent_bone: Some(12),
-            child_bone: None,
-            region: Region::Hands,
-        },
-    ];
+    match at {
+        At::Joint(j) => table[j].3,
+        At::Point(x, y, z) => v(x, y, z),
+        At::Offset(j, x, y, z) => table[j].3 + v(x, y, z),
+        At::HandTip(j, s) => table[j].3 + arm(s) * 180.0,
+    }
+}
+
+/// The tubes' mesh: vertices with their skinning weights, regions and shape-field
+/// parameters (bone, t along it, angle, radial direction), and triangles.
+#[derive(Default)]
+struct Tubes {
+    positions: Vec<Vec3>,
+    weights: Vec<Vec<(u32, f64)>>,
+    regions: Vec<Region>,
+    faces: Vec<[u32; 3]>,
+    param: Vec<(usize, f64, f64, Vec3)>,
+}
+
+impl Tubes {
+    fn push(
+        &mut self,
+        p: Vec3,
+        w: Vec<(u32, f64)>,
+        region: Region,
+        param: (usize, f64, f64, Vec3),
+    ) {
+        self.positions.push(p);
+        self.weights.push(w);
+        self.regions.push(region);
+        self.param.push(param);
+    }
+}
+
+/// One closed tube per bone, 24 vertices around; weights blend into the parent bone over the
+/// first quarter and into the child over the last.
+fn tubes(bones: &[Bone]) -> Tubes {
     let ns = 24usize;
-    let mut positions: Vec<Vec3> = Vec::new();
-    let mut weights: Vec<Vec<(u32, f64)>> = Vec::new();
-    let mut regions = Vec::new();
-    let mut faces: Vec<[u32; 3]> = Vec::new();
-    // Per vertex (bone, t, radial direction) for the shape fields.
-    let mut param: Vec<(usize, f64, f64, Vec3)> = Vec::new();
+    let mut m = Tubes::default();
     for (bi, bone) in bones.iter().enumerate() {
         let dir = normalize_or_zero(bone.b - bone.a);
         let reference = if dir.x.abs() < 0.9 {
@@ -247,7 +274,7 @@ pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
             l.push((bone.joint as u32, own));
             l
         };
-        let base = positions.len() as u32;
+        let base = m.positions.len() as u32;
         for k in 0..nr {
             let t = k as f64 / (nr - 1) as f64;
             let r = bone.radius * (0.85 + 0.25 * (std::f64::consts::PI * t).sin());
@@ -255,38 +282,56 @@ pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
             for s in 0..ns {
                 let th = 2.0 * std::f64::consts::PI * s as f64 / ns as f64;
                 let radial = u * th.cos() + w * th.sin();
-                positions.push(c + radial * r);
-                weights.push(weight_at(t));
-                regions.push(bone.region);
-                param.push((bi, t, th, radial));
+                m.push(
+                    c + radial * r,
+                    weight_at(t),
+                    bone.region,
+                    (bi, t, th, radial),
+                );
             }
         }
-        let cap_a = positions.len() as u32;
-        positions.push(bone.a - dir * (0.3 * bone.radius));
-        weights.push(weight_at(0.0));
-        regions.push(bone.region);
-        param.push((bi, 0.0, 0.0, -dir));
-        let cap_b = positions.len() as u32;
-        positions.push(bone.b + dir * (0.3 * bone.radius));
-        weights.push(weight_at(1.0));
-        regions.push(bone.region);
-        param.push((bi, 1.0, 0.0, dir));
+        let cap_a = m.positions.len() as u32;
+        m.push(
+            bone.a - dir * (0.3 * bone.radius),
+            weight_at(0.0),
+            bone.region,
+            (bi, 0.0, 0.0, -dir),
+        );
+        let cap_b = m.positions.len() as u32;
+        m.push(
+            bone.b + dir * (0.3 * bone.radius),
+            weight_at(1.0),
+            bone.region,
+            (bi, 1.0, 0.0, dir),
+        );
         let idx = |k: usize, s: usize| base + (k * ns + s % ns) as u32;
         for k in 0..nr - 1 {
             for s in 0..ns {
                 let (a, b, c, d) = (idx(k, s), idx(k, s + 1), idx(k + 1, s + 1), idx(k + 1, s));
-                faces.push([a, b, c]);
-                faces.push([a, c, d]);
+                m.faces.push([a, b, c]);
+                m.faces.push([a, c, d]);
             }
         }
         for s in 0..ns {
-            faces.push([cap_a, idx(0, s + 1), idx(0, s)]);
-            faces.push([cap_b, idx(nr - 1, s), idx(nr - 1, s + 1)]);
+            m.faces.push([cap_a, idx(0, s + 1), idx(0, s)]);
+            m.faces.push([cap_b, idx(nr - 1, s), idx(nr - 1, s + 1)]);
         }
     }
-    let n = positions.len();
-    // Shape fields: per bone, radial displacement times {1, t - 1/2, cos, sin, cos 2θ, (t - 1/2)²}.
-    let n_fields = bones.len() * 6;
+    m
+}
+
+/// An orthonormal random shape basis of `n_components` rows (at most 6 per bone) over the
+/// tubes' shape fields: per bone, radial displacement times {1, t - 1/2, cos, sin, cos 2θ,
+/// (t - 1/2)²}, mixed with seeded normal coefficients and orthonormalized (Gram-Schmidt).
+/// Returns the basis (f32, row-major D x 3N) and its eigenvalues (mm²).
+fn shape_basis(
+    param: &[(usize, f64, f64, Vec3)],
+    n_bones: usize,
+    n_components: usize,
+    seed: u64,
+) -> (Vec<f32>, Vec<f64>) {
+    let n = param.len();
+    let n_fields = n_bones * 6;
     let field = |f: usize, i: usize| -> Vec3 {
         let (b, t, th, radial) = param[i];
         if f / 6 != b {
@@ -335,27 +380,33 @@ pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
     let eigenvalues: Vec<f64> = (0..d)
         .map(|k| (3000.0 * 0.85f64.powi(k as i32)).powi(2))
         .collect();
-    let targets = [
-        ("Sellion", v(0.0, -90.0, 1650.0)),
-        ("Suprasternale", v(0.0, -140.0, 1440.0)),
-        ("Cervicale", v(0.0, 140.0, 1470.0)),
-        ("Rt. Acromion", v(-190.0, 0.0, 1470.0)),
-        ("Lt. Acromion", v(190.0, 0.0, 1470.0)),
-        ("Rt. Radial Styloid", pos(21) + v(0.0, -40.0, 0.0)),
-        ("Lt. Radial Styloid", pos(16) + v(0.0, -40.0, 0.0)),
-        ("Rt. Olecranon", pos(20) + v(0.0, 45.0, 0.0)),
-        ("Lt. Olecranon", pos(15) + v(0.0, 45.0, 0.0)),
-        ("Rt. ASIS", v(-110.0, -130.0, 1000.0)),
-        ("Lt. ASIS", v(110.0, -130.0, 1000.0)),
-        ("Rt. Femoral Lateral Epicn", pos(7) + v(-60.0, 0.0, 0.0)),
-        ("Lt. Femoral Lateral Epicn", pos(3) + v(60.0, 0.0, 0.0)),
-        ("Rt. Lateral Malleolus", pos(8) + v(-45.0, 0.0, 0.0)),
-        ("Lt. Lateral Malleolus", pos(4) + v(45.0, 0.0, 0.0)),
-        ("Crotch", v(0.0, 0.0, 860.0)),
-    ];
-    let landmarks: Vec<(String, u32)> = targets
+    (basis, eigenvalues)
+}
+
+/// The synthetic test model with `n_components` shape components (at most 90), seeded.
+/// About 6,800 vertices and 13,500 triangles, stature about 1.75 m.
+pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
+    let table = joint_table();
+    let bones: Vec<Bone> = BONES
         .iter()
-        .map(|(name, p)| {
+        .map(|b| Bone {
+            joint: b.joint,
+            a: resolve(b.a, &table),
+            b: resolve(b.b, &table),
+            radius: b.radius,
+            parent_bone: b.parent_bone,
+            child_bone: b.child_bone,
+            region: b.region,
+        })
+        .collect();
+    let m = tubes(&bones);
+    let positions = &m.positions;
+    let n = positions.len();
+    let (basis, eigenvalues) = shape_basis(&m.param, bones.len(), n_components, seed);
+    let landmarks: Vec<(String, u32)> = LANDMARK_TARGETS
+        .iter()
+        .map(|(name, at)| {
+            let p = resolve(*at, &table);
             let best = (0..n)
                 .min_by(|&a, &b| {
                     (positions[a] - p)
@@ -377,17 +428,17 @@ pub fn synthetic_model(n_components: usize, seed: u64) -> SScape {
         .collect();
     let skeleton = Skeleton::new(joints).expect("synthetic skeleton is valid");
     let weights =
-        SkinWeights::from_lists(&weights, skeleton.len()).expect("synthetic weights are valid");
+        SkinWeights::from_lists(&m.weights, skeleton.len()).expect("synthetic weights are valid");
     let mean: Vec<f64> = positions.iter().flat_map(|p| p.iter().copied()).collect();
     let parts = |skeleton: Skeleton| SScapeParts {
         mean: mean.clone(),
         basis: basis.clone(),
         eigenvalues: eigenvalues.clone(),
-        faces: faces.clone(),
+        faces: m.faces.clone(),
         skeleton,
         weights: weights.clone(),
         landmarks: landmarks.clone(),
-        regions: regions.clone(),
+        regions: m.regions.clone(),
         info: ModelInfo {
             source: format!("bodyfit synthetic test model (tubes, seed {seed}); not a body model"),
             licence: "CC0-1.0".into(),

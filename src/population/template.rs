@@ -147,118 +147,215 @@ pub fn landmark_rules(
     faces: &[[u32; 3]],
 ) -> Vec<(String, u32)> {
     let skel = body.skeleton();
-    let j = |n: &str| body.joints[skel.find(n).expect("release joint")];
-    let head: Vec<usize> = (0..p.len())
+    let joint = |n: &str| body.joints[skel.find(n).expect("release joint")];
+    let top = (0..p.len())
         .filter(|&i| regions[i] == Region::Head)
-        .collect();
-    let top = head
-        .iter()
-        .map(|&i| p[i].z)
+        .map(|i| p[i].z)
         .fold(f64::NEG_INFINITY, f64::max);
-    let best = |filter: &dyn Fn(&Vec3, usize) -> bool, score: &dyn Fn(&Vec3) -> f64| {
-        (0..p.len())
-            .filter(|&i| filter(&p[i], i))
-            .max_by(|&a, &b| score(&p[a]).total_cmp(&score(&p[b])))
+    let mut r = Rules {
+        p,
+        regions,
+        weights,
+        normals: crate::geometry::mesh::vertex_normals(p, faces),
+        top,
+        stature: top - p.iter().map(|q| q.z).fold(f64::INFINITY, f64::min),
+        out: Vec::new(),
     };
-    let mut out: Vec<(String, u32)> = Vec::new();
-    let mut put =
-        |name: &str, filter: &dyn Fn(&Vec3, usize) -> bool, score: &dyn Fn(&Vec3) -> f64| {
-            if let Some(b) = best(filter, score) {
-                out.push((name.to_string(), b as u32));
+    r.head();
+    let levels = r.trunk(&joint);
+    for (side, s, arm) in [("Rt.", -1.0, "right"), ("Lt.", 1.0, "left")] {
+        let sj = SideJoints {
+            side,
+            s,
+            shoulder: joint(&format!("{arm}_shoulder_x")),
+            hip: joint(&format!("{arm}_hip_x")),
+            elbow: joint(&format!("{arm}_elbow")),
+            wrist: joint(&format!("{arm}_wrist")),
+            knee: joint(&format!("{arm}_knee")),
+            ankle: joint(&format!("{arm}_ankle")),
+        };
+        r.trunk_side(&sj, &levels);
+        r.arm(&sj);
+        r.leg(&sj);
+    }
+    r.midspine();
+    // Order as in CAESAR files.
+    let order = |n: &str| {
+        crate::landmarks::CAESAR_NAMES
+            .iter()
+            .position(|c| *c == n)
+            .unwrap_or(usize::MAX)
+    };
+    let mut out = r.out;
+    out.sort_by_key(|(n, _)| order(n));
+    out
+}
+
+/// What the landmark rules look at, and the landmarks found so far.
+struct Rules<'a> {
+    p: &'a [Vec3],
+    regions: &'a [Region],
+    weights: &'a SkinWeights,
+    normals: Vec<Vec3>,
+    /// The top of the head and the stature (mm).
+    top: f64,
+    stature: f64,
+    out: Vec<(String, u32)>,
+}
+
+/// The trunk's reference heights (mm).
+struct Levels {
+    /// The shoulder joints' mean height.
+    sh_z: f64,
+    /// The 10th ribs' lowest points: half way from the shoulder joints to the hip joints.
+    rib_z: f64,
+}
+
+/// One side's joint centres and its name and sign ("Rt.", -1: the body's right, -x).
+struct SideJoints {
+    side: &'static str,
+    s: f64,
+    shoulder: Vec3,
+    hip: Vec3,
+    elbow: Vec3,
+    wrist: Vec3,
+    knee: Vec3,
+    ankle: Vec3,
+}
+
+type Filter<'f> = &'f dyn Fn(&Vec3, usize) -> bool;
+type Score<'f> = &'f dyn Fn(&Vec3) -> f64;
+
+/// Within `r` mm of `c`.
+fn near(c: Vec3, r: f64) -> impl Fn(&Vec3, usize) -> bool {
+    move |q: &Vec3, _: usize| (q - c).norm() < r
+}
+
+/// A slab through a joint centre, across the body's depth (for medial/lateral points).
+fn slab(c: Vec3, r: f64) -> impl Fn(&Vec3, usize) -> bool {
+    move |q: &Vec3, _: usize| (q - c).norm() < r && (q.y - c.y).abs() < 12.0
+}
+
+impl Rules<'_> {
+    /// The vertex passing `filter` with the highest `score`.
+    fn best(&self, filter: Filter, score: Score) -> Option<usize> {
+        (0..self.p.len())
+            .filter(|&i| filter(&self.p[i], i))
+            .max_by(|&a, &b| score(&self.p[a]).total_cmp(&score(&self.p[b])))
+    }
+
+    /// Place landmark `name` at [`Rules::best`], if any vertex passes.
+    fn put(&mut self, name: &str, filter: Filter, score: Score) {
+        if let Some(b) = self.best(filter, score) {
+            self.out.push((name.to_string(), b as u32));
+        }
+    }
+
+    fn is_head(&self, i: usize) -> bool {
+        self.regions[i] == Region::Head
+    }
+
+    /// Vertices that move with an arm (dominant bone a shoulder, elbow or wrist): kept out of
+    /// the trunk's lateral-most points, which an arm hanging beside the trunk would win.
+    fn on_arm(&self, i: usize) -> bool {
+        (12..=21).contains(&self.weights.dominant(i))
+    }
+
+    fn head(&mut self) {
+        let top = self.top;
+        let head = |i: usize| self.regions[i] == Region::Head;
+        let mut found = Vec::new();
+        let mut put = |name: String, filter: Filter, score: Score| {
+            if let Some(b) = self.best(filter, score) {
+                found.push((name, b as u32));
             }
         };
-    let near = |c: Vec3, r: f64| move |q: &Vec3, _: usize| (q - c).norm() < r;
-    // A slab through a joint centre, across the body's depth (for medial/lateral points).
-    let slab =
-        |c: Vec3, r: f64| move |q: &Vec3, _: usize| (q - c).norm() < r && (q.y - c.y).abs() < 12.0;
-    let is_head = |i: usize| regions[i] == Region::Head;
-    // Vertices that move with an arm (dominant bone a shoulder, elbow or wrist): kept out of
-    // the trunk's lateral-most points, which an arm hanging beside the trunk would win.
-    let on_arm = |i: usize| (12..=21).contains(&weights.dominant(i));
-    let normals = crate::geometry::mesh::vertex_normals(p, faces);
-    let stature = top - p.iter().map(|q| q.z).fold(f64::INFINITY, f64::min);
-    // Head.
-    put(
-        "Sellion",
-        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 115.0)).abs() < 12.0,
-        &|q| -q.y,
-    );
-    for (side, s) in [("Rt.", -1.0), ("Lt.", 1.0)] {
         put(
-            &format!("{side} Infraorbitale"),
-            &|q, i| is_head(i) && (q.x - s * 32.0).abs() < 8.0 && (q.z - (top - 140.0)).abs() < 8.0,
+            "Sellion".into(),
+            &|q, i| head(i) && q.x.abs() < 8.0 && (q.z - (top - 115.0)).abs() < 12.0,
+            &|q| -q.y,
+        );
+        for (side, s) in [("Rt.", -1.0), ("Lt.", 1.0)] {
+            put(
+                format!("{side} Infraorbitale"),
+                &|q, i| {
+                    head(i) && (q.x - s * 32.0).abs() < 8.0 && (q.z - (top - 140.0)).abs() < 8.0
+                },
+                &|q| -q.y,
+            );
+            put(
+                format!("{side} Tragion"),
+                &|q, i| head(i) && (q.z - (top - 125.0)).abs() < 10.0,
+                &|q| s * q.x,
+            );
+        }
+        put(
+            "Supramenton".into(),
+            &|q, i| head(i) && q.x.abs() < 8.0 && (q.z - (top - 200.0)).abs() < 10.0,
             &|q| -q.y,
         );
         put(
-            &format!("{side} Tragion"),
-            &|q, i| is_head(i) && (q.z - (top - 125.0)).abs() < 10.0,
-            &|q| s * q.x,
+            "Nuchale".into(),
+            &|q, i| head(i) && q.x.abs() < 8.0 && (q.z - (top - 150.0)).abs() < 10.0,
+            &|q| q.y,
         );
+        self.out.extend(found);
     }
-    put(
-        "Supramenton",
-        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 200.0)).abs() < 10.0,
-        &|q| -q.y,
-    );
-    put(
-        "Nuchale",
-        &|q, i| is_head(i) && q.x.abs() < 8.0 && (q.z - (top - 150.0)).abs() < 10.0,
-        &|q| q.y,
-    );
-    // Neck and trunk.
-    let sh_l = j("left_shoulder_x");
-    let sh_r = j("right_shoulder_x");
-    let sh_z = 0.5 * (sh_l.z + sh_r.z);
-    let waist = j("torso_x");
-    let hip_l = j("left_hip_x");
-    let hip_r = j("right_hip_x");
-    put(
-        "Cervicale",
-        &|q, _| q.x.abs() < 8.0 && (q.z - j("neck").z).abs() < 15.0,
-        &|q| q.y,
-    );
-    let supra = |q: &Vec3, _: usize| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0;
-    put("Suprasternale", &supra, &|q| -q.y);
-    // The sternum's body ends about 0.105 statures below the notch (adults 150-220 mm).
-    let supra_z = best(&supra, &|q| -q.y).map_or(sh_z, |i| p[i].z);
-    put(
-        "Substernale",
-        &|q, _| q.x.abs() < 8.0 && (q.z - (supra_z - 0.105 * stature)).abs() < 10.0,
-        &|q| -q.y,
-    );
-    // The 10th ribs' lowest points: half way from the shoulder joints to the hip joints.
-    let rib_z = sh_z - 0.5 * (sh_z - 0.5 * (hip_l.z + hip_r.z));
-    put(
-        "Waist, Preferred, Post.",
-        &|q, _| q.x.abs() < 8.0 && (q.z - waist.z).abs() < 10.0,
-        &|q| q.y,
-    );
-    put("Crotch", &|q, _| q.x.abs() < 10.0 && q.z < hip_l.z, &|q| {
-        -q.z
-    });
-    for (side, s, sh, hip, arm) in [
-        ("Rt.", -1.0, sh_r, hip_r, "right"),
-        ("Lt.", 1.0, sh_l, hip_l, "left"),
-    ] {
-        let elbow = j(&format!("{arm}_elbow"));
-        let wrist = j(&format!("{arm}_wrist"));
-        let knee = j(&format!("{arm}_knee"));
-        let ankle = j(&format!("{arm}_ankle"));
-        let arm_b = |i: usize| regions[i] != Region::Head;
-        put(
-            &format!("{side} Clavicale"),
-            &|q, i| arm_b(i) && (q - Vec3::new(s * 70.0, sh.y, sh_z + 15.0)).norm() < 40.0,
+
+    /// The neck and the trunk's midline; returns the trunk's reference heights.
+    fn trunk(&mut self, joint: &dyn Fn(&str) -> Vec3) -> Levels {
+        let (sh_l, sh_r) = (joint("left_shoulder_x"), joint("right_shoulder_x"));
+        let sh_z = 0.5 * (sh_l.z + sh_r.z);
+        let waist = joint("torso_x");
+        let (hip_l, hip_r) = (joint("left_hip_x"), joint("right_hip_x"));
+        let neck_z = joint("neck").z;
+        self.put(
+            "Cervicale",
+            &|q, _| q.x.abs() < 8.0 && (q.z - neck_z).abs() < 15.0,
+            &|q| q.y,
+        );
+        let supra = |q: &Vec3, _: usize| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0;
+        self.put("Suprasternale", &supra, &|q| -q.y);
+        // The sternum's body ends about 0.105 statures below the notch (adults 150-220 mm).
+        let supra_z = self.best(&supra, &|q| -q.y).map_or(sh_z, |i| self.p[i].z);
+        let sub_z = supra_z - 0.105 * self.stature;
+        self.put(
+            "Substernale",
+            &|q, _| q.x.abs() < 8.0 && (q.z - sub_z).abs() < 10.0,
             &|q| -q.y,
         );
-        put(&format!("{side} Acromion"), &near(sh, 90.0), &|q| {
+        self.put(
+            "Waist, Preferred, Post.",
+            &|q, _| q.x.abs() < 8.0 && (q.z - waist.z).abs() < 10.0,
+            &|q| q.y,
+        );
+        self.put("Crotch", &|q, _| q.x.abs() < 10.0 && q.z < hip_l.z, &|q| {
+            -q.z
+        });
+        Levels {
+            sh_z,
+            rib_z: sh_z - 0.5 * (sh_z - 0.5 * (hip_l.z + hip_r.z)),
+        }
+    }
+
+    /// One side of the trunk: clavicle to trochanter, the armpit folds.
+    fn trunk_side(&mut self, j: &SideJoints, l: &Levels) {
+        let (side, s, sh, hip) = (j.side, j.s, j.shoulder, j.hip);
+        let (sh_z, rib_z) = (l.sh_z, l.rib_z);
+        let not_head = |i: usize| !self.is_head(i);
+        let c = self.best(
+            &|q, i| not_head(i) && (q - Vec3::new(s * 70.0, sh.y, sh_z + 15.0)).norm() < 40.0,
+            &|q| -q.y,
+        );
+        self.push_found(&format!("{side} Clavicale"), c);
+        self.put(&format!("{side} Acromion"), &near(sh, 90.0), &|q| {
             q.z + 0.6 * s * q.x
         });
         // The most forward point of the breast: on the chest beside the sternum, the most
         // anterior, near-ties (a flat chest) going to the typical 95 mm from the midline.
-        put(
-            &format!("{side} Thelion/Bustpoint"),
+        let b = self.best(
             &|q, i| {
-                !on_arm(i)
+                !self.on_arm(i)
                     && s * q.x > 60.0
                     && s * q.x < 130.0
                     && q.z < sh_z - 100.0
@@ -266,41 +363,44 @@ pub fn landmark_rules(
             },
             &|q| -q.y - 0.1 * (s * q.x - 95.0).abs(),
         );
-        put(
-            &format!("{side} 10th Rib"),
-            &|q, i| !on_arm(i) && (q.z - rib_z).abs() < 10.0 && s * q.x > 0.0,
+        self.push_found(&format!("{side} Thelion/Bustpoint"), b);
+        let r = self.best(
+            &|q, i| !self.on_arm(i) && (q.z - rib_z).abs() < 10.0 && s * q.x > 0.0,
             &|q| s * q.x,
         );
+        self.push_found(&format!("{side} 10th Rib"), r);
         // The front tip of the hip bone (Bell et al.'s relation to the hip joint centre: 30%
         // of the ASIS breadth above it) at 0.72 of the trunk's half-width there, the most
         // forward point of that column.
         let half_width = |z: f64| {
-            best(
-                &|q, i| !on_arm(i) && (q.z - z).abs() < 10.0 && s * q.x > 0.0,
+            self.best(
+                &|q, i| !self.on_arm(i) && (q.z - z).abs() < 10.0 && s * q.x > 0.0,
                 &|q| s * q.x,
             )
-            .map_or(s * hip.x * 1.8, |i| s * p[i].x)
+            .map_or(s * hip.x * 1.8, |i| s * self.p[i].x)
         };
         let asis_x = 0.72 * half_width(hip.z + 75.0);
         let asis_z = hip.z + 0.3 * 2.0 * asis_x;
-        put(
-            &format!("{side} ASIS"),
-            &|q, i| !on_arm(i) && (q.z - asis_z).abs() < 15.0 && (s * q.x - asis_x).abs() < 10.0,
+        let a = self.best(
+            &|q, i| {
+                !self.on_arm(i) && (q.z - asis_z).abs() < 15.0 && (s * q.x - asis_x).abs() < 10.0
+            },
             &|q| -q.y,
         );
+        self.push_found(&format!("{side} ASIS"), a);
         // The iliac crest's top, on the side: between the ASIS and the 10th rib.
         let ilio_z = asis_z + 0.45 * (rib_z - asis_z);
-        put(
+        self.put(
             &format!("{side} PSIS"),
             &near(Vec3::new(hip.x * 0.6, hip.y, hip.z + 80.0), 130.0),
             &|q| q.y,
         );
-        put(
-            &format!("{side} Iliocristale"),
-            &|q, i| !on_arm(i) && (q.z - ilio_z).abs() < 10.0 && s * q.x > 0.0,
+        let ic = self.best(
+            &|q, i| !self.on_arm(i) && (q.z - ilio_z).abs() < 10.0 && s * q.x > 0.0,
             &|q| s * q.x,
         );
-        put(
+        self.push_found(&format!("{side} Iliocristale"), ic);
+        self.put(
             &format!("{side} Trochanterion"),
             &|q, _| (q.z - hip.z).abs() < 15.0 && s * q.x > 0.0 && s * q.x < s * sh.x * 1.2,
             &|q| s * q.x,
@@ -308,10 +408,11 @@ pub fn landmark_rules(
         // The armpit's apex: the highest downward-facing point under the shoulder joint.
         // The folds' lowest points lie 45 mm in front of and behind it (adults: 70-130 mm
         // apart), where the arm meets the chest and the back.
+        let p = self.p;
         let apex = (0..p.len())
             .filter(|&i| {
                 let q = p[i];
-                normals[i].z < -0.5
+                self.normals[i].z < -0.5
                     && (q.y - sh.y).abs() < 20.0
                     && (s * (q.x - sh.x)).abs() < 60.0
                     && q.z < sh.z - 30.0
@@ -322,108 +423,120 @@ pub fn landmark_rules(
             .unwrap_or(sh - Vec3::new(0.0, 0.0, 90.0));
         for (name, dy) in [("Axilla, Ant", -45.0), ("Axilla, Post.", 45.0)] {
             let c = apex + Vec3::new(0.0, dy, -10.0);
-            put(&format!("{side} {name}"), &|_, _| true, &|q| {
+            self.put(&format!("{side} {name}"), &|_, _| true, &|q| {
                 -(q - c).norm()
             });
         }
-        put(
+    }
+
+    fn push_found(&mut self, name: &str, found: Option<usize>) {
+        if let Some(b) = found {
+            self.out.push((name.to_string(), b as u32));
+        }
+    }
+
+    /// One arm: elbow, wrist and hand.
+    fn arm(&mut self, j: &SideJoints) {
+        let (side, s, elbow, wrist) = (j.side, j.s, j.elbow, j.wrist);
+        self.put(
             &format!("{side} Olecranon"),
             &|q, _| (q - elbow).norm() < 45.0,
             &|q| q.y,
         );
-        put(
+        self.put(
             &format!("{side} Humeral Lateral Epicn"),
             &slab(elbow, 50.0),
             &|q| s * q.x,
         );
-        put(
+        self.put(
             &format!("{side} Humeral Medial Epicn"),
             &slab(elbow, 50.0),
             &|q| -s * q.x,
         );
-        put(&format!("{side} Radiale"), &near(elbow, 60.0), &|q| {
+        self.put(&format!("{side} Radiale"), &near(elbow, 60.0), &|q| {
             s * q.x - q.z
         });
-        put(
+        self.put(
             &format!("{side} Radial Styloid"),
             &near(wrist, 45.0),
             &|q| -q.y,
         );
-        put(&format!("{side} Ulnar Styloid"), &near(wrist, 45.0), &|q| {
+        self.put(&format!("{side} Ulnar Styloid"), &near(wrist, 45.0), &|q| {
             q.y
         });
+        let (p, regions) = (self.p, self.regions);
         let hand = |i: usize| regions[i] == Region::Hands && p[i].x * s > 0.0;
-        put(&format!("{side} Dactylion"), &|_, i| hand(i), &|q| {
+        self.put(&format!("{side} Dactylion"), &|_, i| hand(i), &|q| {
             (q - wrist).norm()
         });
-        put(&format!("{side} Knee Crease"), &near(knee, 80.0), &|q| q.y);
-        put(
+    }
+
+    /// One leg: knee, ankle and foot.
+    fn leg(&mut self, j: &SideJoints) {
+        let (side, s, knee, ankle) = (j.side, j.s, j.knee, j.ankle);
+        self.put(&format!("{side} Knee Crease"), &near(knee, 80.0), &|q| q.y);
+        self.put(
             &format!("{side} Femoral Lateral Epicn"),
             &slab(knee, 70.0),
             &|q| s * q.x,
         );
-        put(
+        self.put(
             &format!("{side} Femoral Medial Epicn"),
             &slab(knee, 70.0),
             &|q| -s * q.x,
         );
-        put(
+        self.put(
             &format!("{side} Lateral Malleolus"),
             &slab(ankle, 50.0),
             &|q| s * q.x,
         );
-        put(
+        self.put(
             &format!("{side} Medial Malleolus"),
             &slab(ankle, 50.0),
             &|q| -s * q.x,
         );
-        put(
+        self.put(
             &format!("{side} Sphyrion"),
             &near(ankle - Vec3::new(s * 10.0, 0.0, 35.0), 40.0),
             &|q| -s * q.x - q.y,
         );
+        let (p, regions) = (self.p, self.regions);
         let foot = |i: usize| regions[i] == Region::Feet && p[i].x * s > 0.0;
-        put(
+        self.put(
             &format!("{side} Calcaneous, Post."),
             &|_, i| foot(i),
             &|q| q.y,
         );
-        put(
+        self.put(
             &format!("{side} Digit II"),
             &|q, i| foot(i) && (q.x - ankle.x).abs() < 35.0,
             &|q| -q.y,
         );
-        put(
+        self.put(
             &format!("{side} Metatarsal-Phal. I"),
             &|q, i| foot(i) && q.y < ankle.y - 110.0 && q.y > ankle.y - 150.0,
             &|q| -s * q.x,
         );
-        put(
+        self.put(
             &format!("{side} Metatarsal-Phal. V"),
             &|q, i| foot(i) && q.y < ankle.y - 80.0 && q.y > ankle.y - 120.0,
             &|q| s * q.x,
         );
     }
-    // The back midline at the height of the two 10th Rib points.
-    let ribs: Vec<f64> = out
-        .iter()
-        .filter(|l| l.0.ends_with(" 10th Rib"))
-        .map(|l| p[l.1 as usize].z)
-        .collect();
-    let ribs_z = ribs.iter().sum::<f64>() / ribs.len().max(1) as f64;
-    if let Some(b) = best(
-        &|q, _| q.x.abs() < 12.0 && (q.z - ribs_z).abs() < 20.0,
-        &|q| q.y - 3.0 * (q.z - ribs_z).abs(),
-    ) {
-        out.push(("10th Rib Midspine".to_string(), b as u32));
-    }
-    // Order as in CAESAR files.
-    let order = |n: &str| {
-        crate::landmarks::CAESAR_NAMES
+
+    /// The back midline at the height of the two 10th Rib points.
+    fn midspine(&mut self) {
+        let ribs: Vec<f64> = self
+            .out
             .iter()
-            .position(|c| *c == n)
-            .unwrap_or(usize::MAX)
-    };
-    out.sort_by_key(|(n, _)| order(n));
-    out
+            .filter(|l| l.0.ends_with(" 10th Rib"))
+            .map(|l| self.p[l.1 as usize].z)
+            .collect();
+        let ribs_z = ribs.iter().sum::<f64>() / ribs.len().max(1) as f64;
+        self.put(
+            "10th Rib Midspine",
+            &|q, _| q.x.abs() < 12.0 && (q.z - ribs_z).abs() < 20.0,
+            &|q| q.y - 3.0 * (q.z - ribs_z).abs(),
+        );
+    }
 }

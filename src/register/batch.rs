@@ -34,16 +34,40 @@ pub struct ItemResult {
     pub seconds: f64,
 }
 
-impl ItemResult {
-    /// From a registration's `report.json` value.
-    pub fn from_report(r: &serde_json::Value) -> ItemResult {
-        let q = &r["quality"];
+/// As much of an item's `report.json` as resuming reads: the options it was made with
+/// and the figures of the summary.
+#[derive(serde::Deserialize)]
+struct EarlierReport<O> {
+    options: Option<O>,
+    quality: Option<EarlierQuality>,
+    truth_error: Option<EarlierMean>,
+    seconds_total: Option<f64>,
+}
+
+#[derive(serde::Deserialize)]
+struct EarlierQuality {
+    fraction_below_mm: std::collections::BTreeMap<String, f64>,
+    mean_mm: Option<f64>,
+}
+
+#[derive(serde::Deserialize)]
+struct EarlierMean {
+    mean_mm: Option<f64>,
+}
+
+impl<O> EarlierReport<O> {
+    fn item_result(&self) -> ItemResult {
+        let q = self.quality.as_ref();
+        let below = |k: &str| {
+            q.and_then(|q| q.fraction_below_mm.get(k).copied())
+                .unwrap_or(f64::NAN)
+        };
         ItemResult {
-            below_10mm: q["fraction_below_mm"]["10"].as_f64().unwrap_or(f64::NAN),
-            below_20mm: q["fraction_below_mm"]["20"].as_f64().unwrap_or(f64::NAN),
-            quality_mean_mm: q["mean_mm"].as_f64().unwrap_or(f64::NAN),
-            truth_mean_mm: r["truth_error"]["mean_mm"].as_f64(),
-            seconds: r["seconds_total"].as_f64().unwrap_or(f64::NAN),
+            below_10mm: below("10"),
+            below_20mm: below("20"),
+            quality_mean_mm: q.and_then(|q| q.mean_mm).unwrap_or(f64::NAN),
+            truth_mean_mm: self.truth_error.as_ref().and_then(|e| e.mean_mm),
+            seconds: self.seconds_total.unwrap_or(f64::NAN),
         }
     }
 }
@@ -159,17 +183,15 @@ pub enum Earlier {
     Finished(ItemResult),
 }
 
-/// The earlier result of a job (its `report.json`, read once).
-pub fn earlier(job: &Job, options: &serde_json::Value) -> Earlier {
-    let report = std::fs::read(job.out.join("report.json"))
-        .ok()
-        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
-    match report {
-        None => Earlier::None,
-        Some(v) if v.get("options") == Some(options) => {
-            Earlier::Finished(ItemResult::from_report(&v))
-        }
-        Some(_) => Earlier::OtherOptions,
+/// The earlier result of a job (its `report.json`, read once): finished when it records
+/// `options`. A report that does not parse (another version's) counts as other options.
+pub fn earlier<O: serde::de::DeserializeOwned + PartialEq>(job: &Job, options: &O) -> Earlier {
+    let Ok(bytes) = std::fs::read(job.out.join("report.json")) else {
+        return Earlier::None;
+    };
+    match serde_json::from_slice::<EarlierReport<O>>(&bytes) {
+        Ok(r) if r.options.as_ref() == Some(options) => Earlier::Finished(r.item_result()),
+        _ => Earlier::OtherOptions,
     }
 }
 
@@ -178,15 +200,16 @@ pub fn earlier(job: &Job, options: &serde_json::Value) -> Earlier {
 /// by `work`) are skipped, items finished with other options redone; a failure (error or panic) is recorded in the item's `error.txt` and the batch
 /// goes on. Each finished item and what was resumed or redone go to `progress`. Returns the
 /// outcome of every job of the shard, in manifest order.
-pub fn run<F>(
+pub fn run<O, F>(
     jobs: &[Job],
     shard: Option<Shard>,
     threads: usize,
-    options: &serde_json::Value,
+    options: &O,
     progress: &dyn crate::progress::Progress,
     work: F,
 ) -> Result<Vec<(Job, Outcome)>>
 where
+    O: serde::de::DeserializeOwned + PartialEq + Sync,
     F: Fn(&Job) -> Result<ItemResult> + Sync,
 {
     let mine: Vec<&Job> = jobs

@@ -15,7 +15,7 @@ use crate::sensor::lnd::Landmarks;
 use std::time::Instant;
 
 /// How the template is placed before NRD.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Init {
     /// The template as it is, aligned by a landmark similarity ("plain NRD").
@@ -25,7 +25,7 @@ pub enum Init {
 }
 
 /// The NRD weight schedule.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Schedule {
     /// The paper's: `b, g *= 0.25` after each pass while `b > 1e3`.
@@ -36,7 +36,7 @@ pub enum Schedule {
 }
 
 /// The linear solver of each NRD step.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Solver {
     /// Exact: sparse Cholesky, symbolic factorisation reused.
@@ -46,7 +46,7 @@ pub enum Solver {
 }
 
 /// What the NRD data term pulls a matched template vertex to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DataTerm {
     /// The nearest scan point's tangent plane: the vertex's projection onto the plane through
@@ -60,7 +60,7 @@ pub enum DataTerm {
 }
 
 /// Options of [`register`].
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RegisterOptions {
     pub init: Init,
     pub schedule: Schedule,
@@ -449,7 +449,9 @@ fn correspondences(
     )
 }
 
-/// Register a template to a scan. The result is in the scan's frame (mm).
+/// Register a template to a scan. The result is in the scan's frame (mm): 1. a similarity
+/// from the matched landmarks, 2. the initialisation (the S-SCAPE fit, or the aligned
+/// template), 3. NRD over the weight schedule; then the report and its diagnoses.
 pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result<Registration> {
     let t_all = Instant::now();
     template.validate("template")?;
@@ -483,33 +485,8 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
     let landmark_error_aligned_mm = mean_landmark_error(&aligned, &pairs);
     // 2. Initialisation.
     let t1 = Instant::now();
-    let (initial, init_shape, init_scale) = match (o.init, template.model) {
-        (Init::Sscape, Some(model)) => {
-            let mesh = Mesh {
-                positions: scan_pts.clone(),
-                normals: Some(scan_nrm.clone()),
-                faces: Vec::new(),
-                colors: None,
-            };
-            let (st, _) = fit_scan(
-                model,
-                &mesh,
-                &scan.landmarks,
-                o.components,
-                &if o.hands {
-                    ScanFitOptions::clean_scan()
-                } else {
-                    ScanFitOptions::default()
-                },
-            )?;
-            (
-                posed_frame(model, &st, 0),
-                Some(st.shape.clone()),
-                Some(st.scale),
-            )
-        }
-        _ => (aligned, None, None),
-    };
+    let (initial, init_shape, init_scale) =
+        initialise(template, scan, &scan_pts, &scan_nrm, aligned, o)?;
     let seconds_init = t1.elapsed().as_secs_f64();
     let landmark_error_init_mm = mean_landmark_error(&initial, &pairs);
     // 3. NRD.
@@ -523,56 +500,14 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
         .collect();
     let seconds_setup = t2.elapsed().as_secs_f64();
     let t3 = Instant::now();
-    let mut affines = vec![IDENTITY; initial.len()];
-    let mut pos = initial.clone();
-    let mut passes = Vec::new();
-    for w in schedule_weights(o.schedule) {
-        let tp = Instant::now();
-        let mut rep = PassReport {
-            weights: w,
-            iterations: 0,
-            energy: 0.0,
-            mean_matched_mm: 0.0,
-            matched_fraction: 0.0,
-            seconds: 0.0,
-        };
-        let inner = if w.data == 0.0 {
-            1
-        } else {
-            o.inner_iterations.max(1)
-        };
-        let mut last_mean = f64::INFINITY;
-        for _ in 0..inner {
-            let (data, matched, mean) = if w.data > 0.0 {
-                correspondences(template, &pos, &index, &scan_pts, &scan_nrm, o)
-            } else {
-                (vec![(0.0, Vec3::zeros()); pos.len()], 0, 0.0)
-            };
-            let terms = NrdTerms {
-                data,
-                landmarks: landmarks.clone(),
-            };
-            affines = match o.solver {
-                Solver::Cholesky => sys.solve(&w, &terms)?,
-                Solver::Lbfgsb => sys.solve_lbfgsb(&w, &terms, &affines, o.lbfgsb_iterations)?,
-            };
-            pos = initial
-                .iter()
-                .zip(&affines)
-                .map(|(p, a)| apply(a, p))
-                .collect();
-            rep.iterations += 1;
-            rep.energy = sys.energy(&w, &terms, &affines);
-            rep.mean_matched_mm = mean;
-            rep.matched_fraction = matched as f64 / pos.len() as f64;
-            if (last_mean - mean).abs() < 1e-3 * mean.max(1e-9) {
-                break;
-            }
-            last_mean = mean;
-        }
-        rep.seconds = tp.elapsed().as_secs_f64();
-        passes.push(rep);
-    }
+    let data = NrdData {
+        sys: &sys,
+        index: &index,
+        points: &scan_pts,
+        normals: &scan_nrm,
+        landmarks: &landmarks,
+    };
+    let (affines, pos, passes) = nrd(template, &initial, &data, o)?;
     let seconds_nrd = t3.elapsed().as_secs_f64();
     let registered = Mesh::new(pos.clone(), template.mesh.faces.clone());
     let init_mesh = Mesh::new(initial.clone(), template.mesh.faces.clone());
@@ -582,7 +517,7 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
         faces: vec![],
         colors: None,
     };
-    let report = RegisterReport {
+    let mut report = RegisterReport {
         options: o.clone(),
         landmarks_used: pairs.len(),
         landmark_error_aligned_mm,
@@ -602,8 +537,132 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
         init_scale,
         warnings: scan.warnings.clone(),
     };
-    let mut report = report;
-    // Diagnosis: a registration that matched little of the template is not a result.
+    diagnose(&mut report)?;
+    Ok(Registration {
+        positions: pos,
+        initial,
+        affines,
+        report,
+    })
+}
+
+/// The initialised template: the S-SCAPE fit to the (subsampled) scan posed in its frame,
+/// with its shape and scale, or the landmark-aligned template itself.
+#[allow(clippy::type_complexity)]
+fn initialise(
+    template: &Template,
+    scan: &Scan,
+    scan_pts: &[Vec3],
+    scan_nrm: &[Vec3],
+    aligned: Vec<Vec3>,
+    o: &RegisterOptions,
+) -> Result<(Vec<Vec3>, Option<Vec<f64>>, Option<f64>)> {
+    match (o.init, template.model) {
+        (Init::Sscape, Some(model)) => {
+            let mesh = Mesh {
+                positions: scan_pts.to_vec(),
+                normals: Some(scan_nrm.to_vec()),
+                faces: Vec::new(),
+                colors: None,
+            };
+            let (st, _) = fit_scan(
+                model,
+                &mesh,
+                &scan.landmarks,
+                o.components,
+                &if o.hands {
+                    ScanFitOptions::clean_scan()
+                } else {
+                    ScanFitOptions::default()
+                },
+            )?;
+            Ok((
+                posed_frame(model, &st, 0),
+                Some(st.shape.clone()),
+                Some(st.scale),
+            ))
+        }
+        _ => Ok((aligned, None, None)),
+    }
+}
+
+/// What NRD fits to: the affine system over the template, the scan's points (with their
+/// index and normals) and the landmark pairs (template vertex, scan point).
+struct NrdData<'a> {
+    sys: &'a AffineSystem,
+    index: &'a PointIndex,
+    points: &'a [Vec3],
+    normals: &'a [Vec3],
+    landmarks: &'a [(u32, Vec3)],
+}
+
+/// NRD from `initial` over the weight schedule: at each weight setting, up to
+/// `inner_iterations` correspondence updates and solves. Returns the affines, the deformed
+/// vertices and a report per pass.
+fn nrd(
+    template: &Template,
+    initial: &[Vec3],
+    d: &NrdData,
+    o: &RegisterOptions,
+) -> Result<(Vec<Affine>, Vec<Vec3>, Vec<PassReport>)> {
+    let mut affines = vec![IDENTITY; initial.len()];
+    let mut pos = initial.to_vec();
+    let mut passes = Vec::new();
+    for w in schedule_weights(o.schedule) {
+        let tp = Instant::now();
+        let mut rep = PassReport {
+            weights: w,
+            iterations: 0,
+            energy: 0.0,
+            mean_matched_mm: 0.0,
+            matched_fraction: 0.0,
+            seconds: 0.0,
+        };
+        let inner = if w.data == 0.0 {
+            1
+        } else {
+            o.inner_iterations.max(1)
+        };
+        let mut last_mean = f64::INFINITY;
+        for _ in 0..inner {
+            let (data, matched, mean) = if w.data > 0.0 {
+                correspondences(template, &pos, d.index, d.points, d.normals, o)
+            } else {
+                (vec![(0.0, Vec3::zeros()); pos.len()], 0, 0.0)
+            };
+            let terms = NrdTerms {
+                data,
+                landmarks: d.landmarks.to_vec(),
+            };
+            affines = match o.solver {
+                Solver::Cholesky => d.sys.solve(&w, &terms)?,
+                Solver::Lbfgsb => d
+                    .sys
+                    .solve_lbfgsb(&w, &terms, &affines, o.lbfgsb_iterations)?,
+            };
+            pos = initial
+                .iter()
+                .zip(&affines)
+                .map(|(p, a)| apply(a, p))
+                .collect();
+            rep.iterations += 1;
+            rep.energy = d.sys.energy(&w, &terms, &affines);
+            rep.mean_matched_mm = mean;
+            rep.matched_fraction = matched as f64 / pos.len() as f64;
+            if (last_mean - mean).abs() < 1e-3 * mean.max(1e-9) {
+                break;
+            }
+            last_mean = mean;
+        }
+        rep.seconds = tp.elapsed().as_secs_f64();
+        passes.push(rep);
+    }
+    Ok((affines, pos, passes))
+}
+
+/// Diagnoses of a registration: one that matched little of the template is not a result
+/// (an error); a partial match, far landmarks or few counted vertices are warnings.
+fn diagnose(report: &mut RegisterReport) -> Result<()> {
     let matched = report.passes.last().map_or(0.0, |p| p.matched_fraction);
     if matched < 0.2 {
         return Err(Error::Invalid(format!(
@@ -630,12 +689,7 @@ pub fn register(template: &Template, scan: &Scan, o: &RegisterOptions) -> Result
             100.0 * report.quality.counted_fraction
         ));
     }
-    Ok(Registration {
-        positions: pos,
-        initial,
-        affines,
-        report,
-    })
+    Ok(())
 }
 
 /// Parse a template landmark table held in memory: JSON object of name -> 0-based vertex

@@ -10,7 +10,7 @@ use crate::geometry::nearest::PointIndex;
 pub const THRESHOLDS_MM: [f64; 6] = [5.0, 10.0, 15.0, 20.0, 30.0, 50.0];
 
 /// The quality of one registration.
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Quality {
     /// Registered vertices.
     pub vertices: usize,

@@ -73,13 +73,14 @@ impl Intrinsics {
         }
     }
 
-    /// Open3D JSON: `{"width", "height", "intrinsic_matrix": [fx, 0, 0, 0, fy, 0, cx, cy, 1]}`.
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "width": self.width,
-            "height": self.height,
-            "intrinsic_matrix": [self.fx, 0.0, 0.0, 0.0, self.fy, 0.0, self.cx, self.cy, 1.0],
-        })
+    /// Open3D JSON: `{"height", "intrinsic_matrix": [fx, 0, 0, 0, fy, 0, cx, cy, 1],
+    /// "width"}`.
+    pub fn to_json(&self) -> Open3dIntrinsics {
+        Open3dIntrinsics {
+            height: self.height,
+            intrinsic_matrix: [self.fx, 0.0, 0.0, 0.0, self.fy, 0.0, self.cx, self.cy, 1.0],
+            width: self.width,
+        }
     }
 
     /// Read Open3D intrinsics JSON.
@@ -216,6 +217,15 @@ impl Intrinsics {
     pub fn write(&self, path: &Path) -> Result<()> {
         crate::io::atomic::write_json_atomic(path, &self.to_json())
     }
+}
+
+/// Open3D's `PinholeCameraIntrinsic` JSON as written (the fields in this order).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Open3dIntrinsics {
+    pub height: usize,
+    /// Column-major 3 x 3: `[fx, 0, 0, 0, fy, 0, cx, cy, 1]`.
+    pub intrinsic_matrix: [f64; 9],
+    pub width: usize,
 }
 
 /// A rigid camera pose: `world = rotation * camera + position` (camera-to-world, mm).

@@ -94,16 +94,25 @@ pub fn parse_lnd(path: &Path, text: &str) -> Result<Landmarks> {
     Ok(out)
 }
 
-/// Encode landmark JSON.
+/// Landmark JSON as written: positions by name (mm), then the unit (the fields in this
+/// order, the names sorted).
+#[derive(serde::Serialize)]
+struct LandmarksJson {
+    landmarks: std::collections::BTreeMap<String, [f64; 3]>,
+    units: &'static str,
+}
+
+/// Encode landmark JSON (`{"landmarks": {name: [x, y, z]}, "units": "mm"}`; missing
+/// landmarks left out).
 pub fn encode_json(lms: &Landmarks) -> String {
-    let mut m = serde_json::Map::new();
-    for (n, p) in lms {
-        if let Some(p) = p {
-            m.insert(n.clone(), serde_json::json!([p.x, p.y, p.z]));
-        }
-    }
-    serde_json::to_string_pretty(&serde_json::json!({"units": "mm", "landmarks": m}))
-        .unwrap_or_default()
+    let file = LandmarksJson {
+        landmarks: lms
+            .iter()
+            .filter_map(|(n, p)| p.map(|p| (n.clone(), [p.x, p.y, p.z])))
+            .collect(),
+        units: "mm",
+    };
+    serde_json::to_string_pretty(&file).unwrap_or_default()
 }
 
 /// Read landmarks from `.lnd` or `.json` (by extension).
@@ -119,9 +128,11 @@ pub fn read_landmarks_stating_units(path: &Path) -> Result<(Landmarks, bool)> {
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    let stated = json
-        && serde_json::from_slice::<serde_json::Value>(&bytes)
-            .is_ok_and(|v| v.get("units").is_some());
+    #[derive(serde::Deserialize)]
+    struct Units {
+        units: Option<serde::de::IgnoredAny>,
+    }
+    let stated = json && serde_json::from_slice::<Units>(&bytes).is_ok_and(|v| v.units.is_some());
     Ok((parse_landmarks(path, &bytes, json)?, stated))
 }
 

@@ -164,9 +164,10 @@ pub fn camera_to_display(p: &Vec3) -> Vec3 {
     Vec3::new(p.x, p.z, -p.y)
 }
 
-fn read_json(path: &Path) -> Result<serde_json::Value> {
+/// Read a report of type `T` (a result directory's `report.json`, `pass.json`).
+fn read_report<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let b = crate::io::atomic::read_limited(path, 64 << 20)?;
-    serde_json::from_slice(&b).map_err(|e| Error::parse(path, e.line(), format!("not JSON: {e}")))
+    serde_json::from_slice(&b).map_err(|e| Error::parse(path, e.line(), format!("{e}")))
 }
 
 /// Millimetres from a guess on the extent (under 10 units is metres), as `reconstruct --units
@@ -393,11 +394,15 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
         title: dir.display().to_string(),
         ..Default::default()
     };
-    let report = read_json(&dir.join("report.json")).ok();
+    use crate::ops::reconstruct::{files, ReconstructReport};
+    let report: Option<ReconstructReport> = read_report(&dir.join(files::REPORT)).ok();
     for (side, color) in [("front", [230, 150, 60]), ("back", [90, 160, 230])] {
         let group = format!("{side} camera");
         let visible = side == "front";
-        if let Some(rec) = report.as_ref().and_then(|r| r[side].as_str()) {
+        let input = report
+            .as_ref()
+            .map(|r| if side == "front" { &r.front } else { &r.back });
+        if let Some(rec) = input {
             match resolve(rec, dir) {
                 Some(p) => {
                     let is_cloud = matches!(
@@ -435,7 +440,11 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
                     .push(format!("{side} frame {rec} not found: points not shown")),
             }
         }
-        let fit = dir.join(format!("fit_{side}.ply"));
+        let fit = dir.join(if side == "front" {
+            files::FIT_FRONT
+        } else {
+            files::FIT_BACK
+        });
         let mut m = read_mesh(&fit)?;
         m.positions = m.positions.iter().map(camera_to_display).collect();
         c.layers.push(mesh_layer(
@@ -446,8 +455,8 @@ fn open_reconstruct(dir: &Path) -> Result<Content> {
             [205, 190, 175],
         ));
     }
-    if dir.join("shape.ply").exists() {
-        let shape = read_mesh(&dir.join("shape.ply"))?;
+    if dir.join(files::SHAPE).exists() {
+        let shape = read_mesh(&dir.join(files::SHAPE))?;
         let found = measured(dir, &shape.positions);
         c.layers.push(mesh_layer(
             "shape",
@@ -485,10 +494,12 @@ const LINE_STEP_MM: f64 = 3.0;
 /// The measurements of a reconstruct result's standard-posture body `positions` (with the
 /// model its params.json names) and its measured lines as points every [`LINE_STEP_MM`].
 fn measured(dir: &Path, positions: &[Vec3]) -> Result<(Measured, Vec<Vec3>)> {
-    let params = read_json(&dir.join("params.json"))?;
-    let name = params["model"]
-        .as_str()
-        .ok_or_else(|| Error::parse(&dir.join("params.json"), 0, "no 'model'"))?;
+    let ppath = dir.join(crate::ops::reconstruct::files::PARAMS);
+    let params = crate::ops::reconstruct::Params::read(&ppath)?;
+    let name = params
+        .model
+        .as_deref()
+        .ok_or_else(|| Error::parse(&ppath, 0, "no 'model'"))?;
     let path = if crate::model::file::builtin_name(Path::new(name)).is_some() {
         PathBuf::from(name)
     } else {
@@ -505,12 +516,11 @@ fn measured(dir: &Path, positions: &[Vec3]) -> Result<(Measured, Vec<Vec3>)> {
         )));
     }
     let m = crate::measure::measure(&crate::measure::Topology::of(&model), positions)?;
-    let values = serde_json::to_value(&m.measurements)
-        .ok()
-        .and_then(|v| v.as_object().cloned())
-        .unwrap_or_default()
+    let values = m
+        .measurements
+        .entries()
         .into_iter()
-        .filter_map(|(k, v)| Some((k, v.as_f64()?)))
+        .map(|(k, v)| (k.to_string(), v))
         .collect();
     let mut pts = Vec::new();
     for (_, line) in &m.lines {
@@ -586,16 +596,15 @@ fn open_evaluate(dir: &Path) -> Result<Content> {
 /// A registration directory: the registered mesh coloured by the quality measure against its
 /// scan (when the report names a scan that is found), the scan's points, the initial mesh.
 pub fn open_registration(dir: &Path) -> Result<Content> {
-    let reg = read_mesh(&dir.join("registered.ply"))?;
-    let report = read_json(&dir.join("report.json")).ok();
+    use crate::ops::register::{files, RegistrationSummary};
+    let reg = read_mesh(&dir.join(files::REGISTERED))?;
+    let report = RegistrationSummary::read(dir).ok();
     let mut c = Content {
         kind: "register".into(),
         title: dir.display().to_string(),
         ..Default::default()
     };
-    let scan = report
-        .as_ref()
-        .and_then(|r| r["scan"].as_str().map(String::from));
+    let scan = report.and_then(|r| r.scan);
     let mut layer = mesh_layer("registered", "scan", reg.clone(), true, [205, 190, 175]);
     layer.colors = None;
     match scan.as_deref().map(|s| (s, resolve(s, dir))) {
@@ -636,11 +645,11 @@ pub fn open_registration(dir: &Path) -> Result<Content> {
             c.layers.push(layer);
         }
     }
-    if dir.join("initial.ply").exists() {
+    if dir.join(files::INITIAL).exists() {
         c.layers.push(mesh_layer(
             "initial (S-SCAPE)",
             "scan",
-            read_mesh(&dir.join("initial.ply"))?,
+            read_mesh(&dir.join(files::INITIAL))?,
             false,
             [150, 200, 150],
         ));
@@ -666,26 +675,18 @@ fn open_bootstrap(dir: &Path) -> Result<Content> {
         )
     })?;
     let pj = pass.join("pass.json");
-    let v = read_json(&pj)?;
-    let items = v["items"]
-        .as_array()
-        .ok_or_else(|| Error::parse(&pj, 0, "no \"items\" list"))?;
+    let v: crate::ops::bootstrap::PassReport = read_report(&pj)?;
     let mut review = Vec::new();
-    for it in items {
-        let name = it["scan"].as_str().unwrap_or_default().to_string();
-        let rdir = pass.join(&name);
-        if name.is_empty() || !rdir.join("registered.ply").exists() {
+    for it in v.items {
+        let rdir = pass.join(&it.scan);
+        if it.scan.is_empty() || !rdir.join(crate::ops::register::files::REGISTERED).exists() {
             continue;
         }
         review.push(ReviewItem {
-            name,
-            score: it["below_10mm"].as_f64().unwrap_or(0.0),
+            score: it.below_10mm.unwrap_or(0.0),
             dir: rdir,
-            auto_decision: format!(
-                "{} ({})",
-                it["decision"].as_str().unwrap_or("?"),
-                it["why"].as_str().unwrap_or("")
-            ),
+            auto_decision: format!("{} ({})", it.decision, it.why),
+            name: it.scan,
         });
     }
     if review.is_empty() {

@@ -46,25 +46,26 @@ impl Review {
         let mut decisions = BTreeMap::new();
         if path.exists() {
             let b = crate::io::atomic::read_limited(&path, 16 << 20)?;
-            let v: serde_json::Value = serde_json::from_slice(&b)
-                .map_err(|e| Error::parse(&path, e.line(), format!("not JSON: {e}")))?;
-            let obj = v["decisions"].as_object().ok_or_else(|| {
+            let v: crate::ops::bootstrap::ReviewFile = serde_json::from_slice(&b).map_err(|e| {
                 Error::parse(
                     &path,
-                    0,
-                    "expected {\"decisions\": {\"SCAN\": \"accept\"|...}}",
+                    e.line(),
+                    format!("expected {{\"decisions\": {{\"SCAN\": \"accept\"|...}}}}: {e}"),
                 )
             })?;
-            for (k, d) in obj {
-                match d.as_str() {
+            for (k, d) in v.decisions {
+                match d.as_deref() {
                     Some(s @ ("accept" | "reject" | "skip")) => {
-                        decisions.insert(k.clone(), s.to_string());
+                        decisions.insert(k, s.to_string());
                     }
                     _ => {
                         return Err(Error::parse(
                             &path,
                             0,
-                            format!("{k}: decision must be accept, reject or skip, got {d}"),
+                            format!(
+                                "{k}: decision must be accept, reject or skip, got {}",
+                                d.map_or("null".to_string(), |d| format!("{d:?}"))
+                            ),
                         ))
                     }
                 }
@@ -132,13 +133,16 @@ impl Review {
 
     /// Write `review.json` (temp file + rename).
     pub fn save(&self) -> Result<()> {
-        let order: Vec<&str> = self.items.iter().map(|it| it.name.as_str()).collect();
-        let v = serde_json::json!({
-            "decisions": self.decisions,
-            "order": order,
-            "current": self.item().name,
-            "note": "bodyfit view --review; read by bodyfit bootstrap --review",
-        });
+        let v = crate::ops::bootstrap::ReviewFile {
+            decisions: self
+                .decisions
+                .iter()
+                .map(|(k, d)| (k.clone(), Some(d.clone())))
+                .collect(),
+            order: self.items.iter().map(|it| it.name.clone()).collect(),
+            current: Some(self.item().name.clone()),
+            note: "bodyfit view --review; read by bodyfit bootstrap --review".into(),
+        };
         crate::io::atomic::write_json_atomic(&self.path, &v)
     }
 }

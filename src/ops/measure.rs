@@ -1,11 +1,41 @@
-//! `bodyfit measure`: the body measurements (ISO 7250-1, `docs/measurements.md`) of a body in
-//! the template topology.
+//! `measure` as a library operation: the body measurements (ISO 7250-1,
+//! `docs/measurements.md`) of a body in the template topology, and `measurements.json`.
 
-use bodyfit::error::{Error, Result};
-use bodyfit::fit::engine::FitState;
-use bodyfit::fit::reconstruct::standard_posture;
-use bodyfit::geometry::Vec3;
+use crate::error::{Error, Result};
+use crate::fit::engine::FitState;
+use crate::fit::reconstruct::standard_posture;
+use crate::geometry::Vec3;
+use crate::measure::{BodyMeasures, Measurements, TorsoSections};
+use crate::model::SScape;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+
+/// `measurements.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct MeasurementsFile {
+    /// "mm".
+    pub units: String,
+    pub measurements: Measurements,
+    pub torso_sections: TorsoSections,
+    pub definitions: String,
+}
+
+impl MeasurementsFile {
+    pub fn new(m: &BodyMeasures) -> MeasurementsFile {
+        MeasurementsFile {
+            units: "mm".into(),
+            measurements: m.measurements.clone(),
+            torso_sections: m.sections.clone(),
+            definitions:
+                "ISO 7250-1 after docs/measurements.md, on the body in its standard posture".into(),
+        }
+    }
+}
+
+/// Write `measurements.json` ([`MeasurementsFile`]).
+pub fn write_measurements(path: &Path, m: &BodyMeasures) -> Result<()> {
+    crate::io::atomic::write_json_atomic(path, &MeasurementsFile::new(m))
+}
 
 /// The body at `path` in its standard posture and the model whose topology it has: a
 /// `reconstruct` result directory (its params.json: the fitted shape and scale), a
@@ -16,7 +46,7 @@ pub fn body_at(
     path: &Path,
     model: Option<&Path>,
     default_model: &Path,
-) -> Result<(bodyfit::model::SScape, Vec<Vec3>)> {
+) -> Result<(SScape, Vec<Vec3>)> {
     let pick = |named: Option<PathBuf>| -> PathBuf {
         model
             .map(Path::to_path_buf)
@@ -24,16 +54,13 @@ pub fn body_at(
             .unwrap_or_else(|| default_model.to_path_buf())
     };
     if path.is_dir() {
-        let params = path.join("params.json");
+        let params = path.join(crate::ops::reconstruct::files::PARAMS);
         if params.exists() {
-            let bytes = bodyfit::io::atomic::read_limited(&params, 16 << 20)?;
-            let v: serde_json::Value = serde_json::from_slice(&bytes)
-                .map_err(|e| Error::parse(&params, e.line(), format!("{e}")))?;
-            let m = bodyfit::model::read_model(&pick(v["model"].as_str().map(PathBuf::from)))?;
+            let v = crate::ops::reconstruct::Params::read(&params)?;
+            let m = crate::model::read_model(&pick(v.model.as_ref().map(PathBuf::from)))?;
             let st = FitState {
-                shape: serde_json::from_value(v["shape"].clone())
-                    .map_err(|e| Error::parse(&params, 0, format!("shape: {e}")))?,
-                scale: v["scale"].as_f64().unwrap_or(1.0),
+                shape: v.shape,
+                scale: v.scale,
                 poses: Vec::new(),
             };
             if st.shape.len() > m.n_components() {
@@ -42,7 +69,7 @@ pub fn body_at(
             let p = standard_posture(&m, &st);
             return Ok((m, p));
         }
-        let reg = path.join("registered.ply");
+        let reg = path.join(crate::ops::register::files::REGISTERED);
         if reg.exists() {
             return mesh_body(&reg, &pick(None));
         }
@@ -51,17 +78,17 @@ pub fn body_at(
             path.display()
         )));
     }
-    if bodyfit::model::file::is_model_path(path) {
-        let m = bodyfit::model::read_model(path)?;
+    if crate::model::file::is_model_path(path) {
+        let m = crate::model::read_model(path)?;
         let p = m.posed(&[], &m.zero_pose());
         return Ok((m, p));
     }
     mesh_body(path, &pick(None))
 }
 
-fn mesh_body(mesh: &Path, model: &Path) -> Result<(bodyfit::model::SScape, Vec<Vec3>)> {
-    let m = bodyfit::model::read_model(model)?;
-    let b = bodyfit::io::read_mesh(mesh)?;
+fn mesh_body(mesh: &Path, model: &Path) -> Result<(SScape, Vec<Vec3>)> {
+    let m = crate::model::read_model(model)?;
+    let b = crate::io::read_mesh(mesh)?;
     if b.len() != m.n_vertices() {
         return Err(Error::parse(
             mesh,

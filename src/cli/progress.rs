@@ -114,10 +114,3 @@ impl Progress for CliProgress {
         }
     }
 }
-
-impl CliProgress {
-    /// A note with the seconds since `t0`, for commands made of long steps (`experiment`).
-    pub fn step(&self, t0: Instant, what: &str) {
-        self.note(&format!("[{:.0} s] {what}", t0.elapsed().as_secs_f64()));
-    }
-}

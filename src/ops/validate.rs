@@ -7,22 +7,22 @@
 //! sixth turns by 150-210 degrees instead of 180 between the frames. Each is recorded like a fixture, reconstructed, and compared with its true body
 //! and with the trivial baseline (the mean body at the true stature).
 
-use crate::cmd_reconstruct::{demo_subject, DemoRow};
-use bodyfit::error::{Error, Result};
-use bodyfit::fit::truth::{mean_abs_errors, mean_errors, TruthErrors};
-use bodyfit::population::capture::{record_subject, CaptureSettings};
-use bodyfit::population::dataset::Generator;
-use bodyfit::population::posture::{self, Posture};
-use bodyfit::population::sampler::{sample, Population};
-use bodyfit::rng::Rng;
-use bodyfit::sensor::kinect::KinectVersion;
+use crate::error::{Error, Result};
+use crate::fit::truth::{mean_abs_errors, mean_errors, TruthErrors};
+use crate::ops::demo::{demo_subject, DemoRow};
+use crate::population::capture::{record_subject, CaptureSettings};
+use crate::population::dataset::Generator;
+use crate::population::posture::{self, Posture};
+use crate::population::sampler::{sample, Population};
+use crate::rng::Rng;
+use crate::sensor::kinect::KinectVersion;
 use std::path::PathBuf;
 
 /// The validation set's default seed: used by nothing else in the project.
 pub const VALIDATION_SEED: u64 = 20_261_217;
 
 /// Settings of a validation run.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ValidateOptions {
     pub n: usize,
     pub seed: u64,
@@ -45,7 +45,7 @@ pub struct Recording {
 }
 
 /// One subject's result.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ValidationSubject {
     pub recording: Recording,
     /// The paper's measure (per vertex against the laser-scan fit at 20 components) and the
@@ -58,7 +58,7 @@ pub struct ValidationSubject {
 }
 
 /// Means over a group of subjects.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct GroupSummary {
     pub group: String,
     pub subjects: usize,
@@ -74,7 +74,7 @@ pub struct GroupSummary {
 }
 
 /// The validation report (`validation.json`).
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ValidationReport {
     pub options: ValidateOptions,
     pub subjects: Vec<ValidationSubject>,
@@ -137,12 +137,12 @@ fn summary(group: &str, rows: &[&ValidationSubject]) -> Option<GroupSummary> {
 
 /// The floor of one subject: its true body projected onto all the model's components.
 fn oracle(
-    m: &bodyfit::model::SScape,
-    top: &bodyfit::measure::Topology,
+    m: &crate::model::SScape,
+    top: &crate::measure::Topology,
     truth_rest: &std::path::Path,
 ) -> Result<TruthErrors> {
-    use bodyfit::fit::truth::{compare, oracle_projection, Body, Truth};
-    let t = bodyfit::io::read_mesh(truth_rest)?;
+    use crate::fit::truth::{compare, oracle_projection, Body, Truth};
+    let t = crate::io::read_mesh(truth_rest)?;
     let proj = oracle_projection(m, &t.positions, m.n_components())?;
     let truth = Truth::new(
         top,
@@ -167,15 +167,15 @@ fn oracle(
 pub fn run_validate(
     g: &Generator,
     opts: &ValidateOptions,
-    progress: &dyn bodyfit::progress::Progress,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<ValidationReport> {
     if opts.n == 0 {
         return Err(Error::invalid("validate --n must be at least 1"));
     }
     let subjects = sample(Population::Broad, opts.n, opts.seed, &g.assets, &g.rig)?;
     // The model once, for every subject's floor (the reconstructions read it themselves).
-    let model = bodyfit::model::read_model(&opts.model)?;
-    let top = bodyfit::measure::Topology::of(&model);
+    let model = crate::model::read_model(&opts.model)?;
+    let top = crate::measure::Topology::of(&model);
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::io(&opts.out, e))?;
     use rayon::prelude::*;
     progress.begin("validate", subjects.len());
@@ -261,6 +261,6 @@ pub fn run_validate(
         overall,
         units: "mm; volumes in litres, volume errors in percent; signed errors are the candidate minus the truth; fit_abs: mean absolute errors; the paper's measure at 20 components, the truth metrics of the body as reconstructed".into(),
     };
-    bodyfit::io::atomic::write_json_atomic(&opts.out.join("validation.json"), &report)?;
+    crate::io::atomic::write_json_atomic(&opts.out.join("validation.json"), &report)?;
     Ok(report)
 }

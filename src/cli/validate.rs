@@ -1,0 +1,52 @@
+//! `bodyfit validate`: the main job on generated subjects nothing was tuned on.
+
+use super::common::generator;
+use super::tables::print_validation;
+use bodyfit::ops::validate::{run_validate, ValidateOptions};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Number of subjects (postures in turn: a-pose, arms-down, hands-on-hips,
+    /// arms-forward, feet-apart).
+    #[arg(long, default_value_t = 30)]
+    pub n: usize,
+    /// Population seed.
+    #[arg(long, default_value_t = bodyfit::ops::validate::VALIDATION_SEED)]
+    pub seed: u64,
+    /// Model: a .npz file, or builtin:broad / builtin:narrow (compiled in).
+    #[arg(long, default_value = bodyfit::model::file::DEFAULT_MODEL)]
+    pub model: PathBuf,
+    /// Use the 14 landmarks recorded on each frame.
+    #[arg(long)]
+    pub landmarks: bool,
+    /// The anny 0.6.2 wheel (default: $BODYFIT_ANNY_WHEEL or target/anny/).
+    #[arg(long)]
+    pub wheel: Option<PathBuf>,
+    #[arg(long, default_value = "target/validate")]
+    pub out: PathBuf,
+}
+
+pub fn run(a: Args) -> bodyfit::Result<()> {
+    let g = generator(a.wheel)?;
+    let t0 = std::time::Instant::now();
+    let rep = run_validate(
+        &g,
+        &ValidateOptions {
+            n: a.n,
+            seed: a.seed,
+            model: a.model,
+            landmarks: a.landmarks,
+            out: a.out.clone(),
+        },
+        &super::progress::CliProgress::new(),
+    )?;
+    print_validation(&rep);
+    println!(
+        "{} subjects in {:.1} s; wrote {}",
+        rep.subjects.len(),
+        t0.elapsed().as_secs_f64(),
+        a.out.join("validation.json").display()
+    );
+    Ok(())
+}
