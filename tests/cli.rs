@@ -517,8 +517,13 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         assert!(2.0 * f("fit_to_truth", "mean_mm") < b("fit_to_truth", "mean_mm"));
         let vol = t["fit"]["volume_error_percent"].as_f64().unwrap();
         assert!(vol.abs() < 9.0, "{posture}: volume {vol}%");
-        // The floor: the truth projected onto the model is within 1% in volume.
+        // The floor: the truth projected onto the model is within 1% in volume and about
+        // 2 mm from the true surface both ways (2.0-2.2 mm on the 30 validation subjects).
         assert!(s["oracle"]["volume_error_percent"].as_f64().unwrap().abs() < 1.0);
+        for k in ["fit_to_truth", "truth_to_fit"] {
+            let d = s["oracle"][k]["mean_mm"].as_f64().unwrap();
+            assert!(d > 0.5 && d < 3.0, "{posture}: floor {k} {d} mm");
+        }
         // reconstruct's measurements.json beside the fit has exactly the documented keys.
         let id = s["recording"]["id"].as_str().unwrap();
         let m: serde_json::Value = serde_json::from_slice(

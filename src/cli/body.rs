@@ -1,6 +1,5 @@
 //! `bodyfit body`: one MakeHuman body from phenotype parameters.
 
-use super::common::generator;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -26,9 +25,8 @@ pub struct Args {
     /// Write the template-topology version (about 6,500 vertices) instead of the full body.
     #[arg(long)]
     pub template: bool,
-    /// The anny 0.6.2 wheel (default: $BODYFIT_ANNY_WHEEL or target/anny/).
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     /// Output mesh (.ply or .obj, mm, z up).
     #[arg(short, long)]
     pub out: PathBuf,
@@ -44,7 +42,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
         proportions: a.proportions,
         race: [1.0 / 3.0; 3],
     };
-    let g = generator(a.wheel)?;
+    let g = a.wheel.generator()?;
     let b = bodyfit::ops::population::body(&g, ph, a.stature_mm, a.template, &a.out)?;
     println!(
         "wrote {} ({} vertices, stature {:.1} mm, height parameter {:.3})",

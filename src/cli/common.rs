@@ -2,14 +2,39 @@
 
 use std::path::PathBuf;
 
-/// The anny wheel: `--wheel`, else `$BODYFIT_ANNY_WHEEL` or `target/anny/`.
-pub fn wheel_path(w: Option<PathBuf>) -> PathBuf {
-    w.unwrap_or_else(bodyfit::makehuman::wheel::default_wheel_path)
+/// The MakeHuman assets' source, shared by every command that generates bodies.
+#[derive(clap::Args, Debug, Clone)]
+pub struct WheelArg {
+    /// The anny 0.6.2 wheel (default: $BODYFIT_ANNY_WHEEL or target/anny/).
+    #[arg(long = "wheel", value_name = "WHEEL")]
+    pub path: Option<PathBuf>,
 }
 
-/// Load the MakeHuman generator from the wheel.
-pub fn generator(w: Option<PathBuf>) -> bodyfit::Result<bodyfit::population::dataset::Generator> {
-    bodyfit::population::dataset::Generator::load(&wheel_path(w))
+impl WheelArg {
+    /// `--wheel`, else `$BODYFIT_ANNY_WHEEL` or `target/anny/`.
+    pub fn path(&self) -> PathBuf {
+        self.path
+            .clone()
+            .unwrap_or_else(bodyfit::makehuman::wheel::default_wheel_path)
+    }
+
+    /// The MakeHuman generator from the wheel.
+    pub fn generator(&self) -> bodyfit::Result<bodyfit::population::dataset::Generator> {
+        bodyfit::population::dataset::Generator::load(&self.path())
+    }
+}
+
+/// The registration template, shared by `register` and `register-batch`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TemplateArgs {
+    /// Template: a model (.npz or builtin:narrow) (its mean; landmarks and regions built in)
+    /// or a PLY/OBJ mesh in mm with --template-landmarks.
+    #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
+    pub template: PathBuf,
+    /// Template landmarks: JSON {"Sellion": 4121, ...} (0-based vertices); needed by a
+    /// plain mesh template, and with a model they add to (or replace, by name) its own.
+    #[arg(long)]
+    pub template_landmarks: Option<PathBuf>,
 }
 
 /// Print each warning of a report on stderr.

@@ -1,6 +1,5 @@
 //! `bodyfit demo`: reconstruct + evaluate every recorded subject and print the tables.
 
-use super::common::wheel_path;
 use super::tables::{print_demo_summary, print_demo_truth};
 use bodyfit::ops::demo::{row_line, run_demo, DemoReport};
 use std::path::PathBuf;
@@ -18,10 +17,8 @@ pub struct Args {
     /// are skipped with a note).
     #[arg(long)]
     pub sweep: bool,
-    /// The anny 0.6.2 wheel for --sweep's training-set sizes (default:
-    /// $BODYFIT_ANNY_WHEEL or target/anny/).
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     /// Use the 14 landmarks placed on each depth frame (front_landmarks.json,
     /// back_landmarks.json: the paper's protocol) instead of the automatic start.
     #[arg(long)]
@@ -35,7 +32,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
         models.push(("narrow".to_string(), fixtures.join("models/narrow.npz")));
         // The paper's training-set sizes: broad spaces from 50, 100 and all bodies
         // ("broad" above is the 1,000-body one).
-        match bodyfit::population::dataset::Generator::load(&wheel_path(a.wheel)) {
+        match bodyfit::population::dataset::Generator::load(&a.wheel.path()) {
             Ok(g) => {
                 eprintln!("learning broad spaces from 50, 100 and 2000 bodies");
                 models.extend(bodyfit::ops::experiment::training_size_models(

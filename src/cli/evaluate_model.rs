@@ -1,6 +1,5 @@
 //! `bodyfit evaluate-model`: compactness, leave-one-out generalization, specificity.
 
-use super::common::generator;
 use bodyfit::ops::population::{evaluate_model, StatsData};
 use std::path::PathBuf;
 
@@ -23,8 +22,8 @@ pub struct Args {
     /// Random shapes for specificity.
     #[arg(long, default_value_t = 10000)]
     pub samples: usize,
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -34,7 +33,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
     let data = match (&a.data, a.population) {
         (Some(dir), None) => StatsData::Dir(dir),
         (None, Some(kind)) => {
-            g = generator(a.wheel)?;
+            g = a.wheel.generator()?;
             StatsData::Population {
                 g: &g,
                 kind,

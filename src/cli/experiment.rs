@@ -1,6 +1,5 @@
 //! `bodyfit experiment paper`: the paper's experiments, with REPORT.md.
 
-use super::common::wheel_path;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -17,8 +16,8 @@ pub struct Args {
     pub sections: String,
     #[arg(long, default_value = "fixtures")]
     pub fixtures: PathBuf,
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -28,7 +27,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
         &a.scale,
         &a.sections,
         &a.fixtures,
-        &wheel_path(a.wheel),
+        &a.wheel.path(),
         &a.out,
         &super::progress::CliProgress::new(),
     )?;

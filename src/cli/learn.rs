@@ -1,6 +1,5 @@
 //! `bodyfit learn`: a space from a generated population or registered meshes.
 
-use super::common::generator;
 use bodyfit::ops::population::{learn, LearnFrom};
 use std::path::PathBuf;
 
@@ -32,8 +31,8 @@ pub struct Args {
     /// model file).
     #[arg(long)]
     pub learn_joints: bool,
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     /// Output model file (.npz).
     #[arg(short, long)]
     pub out: PathBuf,
@@ -44,7 +43,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
     let g;
     let from = match (a.population, a.meshes.is_empty(), &a.template_model) {
         (Some(kind), true, _) => {
-            g = generator(a.wheel)?;
+            g = a.wheel.generator()?;
             LearnFrom::Population {
                 g: &g,
                 kind,

@@ -1,6 +1,5 @@
 //! `bodyfit model`: inspect, pose or generate S-SCAPE model files; held-out error.
 
-use super::common::generator;
 use bodyfit::io::write_mesh;
 use bodyfit::model::{self, Pose, SScape};
 use clap::Subcommand;
@@ -53,8 +52,8 @@ enum ModelCmd {
         /// Their seed (use one the model was not learned from).
         #[arg(long, default_value_t = 777)]
         seed: u64,
-        #[arg(long)]
-        wheel: Option<PathBuf>,
+        #[command(flatten)]
+        wheel: super::common::WheelArg,
         /// Held-out bodies in their sampled postures (default: the rest posture).
         #[arg(long)]
         posed: bool,
@@ -117,7 +116,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             json,
         } => {
             let m = model::read_model(&model)?;
-            let g = generator(wheel)?;
+            let g = wheel.generator()?;
             let r = bodyfit::ops::population::holdout(
                 &m,
                 &g,

@@ -1,6 +1,5 @@
 //! `bodyfit population`: sample a population; statures by sex and a histogram.
 
-use super::common::generator;
 use bodyfit::population::sampler::stature_stats;
 use std::path::PathBuf;
 
@@ -13,8 +12,8 @@ pub struct Args {
     pub n: usize,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     /// Write subjects.json and meshes/ID.ply (template topology, posed, mm) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -22,7 +21,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
     let (kind, n, seed) = (a.kind, a.n, a.seed);
-    let g = generator(a.wheel)?;
+    let g = a.wheel.generator()?;
     let p = bodyfit::ops::population::population(&g, kind, n, seed, a.out.as_deref())?;
     let (subjects, statures) = (&p.subjects, &p.statures_mm);
     println!("{kind:?} population, n = {n}, seed {seed}; target stature: men 1756 ± 69 mm, women 1628 ± 64 mm (ANSUR II)");

@@ -1,6 +1,5 @@
 //! `bodyfit record`: regenerate the recorded fixtures, byte for byte.
 
-use super::common::generator;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -23,12 +22,12 @@ pub struct Args {
     /// Points of each raw scan under scans/ (0: 12 times the template's vertex count).
     #[arg(long, default_value_t = 0)]
     pub scan_points: usize,
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
-    let g = generator(a.wheel)?;
+    let g = a.wheel.generator()?;
     let set = bodyfit::population::capture::CaptureSettings {
         kinect: a.kinect,
         distance_mm: a.distance_mm,

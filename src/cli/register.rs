@@ -12,14 +12,8 @@ pub struct Args {
     /// Scan landmarks: CAESAR .lnd or JSON ({"landmarks": {"Sellion": [x, y, z]}}).
     #[arg(long)]
     pub scan_landmarks: Option<PathBuf>,
-    /// Template: a model (.npz or builtin:narrow) (its mean; landmarks and regions built in) or a PLY/OBJ
-    /// mesh in mm with --template-landmarks.
-    #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
-    pub template: PathBuf,
-    /// Template landmarks: JSON {"Sellion": 4121, ...} (0-based vertices); needed by a
-    /// plain mesh template, and with a model they add to (or replace, by name) its own.
-    #[arg(long)]
-    pub template_landmarks: Option<PathBuf>,
+    #[command(flatten)]
+    pub template: super::common::TemplateArgs,
     #[command(flatten)]
     pub opts: super::common::RegisterArgs,
     /// The true surface in template topology (generated scans): report the true
@@ -34,8 +28,8 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
     let r = register_scan(&RegisterInputs {
         scan: a.scan,
         scan_landmarks: a.scan_landmarks,
-        template: a.template,
-        template_landmarks: a.template_landmarks,
+        template: a.template.template,
+        template_landmarks: a.template.template_landmarks,
         units: a.opts.units,
         truth: a.truth,
         options: a.opts.options(),

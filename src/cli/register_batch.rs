@@ -6,10 +6,8 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     pub manifest: PathBuf,
-    #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
-    pub template: PathBuf,
-    #[arg(long)]
-    pub template_landmarks: Option<PathBuf>,
+    #[command(flatten)]
+    pub template: super::common::TemplateArgs,
     #[command(flatten)]
     pub opts: super::common::RegisterArgs,
     /// Parallel registrations (default: all cores).
@@ -26,8 +24,8 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
     let r = register_batch(
         &BatchInputs {
             manifest: a.manifest,
-            template: a.template,
-            template_landmarks: a.template_landmarks,
+            template: a.template.template,
+            template_landmarks: a.template.template_landmarks,
             options: a.opts.options(),
             units: a.opts.units,
             jobs: a.jobs,

@@ -63,7 +63,7 @@ pub fn print_truth_row(name: &str, e: &TruthErrors) {
     let s = |x: Option<SurfaceStats>| x.map_or((f64::NAN, f64::NAN), |s| (s.mean_mm, s.p90_mm));
     let (a, ap) = s(e.fit_to_truth);
     let (b, bp) = s(e.truth_to_fit);
-    // The floor has no posed surfaces: "-" rather than NaN.
+    // A candidate without posed surfaces (none given): "-" rather than NaN.
     let f = |x: f64| {
         if x.is_finite() {
             format!("{x:.2}")

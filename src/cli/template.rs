@@ -1,12 +1,11 @@
 //! `bodyfit template`: the registration template as a pose-only model.
 
-use super::common::generator;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     /// Output model file (.npz).
     #[arg(short, long)]
     pub out: PathBuf,
@@ -19,7 +18,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
-    let mut g = generator(a.wheel)?;
+    let mut g = a.wheel.generator()?;
     let r = bodyfit::ops::population::template(&mut g, &a.out, a.report.as_deref(), a.vertices)?;
     println!(
         "template: {} vertices, {} triangles (closed, manifold), {} landmarks",

@@ -1,6 +1,5 @@
 //! `bodyfit validate`: the main job on generated subjects nothing was tuned on.
 
-use super::common::generator;
 use super::tables::print_validation;
 use bodyfit::ops::validate::{run_validate, ValidateOptions};
 use std::path::PathBuf;
@@ -20,15 +19,14 @@ pub struct Args {
     /// Use the 14 landmarks recorded on each frame.
     #[arg(long)]
     pub landmarks: bool,
-    /// The anny 0.6.2 wheel (default: $BODYFIT_ANNY_WHEEL or target/anny/).
-    #[arg(long)]
-    pub wheel: Option<PathBuf>,
+    #[command(flatten)]
+    pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
     pub out: PathBuf,
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
-    let g = generator(a.wheel)?;
+    let g = a.wheel.generator()?;
     let t0 = std::time::Instant::now();
     let rep = run_validate(
         &g,

@@ -92,7 +92,9 @@ struct BoneSpec {
 }
 
 /// The bones: 0 pelvis, 1 torso, 2 head, 3/4 thighs, 5/6 shanks, 7/8 feet, 9/10 upper arms,
-/// 11/12 forearms, 13/14 hands.
+/// 11/12 forearms, 13/14 hands. Columns: joint, ends, radius (mm), parent and child bone,
+/// region.
+#[rustfmt::skip]
 const BONES: [BoneSpec; 15] = {
     use At::*;
     const fn b(
@@ -116,69 +118,21 @@ const BONES: [BoneSpec; 15] = {
     }
     const BODY: Region = Region::Body;
     [
-        b(
-            0,
-            Point(0.0, 0.0, 870.0),
-            Joint(9),
-            135.0,
-            None,
-            Some(1),
-            BODY,
-        ),
+        b(0, Point(0.0, 0.0, 870.0), Joint(9), 135.0, None, Some(1), BODY),
         b(10, Joint(9), Joint(11), 140.0, Some(0), Some(2), BODY),
-        b(
-            11,
-            Joint(11),
-            Point(0.0, 0.0, 1750.0),
-            85.0,
-            Some(1),
-            None,
-            Region::Head,
-        ),
+        b(11, Joint(11), Point(0.0, 0.0, 1750.0), 85.0, Some(1), None, Region::Head),
         b(23, Joint(1), Joint(3), 75.0, Some(0), Some(5), BODY),
         b(22, Joint(5), Joint(7), 75.0, Some(0), Some(6), BODY),
         b(3, Joint(3), Joint(4), 52.0, Some(3), Some(7), BODY),
         b(7, Joint(7), Joint(8), 52.0, Some(4), Some(8), BODY),
-        b(
-            4,
-            Joint(4),
-            Offset(4, 0.0, -170.0, -60.0),
-            38.0,
-            Some(5),
-            None,
-            Region::Feet,
-        ),
-        b(
-            8,
-            Joint(8),
-            Offset(8, 0.0, -170.0, -60.0),
-            38.0,
-            Some(6),
-            None,
-            Region::Feet,
-        ),
+        b(4, Joint(4), Offset(4, 0.0, -170.0, -60.0), 38.0, Some(5), None, Region::Feet),
+        b(8, Joint(8), Offset(8, 0.0, -170.0, -60.0), 38.0, Some(6), None, Region::Feet),
         b(14, Joint(14), Joint(15), 44.0, Some(1), Some(11), BODY),
         b(19, Joint(19), Joint(20), 44.0, Some(1), Some(12), BODY),
         b(15, Joint(15), Joint(16), 36.0, Some(9), Some(13), BODY),
         b(20, Joint(20), Joint(21), 36.0, Some(10), Some(14), BODY),
-        b(
-            16,
-            Joint(16),
-            HandTip(16, 1.0),
-            28.0,
-            Some(11),
-            None,
-            Region::Hands,
-        ),
-        b(
-            21,
-            Joint(21),
-            HandTip(21, -1.0),
-            28.0,
-            Some(12),
-            None,
-            Region::Hands,
-        ),
+        b(16, Joint(16), HandTip(16, 1.0), 28.0, Some(11), None, Region::Hands),
+        b(21, Joint(21), HandTip(21, -1.0), 28.0, Some(12), None, Region::Hands),
     ]
 };
 

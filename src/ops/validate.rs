@@ -52,7 +52,7 @@ pub struct ValidationSubject {
     /// truth metrics (see [`DemoRow`]).
     pub result: Option<DemoRow>,
     /// The floor: the true body projected onto the model's components (no pose, no data),
-    /// against the truth (standard-posture figures only).
+    /// against the truth (surface distances in the standard posture).
     pub oracle: Option<TruthErrors>,
     pub error: Option<String>,
 }
@@ -144,18 +144,20 @@ fn oracle(
     use crate::fit::truth::{compare, oracle_projection, Body, Truth};
     let t = crate::io::read_mesh(truth_rest)?;
     let proj = oracle_projection(m, &t.positions, m.n_components())?;
+    // The surface distances of the floor are taken in the standard posture (the truth's
+    // own frame: the projection has no pose to get wrong).
     let truth = Truth::new(
         top,
         Body {
             rest: &t.positions,
-            posed: Vec::new(),
+            posed: vec![t.positions.as_slice()],
         },
     )?;
     compare(
         top,
         &Body {
             rest: &proj,
-            posed: Vec::new(),
+            posed: vec![proj.as_slice()],
         },
         &truth,
     )
