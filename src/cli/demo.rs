@@ -62,7 +62,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
     )?;
     print_demo_summary(&rows);
     print_demo_truth(&rows);
-    let path = out.join("report.json");
+    let path = out.join(bodyfit::ops::demo::files::REPORT);
     bodyfit::io::atomic::write_json_atomic(&path, &DemoReport::new(rows))?;
     println!("wrote {}", path.display());
     Ok(())

@@ -22,6 +22,23 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The files of a bootstrap directory.
+pub mod files {
+    /// Pass `k`'s directory (1-based): one registration directory per scan, `pass.json`,
+    /// `model.npz`.
+    pub fn pass_dir(k: usize) -> String {
+        format!("pass-{k}")
+    }
+    /// A pass's report ([`super::PassReport`]).
+    pub const PASS: &str = "pass.json";
+    /// The model a pass learned.
+    pub const MODEL: &str = "model.npz";
+    /// The whole run's report ([`super::BootstrapReport`]).
+    pub const REPORT: &str = "report.json";
+    /// Review decisions ([`super::ReviewFile`]), written by `bodyfit view --review`.
+    pub const REVIEW: &str = "review.json";
+}
+
 /// The options of [`bootstrap`].
 #[derive(Clone, Debug)]
 pub struct BootstrapInputs {
@@ -306,7 +323,7 @@ fn run_pass(
 ) -> Result<PassReport> {
     let model = model::read_model(model_path)?;
     let t = Template::from_model(&model);
-    let dir = inp.out.join(format!("pass-{pass}"));
+    let dir = inp.out.join(files::pass_dir(pass));
     let items = read_manifest(&inp.manifest, &dir)?;
     let opts = RegisterOptions {
         components: inp.options.components.min(model.n_components()),
@@ -352,7 +369,7 @@ fn run_pass(
         rows.push(item);
         accepted.extend(mesh);
     }
-    let next = dir.join("model.npz");
+    let next = dir.join(files::MODEL);
     let mut comps = 0;
     if accepted.len() >= 3 {
         let source = format!(
@@ -385,7 +402,7 @@ fn run_pass(
         band_10_30_mean: band,
         items: rows,
     };
-    write_json_atomic(&dir.join("pass.json"), &report)?;
+    write_json_atomic(&dir.join(files::PASS), &report)?;
     Ok(report)
 }
 
@@ -414,6 +431,6 @@ pub fn bootstrap(
         units: "mm; fractions of template vertices".into(),
         passes,
     };
-    write_json_atomic(&inp.out.join("report.json"), &report)?;
+    write_json_atomic(&inp.out.join(files::REPORT), &report)?;
     Ok(report)
 }

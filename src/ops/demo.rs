@@ -13,6 +13,17 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The files of a demo directory: `MODEL-K/ID/` per run, each with its reconstruction and
+/// its evaluation, and the report.
+pub mod files {
+    /// A run's `reconstruct` result ([`crate::ops::reconstruct::files`]).
+    pub const FIT: &str = "fit";
+    /// A run's `evaluate` result ([`crate::ops::evaluate::files`]).
+    pub const EVAL: &str = "eval";
+    /// The demo's report ([`super::DemoReport`]).
+    pub const REPORT: &str = "report.json";
+}
+
 /// One row of the demo table: a subject with one model and component count.
 #[derive(Serialize, Deserialize, Clone, Debug)]
 pub struct DemoRow {
@@ -76,16 +87,16 @@ pub fn demo_subject(
             [None, None]
         },
         masks: [None, None],
-        out: run.join("fit"),
+        out: run.join(files::FIT),
     })?;
     let ev = evaluate(&EvalInputs {
-        fit: run.join("fit"),
+        fit: run.join(files::FIT),
         scan: dir.join("laser/scan.ply"),
         scan_landmarks: Some(dir.join("laser/scan.lnd")),
         truth: Some(dir.join("truth_rest.ply")),
         model: None,
         components: Some(k),
-        out: run.join("eval"),
+        out: run.join(files::EVAL),
     })?;
     Ok(DemoRow {
         id: String::new(),

@@ -248,21 +248,22 @@ pub fn open(path: &Path) -> Result<Content> {
 }
 
 fn open_dir(dir: &Path) -> Result<Content> {
+    use crate::ops::{bootstrap, demo, evaluate, reconstruct, register};
     let has = |f: &str| dir.join(f).exists();
-    if has("pass-1") {
+    if has(&bootstrap::files::pass_dir(1)) {
         return open_bootstrap(dir);
     }
-    if has("fit") || has("eval") {
+    if has(demo::files::FIT) || has(demo::files::EVAL) {
         // One subject of `demo`: fit/ (reconstruct) and eval/ (evaluate).
         let mut c = Content {
             kind: "reconstruct".into(),
             ..Default::default()
         };
-        if has("fit") {
-            c = open_reconstruct(&dir.join("fit"))?;
+        if has(demo::files::FIT) {
+            c = open_reconstruct(&dir.join(demo::files::FIT))?;
         }
-        if has("eval") {
-            let e = open_evaluate(&dir.join("eval"))?;
+        if has(demo::files::EVAL) {
+            let e = open_evaluate(&dir.join(demo::files::EVAL))?;
             c.kind = "evaluate".into();
             c.layers.extend(e.layers);
             c.curves.extend(e.curves);
@@ -271,16 +272,16 @@ fn open_dir(dir: &Path) -> Result<Content> {
         c.title = dir.display().to_string();
         return Ok(c);
     }
-    if has("fit_front.ply") {
+    if has(reconstruct::files::FIT_FRONT) {
         return open_reconstruct(dir);
     }
-    if has("errors.csv") {
+    if has(evaluate::files::ERRORS_CSV) {
         // Alone, show the errors.
         let mut c = open_evaluate(dir)?;
         c.layers[0].visible = true;
         return Ok(c);
     }
-    if has("registered.ply") {
+    if has(register::files::REGISTERED) {
         return open_registration(dir);
     }
     Err(Error::parse(
@@ -565,9 +566,10 @@ pub fn read_errors_csv(path: &Path, n: usize) -> Result<Vec<Option<f64>>> {
 }
 
 fn open_evaluate(dir: &Path) -> Result<Content> {
-    let mut m = read_mesh(&dir.join("errors.ply"))?;
+    use crate::ops::evaluate::files;
+    let mut m = read_mesh(&dir.join(files::ERRORS_PLY))?;
     m.colors = None;
-    let errors = read_errors_csv(&dir.join("errors.csv"), m.len())?;
+    let errors = read_errors_csv(&dir.join(files::ERRORS_CSV), m.len())?;
     let flat: Vec<f64> = errors.iter().flatten().copied().collect();
     let mut fit = mesh_layer("fit errors", "standard posture", m, false, [205, 190, 175]);
     fit.errors = Some(errors);
@@ -581,11 +583,11 @@ fn open_evaluate(dir: &Path) -> Result<Content> {
         }],
         ..Default::default()
     };
-    if dir.join("ground_truth_fit.ply").exists() {
+    if dir.join(files::GROUND_TRUTH_FIT).exists() {
         c.layers.push(mesh_layer(
             "laser-scan fit",
             "standard posture",
-            read_mesh(&dir.join("ground_truth_fit.ply"))?,
+            read_mesh(&dir.join(files::GROUND_TRUTH_FIT))?,
             false,
             [150, 200, 150],
         ));
@@ -660,9 +662,9 @@ pub fn open_registration(dir: &Path) -> Result<Content> {
 /// The last pass of a bootstrap directory (`pass-K/pass.json`).
 fn last_pass(dir: &Path) -> Option<PathBuf> {
     (1..1000)
-        .map(|k| dir.join(format!("pass-{k}")))
+        .map(|k| dir.join(crate::ops::bootstrap::files::pass_dir(k)))
         .take_while(|p| p.exists())
-        .filter(|p| p.join("pass.json").exists())
+        .filter(|p| p.join(crate::ops::bootstrap::files::PASS).exists())
         .last()
 }
 
@@ -674,7 +676,7 @@ fn open_bootstrap(dir: &Path) -> Result<Content> {
             "a bootstrap directory with no finished pass (pass-K/pass.json)",
         )
     })?;
-    let pj = pass.join("pass.json");
+    let pj = pass.join(crate::ops::bootstrap::files::PASS);
     let v: crate::ops::bootstrap::PassReport = read_report(&pj)?;
     let mut review = Vec::new();
     for it in v.items {

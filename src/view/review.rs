@@ -42,7 +42,7 @@ impl Review {
     /// Start or resume the review of `items` (already worst first) with decisions in
     /// `dir/review.json`; a malformed file is an error naming it (never overwritten).
     pub fn open(dir: &Path, items: Vec<ReviewItem>) -> Result<Review> {
-        let path = dir.join("review.json");
+        let path = dir.join(crate::ops::bootstrap::files::REVIEW);
         let mut decisions = BTreeMap::new();
         if path.exists() {
             let b = crate::io::atomic::read_limited(&path, 16 << 20)?;
