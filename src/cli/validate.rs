@@ -19,6 +19,10 @@ pub struct Args {
     /// Use the 14 landmarks recorded on each frame.
     #[arg(long)]
     pub landmarks: bool,
+    /// Shape components the fits run with (at most the model's; the result keeps them all),
+    /// as `reconstruct --fit-components`.
+    #[arg(long, default_value_t = 50)]
+    pub fit_components: usize,
     #[command(flatten)]
     pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
@@ -35,6 +39,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             seed: a.seed,
             model: a.model,
             landmarks: a.landmarks,
+            fit_components: a.fit_components,
             out: a.out.clone(),
         },
         &super::progress::CliProgress::new(),

@@ -59,14 +59,15 @@ impl DemoReport {
     }
 }
 
-/// One subject of the demo: reconstruct from `dir`'s frames into `run/fit` (every component
-/// the fit runs with), evaluate at `k` components against the laser-scan fit and against the
-/// truth into `run/eval`.
+/// One subject of the demo: reconstruct from `dir`'s frames into `run/fit` (with
+/// `fit_components`, every one kept), evaluate at `k` components against the laser-scan fit
+/// and against the truth into `run/eval`.
 pub fn demo_subject(
     dir: &Path,
     model: &Path,
     k: usize,
     landmarks: bool,
+    fit_components: usize,
     run: &Path,
 ) -> Result<DemoRow> {
     let rep = reconstruct(&Inputs {
@@ -77,7 +78,7 @@ pub fn demo_subject(
         units: Units::Auto,
         model: model.to_path_buf(),
         components: 0,
-        fit_components: ReconstructOptions::default().fit_components,
+        fit_components,
         landmarks: if landmarks {
             [
                 Some(dir.join("front_landmarks.json")),
@@ -166,7 +167,8 @@ pub fn run_demo(
             for id in &ids {
                 let run = out.join(format!("{mname}-{k}")).join(id);
                 let t = Instant::now();
-                match demo_subject(&kinect.join(id), mpath, k, landmarks, &run) {
+                let fit_k = ReconstructOptions::default().fit_components;
+                match demo_subject(&kinect.join(id), mpath, k, landmarks, fit_k, &run) {
                     Ok(mut r) => {
                         r.id = id.clone();
                         r.model = mname.clone();

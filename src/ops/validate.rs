@@ -29,7 +29,15 @@ pub struct ValidateOptions {
     pub model: PathBuf,
     /// Use the 14 landmarks recorded on each frame.
     pub landmarks: bool,
+    /// Shape components the fits run with (`reconstruct --fit-components`; the result keeps
+    /// them all). Absent in older reports: the default, 50.
+    #[serde(default = "default_fit_components")]
+    pub fit_components: usize,
     pub out: PathBuf,
+}
+
+fn default_fit_components() -> usize {
+    crate::fit::reconstruct::ReconstructOptions::default().fit_components
 }
 
 /// How one validation subject was recorded.
@@ -210,7 +218,14 @@ pub fn run_validate(
             let sensor_seed = rng.next_u64();
             let run = || -> Result<DemoRow> {
                 record_subject(g, &s, &id, &set, &dir.join("data"), sensor_seed)?;
-                let mut r = demo_subject(&dir.join("data"), &opts.model, 20, opts.landmarks, &dir)?;
+                let mut r = demo_subject(
+                    &dir.join("data"),
+                    &opts.model,
+                    20,
+                    opts.landmarks,
+                    opts.fit_components,
+                    &dir,
+                )?;
                 r.id = id.clone();
                 r.model = opts.model.display().to_string();
                 Ok(r)
