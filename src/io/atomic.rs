@@ -83,6 +83,13 @@ pub fn read_limited(path: &Path, max_bytes: u64) -> Result<Vec<u8>> {
     Ok(buf)
 }
 
+/// Read JSON of type `T` from `path` (at most `max_bytes`); a parse error names the file
+/// and the line.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path, max_bytes: u64) -> Result<T> {
+    let bytes = read_limited(path, max_bytes)?;
+    serde_json::from_slice(&bytes).map_err(|e| Error::parse(path, e.line(), format!("{e}")))
+}
+
 /// Write `value` as pretty-printed JSON to `path`, atomically.
 pub fn write_json_atomic<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value)

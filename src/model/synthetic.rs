@@ -13,10 +13,12 @@ use crate::geometry::mesh::normalize_or_zero;
 use crate::geometry::Vec3;
 use crate::rng::Rng;
 
-struct Bone {
+/// One tube of the model: its joint, its ends (`E`: [`At`] in the table, positions once
+/// resolved), radius (mm), blend neighbours and region.
+struct Bone<E = Vec3> {
     joint: usize,
-    a: Vec3,
-    b: Vec3,
+    a: E,
+    b: E,
     radius: f64,
     parent_bone: Option<usize>,
     child_bone: Option<usize>,
@@ -68,8 +70,6 @@ fn joint_table() -> Vec<(usize, Option<usize>, Vec3, Vec3)> {
     ]
 }
 
-/// The synthetic test model with `n_components` shape components (at most 90), seeded.
-/// About 6,800 vertices and 13,500 triangles, stature about 1.75 m.
 /// Where a bone end or a landmark target lies: a joint's position, a fixed point, a joint's
 /// position plus an offset, or a hand's tip (the wrist plus 180 mm along that side's arm).
 #[derive(Clone, Copy)]
@@ -80,22 +80,11 @@ enum At {
     HandTip(usize, f64),
 }
 
-/// One tube of the model: its joint, ends, radius (mm), blend neighbours and region.
-struct BoneSpec {
-    joint: usize,
-    a: At,
-    b: At,
-    radius: f64,
-    parent_bone: Option<usize>,
-    child_bone: Option<usize>,
-    region: Region,
-}
-
 /// The bones: 0 pelvis, 1 torso, 2 head, 3/4 thighs, 5/6 shanks, 7/8 feet, 9/10 upper arms,
 /// 11/12 forearms, 13/14 hands. Columns: joint, ends, radius (mm), parent and child bone,
 /// region.
 #[rustfmt::skip]
-const BONES: [BoneSpec; 15] = {
+const BONES: [Bone<At>; 15] = {
     use At::*;
     const fn b(
         joint: usize,
@@ -105,8 +94,8 @@ const BONES: [BoneSpec; 15] = {
         parent_bone: Option<usize>,
         child_bone: Option<usize>,
         region: Region,
-    ) -> BoneSpec {
-        BoneSpec {
+    ) -> Bone<At> {
+        Bone {
             joint,
             a,
             b,

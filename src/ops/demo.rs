@@ -147,6 +147,7 @@ pub fn run_demo(
 ) -> Result<Vec<DemoRow>> {
     let ids = subjects(fixtures)?;
     let kinect = fixtures.join("kinect");
+    let fit_k = ReconstructOptions::default().fit_components;
     let mut rows = Vec::new();
     for (mname, mpath) in models {
         let available = match crate::model::read_model(mpath) {
@@ -167,7 +168,6 @@ pub fn run_demo(
             for id in &ids {
                 let run = out.join(format!("{mname}-{k}")).join(id);
                 let t = Instant::now();
-                let fit_k = ReconstructOptions::default().fit_components;
                 match demo_subject(&kinect.join(id), mpath, k, landmarks, fit_k, &run) {
                     Ok(mut r) => {
                         r.id = id.clone();

@@ -429,6 +429,31 @@ fn bootstrap_section(c: &Ctx, md: &mut String, findings: &mut Vec<Finding>) -> R
     Ok(())
 }
 
+/// `f` on every body of `bodies` in parallel, each reported to `progress` under `what`.
+fn each_body(
+    progress: &dyn Progress,
+    what: &str,
+    bodies: &[Vec<Vec3>],
+    f: impl Fn(&[Vec3]) -> Result<Vec<Vec3>> + Sync,
+) -> Result<Vec<Vec<Vec3>>> {
+    use rayon::prelude::*;
+    progress.begin(what, bodies.len());
+    let r = bodies
+        .par_iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let r = f(m);
+            progress.item(
+                &format!("body {}", i + 1),
+                if r.is_ok() { "ok" } else { "FAILED" },
+            );
+            r
+        })
+        .collect::<Result<_>>();
+    progress.end();
+    r
+}
+
 /// The posture section: its part of REPORT.md into `md`, its findings into `findings`.
 fn posture_section(c: &Ctx, md: &mut String, findings: &mut Vec<Finding>) -> Result<()> {
     let (sc, out, g, progress) = (&c.sc, c.out, &c.g, c.progress);
@@ -441,44 +466,14 @@ fn posture_section(c: &Ctx, md: &mut String, findings: &mut Vec<Finding>) -> Res
         learn_with_joints(&rm, Some(&rj), &g.template_rig(), 50, ModelInfo::default())?;
     let subjects = sample(Population::Broad, sc.bodies, 32, &g.assets, &g.rig)?;
     let posed = g.template_bodies_reporting(&subjects, true, progress)?;
-    let normalized: Vec<Vec<Vec3>> = {
-        use rayon::prelude::*;
-        progress.begin("NH normalization", posed.len());
-        let r = posed
-            .par_iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let r = normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest);
-                progress.item(
-                    &format!("body {}", i + 1),
-                    if r.is_ok() { "ok" } else { "FAILED" },
-                );
-                r
-            })
-            .collect::<Result<_>>()?;
-        progress.end();
-        r
-    };
+    let normalized = each_body(progress, "NH normalization", &posed, |m| {
+        normalize_nh(&reference, m, &NhOptions::default()).map(|r| r.rest)
+    })?;
     let mean_mesh = reference.posed(&[], &reference.zero_pose());
-    let wsx_normalized: Vec<Vec<Vec3>> = {
+    let wsx_normalized = each_body(progress, "WSX normalization", &posed, |m| {
         use crate::learn::wsx::{normalize_wsx, WsxOptions};
-        use rayon::prelude::*;
-        progress.begin("WSX normalization", posed.len());
-        let r = posed
-            .par_iter()
-            .enumerate()
-            .map(|(i, m)| {
-                let r = normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default());
-                progress.item(
-                    &format!("body {}", i + 1),
-                    if r.is_ok() { "ok" } else { "FAILED" },
-                );
-                r
-            })
-            .collect::<Result<_>>()?;
-        progress.end();
-        r
-    };
+        normalize_wsx(&mean_mesh, &reference.faces, m, &WsxOptions::default())
+    })?;
     let kmax = 30.min(sc.bodies - 2);
     let mut curves = Vec::new();
     for (name, data) in [
@@ -818,7 +813,7 @@ pub fn run(
     let mut findings: Vec<Finding> = Vec::new();
     let manifest = out.join("scans_manifest.txt");
     write_scan_manifest(fixtures, sc.scans, out, &manifest)?;
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = crate::ops::register::threads(None);
     let ctx = Ctx {
         sc,
         fixtures,

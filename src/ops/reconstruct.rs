@@ -293,8 +293,7 @@ pub struct Params {
 impl Params {
     /// Read and parse a `params.json`.
     pub fn read(path: &Path) -> Result<Params> {
-        let bytes = crate::io::atomic::read_limited(path, 16 << 20)?;
-        serde_json::from_slice(&bytes).map_err(|e| Error::parse(path, e.line(), format!("{e}")))
+        crate::io::atomic::read_json(path, 16 << 20)
     }
 
     /// The joint fit: the shared shape and scale, a pose per frame (front, back).

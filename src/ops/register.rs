@@ -187,9 +187,7 @@ pub struct RegistrationSummary {
 impl RegistrationSummary {
     /// Read the `report.json` of a registration directory.
     pub fn read(dir: &Path) -> Result<RegistrationSummary> {
-        let p = dir.join(files::REPORT);
-        let b = crate::io::atomic::read_limited(&p, 64 << 20)?;
-        serde_json::from_slice(&b).map_err(|e| Error::parse(&p, e.line(), format!("{e}")))
+        crate::io::atomic::read_json(&dir.join(files::REPORT), 64 << 20)
     }
 
     /// The figures of a batch summary.
@@ -213,7 +211,8 @@ impl RegistrationSummary {
 
 /// Write the outputs of one registration (the [`files`]) into `out`, all or nothing; the
 /// report records the scan, the true correspondence error (with `truth`, a mesh in template
-/// topology) and `options`. Returns the report's summary.
+/// topology) and `options`. Returns the report's summary, read off the report as written
+/// (what [`RegistrationSummary::read`] gives later).
 pub fn write_registration(
     out: &Path,
     template: &Template,
@@ -267,39 +266,17 @@ pub fn write_registration(
             .display()
             .to_string(),
         units: "mm; affines.npy: N x 3 x 4, v = A [p; 1] with p the initial.ply vertex".into(),
-        truth_error: truth_error.clone(),
-        truth_error_init: truth_error_init.clone(),
+        truth_error,
+        truth_error_init,
         options,
     })
     .map_err(|e| Error::Invalid(e.to_string()))?;
     if let (Some(r), serde_json::Value::Object(x)) = (report.as_object_mut(), extra) {
-        r.extend(x.into_iter().filter(|(_, v)| !v.is_null()));
+        r.extend(x);
     }
     write_json_atomic(&dir.join(files::REPORT), &report)?;
     set.commit()?;
-    let r = &reg.report;
-    let finite = |x: f64| x.is_finite().then_some(x);
-    Ok(RegistrationSummary {
-        scan: report["scan"].as_str().map(String::from),
-        quality: r.quality.clone(),
-        quality_init: r.quality_init.clone(),
-        truth_error,
-        truth_error_init,
-        landmark_error_final_mm: finite(r.landmark_error_final_mm),
-        passes: r
-            .passes
-            .iter()
-            .map(|p| PassSummary {
-                matched_fraction: Some(p.matched_fraction),
-            })
-            .collect(),
-        seconds_align: Some(r.seconds_align),
-        seconds_init: Some(r.seconds_init),
-        seconds_setup: Some(r.seconds_setup),
-        seconds_nrd: Some(r.seconds_nrd),
-        seconds_total: Some(r.seconds_total),
-        warnings: r.warnings.clone(),
-    })
+    serde_json::from_value(report).map_err(|e| Error::Invalid(e.to_string()))
 }
 
 /// The fields a written registration report adds to [`crate::register::RegisterReport`].
@@ -307,7 +284,9 @@ pub fn write_registration(
 struct RegistrationExtra<'a> {
     scan: String,
     units: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     truth_error: Option<ErrorStats>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     truth_error_init: Option<ErrorStats>,
     options: &'a ItemOptions,
 }

@@ -166,8 +166,7 @@ pub fn camera_to_display(p: &Vec3) -> Vec3 {
 
 /// Read a report of type `T` (a result directory's `report.json`, `pass.json`).
 fn read_report<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let b = crate::io::atomic::read_limited(path, 64 << 20)?;
-    serde_json::from_slice(&b).map_err(|e| Error::parse(path, e.line(), format!("{e}")))
+    crate::io::atomic::read_json(path, 64 << 20)
 }
 
 /// Millimetres from a guess on the extent (under 10 units is metres), as `reconstruct --units
