@@ -160,5 +160,8 @@ pub fn print_validation(rep: &ValidationReport) {
         if let Some(o) = &g.oracle_abs {
             print_truth_row("|floor|", o);
         }
+        if let Some(o) = &g.posed_oracle_abs {
+            print_truth_row("|posed fl|", o);
+        }
     }
 }

@@ -284,3 +284,72 @@ pub fn oracle_projection(
         .map(|p| back.apply(p))
         .collect())
 }
+
+/// The floor with pose: the model (its first `k` components, one shape, a pose per frame)
+/// fitted to the true posed bodies `posed` (template topology, each frame's camera frame,
+/// mm) with known correspondences: every second vertex pulled onto its own true position, weak
+/// priors, starting from `init` (e.g. the reconstruction). What remains is what the model's
+/// shape space and its skinning cannot express of the posed truth: the floor of the
+/// surface distances a depth fit is judged by. Returns the standard-posture body and the
+/// posed one of each frame.
+pub fn posed_oracle(
+    model: &crate::model::SScape,
+    posed: &[&[Vec3]],
+    init: &super::engine::FitState,
+    k: usize,
+) -> Result<(Vec<Vec3>, Vec<Vec<Vec3>>)> {
+    use super::engine::{fit, FitOptions, FitState, FrameTarget, Free};
+    if posed.len() != init.poses.len() {
+        return Err(Error::invalid(
+            "one starting pose per posed true body is needed",
+        ));
+    }
+    let n = model.n_vertices();
+    let mut frames = Vec::with_capacity(posed.len());
+    for p in posed {
+        if p.len() != n {
+            return Err(Error::invalid(format!(
+                "the posed true body has {} vertices, the model {n}",
+                p.len()
+            )));
+        }
+        let normals = crate::geometry::mesh::vertex_normals(p, &model.faces);
+        let mut t = FrameTarget::new(p.to_vec(), normals, false)?;
+        t.landmarks = p
+            .iter()
+            .enumerate()
+            .step_by(2)
+            .map(|(i, q)| (i as u32, *q))
+            .collect();
+        frames.push(t);
+    }
+    let k = k.min(model.n_components());
+    let mut shape = init.shape.clone();
+    shape.resize(k, 0.0);
+    let mut st = FitState {
+        shape,
+        scale: init.scale,
+        poses: init.poses.clone(),
+    };
+    // Known correspondences dominate (every second vertex, weight 1 per mm², against about a
+    // thousand pair weights of the nearest-point term); the priors barely hold.
+    let opts = FitOptions {
+        iterations: 12,
+        gate_start_mm: 100.0,
+        gate_end_mm: 30.0,
+        landmark_weight: 1.0,
+        shape_sd_factor: 5.0,
+        angle_sd: 3.0,
+        include_hands: true,
+        free_scale: true,
+        scale_sd: 0.2,
+        ..FitOptions::default()
+    };
+    fit(model, &frames, &mut st, &opts, Free::Pose)?;
+    fit(model, &frames, &mut st, &opts, Free::All)?;
+    let rest = super::reconstruct::standard_posture(model, &st);
+    let posed = (0..st.poses.len())
+        .map(|f| super::reconstruct::posed_frame(model, &st, f))
+        .collect();
+    Ok((rest, posed))
+}

@@ -62,6 +62,12 @@ pub struct ValidationSubject {
     /// The floor: the true body projected onto the model's components (no pose, no data),
     /// against the truth (surface distances in the standard posture).
     pub oracle: Option<TruthErrors>,
+    /// The floor with pose: the model fitted to the true posed bodies with known
+    /// correspondences ([`crate::fit::truth::posed_oracle`], the fit's components), against
+    /// the truth as the fit is (surface distances in the posed frames). Absent in older
+    /// reports.
+    #[serde(default)]
+    pub posed_oracle: Option<TruthErrors>,
     pub error: Option<String>,
 }
 
@@ -77,6 +83,9 @@ pub struct GroupSummary {
     pub baseline_abs: TruthErrors,
     /// Mean absolute errors of the floor (see [`ValidationSubject::oracle`]).
     pub oracle_abs: Option<TruthErrors>,
+    /// Mean absolute errors of the floor with pose (see [`ValidationSubject::posed_oracle`]).
+    #[serde(default)]
+    pub posed_oracle_abs: Option<TruthErrors>,
     /// Mean of the paper's measure (mm).
     pub paper_mean_mm: f64,
 }
@@ -132,6 +141,10 @@ fn summary(group: &str, rows: &[&ValidationSubject]) -> Option<GroupSummary> {
         return None;
     }
     let oracles: Vec<&TruthErrors> = rows.iter().filter_map(|r| r.oracle.as_ref()).collect();
+    let posed: Vec<&TruthErrors> = rows
+        .iter()
+        .filter_map(|r| r.posed_oracle.as_ref())
+        .collect();
     Some(GroupSummary {
         group: group.to_string(),
         subjects: fits.len(),
@@ -139,6 +152,7 @@ fn summary(group: &str, rows: &[&ValidationSubject]) -> Option<GroupSummary> {
         fit_abs: mean_abs_errors(&fits),
         baseline_abs: mean_abs_errors(&bases),
         oracle_abs: (!oracles.is_empty()).then(|| mean_abs_errors(&oracles)),
+        posed_oracle_abs: (!posed.is_empty()).then(|| mean_abs_errors(&posed)),
         paper_mean_mm: ok.iter().map(|r| r.mean_mm).sum::<f64>() / ok.len() as f64,
     })
 }
@@ -166,6 +180,46 @@ fn oracle(
         &Body {
             rest: &proj,
             posed: vec![proj.as_slice()],
+        },
+        &truth,
+    )
+}
+
+/// The floor with pose of one subject (see [`ValidationSubject::posed_oracle`]): started
+/// from its reconstruction in `dir` (`dir/data` its recording).
+fn posed_oracle(
+    m: &crate::model::SScape,
+    top: &crate::measure::Topology,
+    dir: &std::path::Path,
+    k: usize,
+) -> Result<TruthErrors> {
+    use crate::fit::truth::{compare, Body, Truth};
+    let data = dir.join("data");
+    let read = |name: &str| crate::io::read_mesh(&data.join(name)).map(|t| t.positions);
+    let (rest, front, back) = (
+        read("truth_rest.ply")?,
+        read("truth_front.ply")?,
+        read("truth_back.ply")?,
+    );
+    let init = crate::ops::reconstruct::Params::read(
+        &dir.join(crate::ops::demo::files::FIT)
+            .join(crate::ops::reconstruct::files::PARAMS),
+    )?
+    .joint();
+    let (o_rest, o_posed) =
+        crate::fit::truth::posed_oracle(m, &[front.as_slice(), back.as_slice()], &init, k)?;
+    let truth = Truth::new(
+        top,
+        Body {
+            rest: &rest,
+            posed: vec![front.as_slice(), back.as_slice()],
+        },
+    )?;
+    compare(
+        top,
+        &Body {
+            rest: &o_rest,
+            posed: o_posed.iter().map(|p| p.as_slice()).collect(),
         },
         &truth,
     )
@@ -230,19 +284,25 @@ pub fn run_validate(
                 r.model = opts.model.display().to_string();
                 Ok(r)
             };
-            let done = match run()
-                .and_then(|r| Ok((oracle(&model, &top, &dir.join("data/truth_rest.ply"))?, r)))
-            {
-                Ok((o, r)) => ValidationSubject {
+            let floors = |r: DemoRow| -> Result<_> {
+                let o = oracle(&model, &top, &dir.join("data/truth_rest.ply"))?;
+                let k = crate::fit::engine::fit_space(20, opts.fit_components, &model);
+                let po = posed_oracle(&model, &top, &dir, k)?;
+                Ok((o, po, r))
+            };
+            let done = match run().and_then(floors) {
+                Ok((o, po, r)) => ValidationSubject {
                     recording: rec,
                     result: Some(r),
                     oracle: Some(o),
+                    posed_oracle: Some(po),
                     error: None,
                 },
                 Err(e) => ValidationSubject {
                     recording: rec,
                     result: None,
                     oracle: None,
+                    posed_oracle: None,
                     error: Some(e.to_string()),
                 },
             };
