@@ -91,3 +91,33 @@ fn truth_meshes_overlay_their_frames() {
         }
     }
 }
+
+#[test]
+fn recorded_people_stand_on_the_floor() {
+    // Each frame's true body, taken to the world frame by the recording's own camera pose
+    // (subject.json): its lowest point on the floor (z = 0), as a person stands. (Both feet
+    // are not always on it: the population's bodies are not symmetric, and on some one leg
+    // is longer than the other: one of F2's feet is 94 mm above the other in her standard
+    // posture.)
+    for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
+        let dir = root().join("kinect").join(id);
+        let s: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("subject.json")).unwrap()).unwrap();
+        let m = &s["sensor"]["camera_to_world_mm"];
+        let z_row: [f64; 4] = std::array::from_fn(|c| m[2][c].as_f64().unwrap());
+        for frame in ["front", "back"] {
+            let truth = read_mesh(&dir.join(format!("truth_{frame}.ply"))).unwrap();
+            let low = truth
+                .positions
+                .iter()
+                .map(|p| z_row[0] * p.x + z_row[1] * p.y + z_row[2] * p.z + z_row[3])
+                .fold(f64::INFINITY, f64::min);
+            // The template's vertices are a subset of the rendered mesh's: the lowest of
+            // them is on the floor or a little above it.
+            assert!(
+                (-0.5..3.0).contains(&low),
+                "{id} {frame}: the lowest point {low:.1} mm above the floor"
+            );
+        }
+    }
+}

@@ -110,6 +110,16 @@ pub struct FitOptions {
     pub data_sigma_mm: f64,
     pub shape_sd_factor: f64,
     pub angle_sd: f64,
+    /// S.d. (radians) of the knees' and ankles' angles about the rest posture instead of
+    /// `angle_sd`, for a person standing: knees straight, feet flat. A depth frame hardly
+    /// tells a slight crouch from a taller body standing straight (the head and the soles
+    /// stay where they are), so without it the fit bent knees and ankles and made the
+    /// body's standard posture 15-50 mm too tall on some subjects (docs/true-body.md).
+    pub standing_sd: Option<f64>,
+    /// S.d. (radians) of each joint angle's change from one frame to the next, when given:
+    /// one person turning on the spot holds one posture, and what a frame cannot see (arms
+    /// held in front, seen from behind) follows the frame that sees it.
+    pub pose_coupling_sd: Option<f64>,
     pub scale_sd: f64,
     /// Weight of a landmark residual (per mm²).
     pub landmark_weight: f64,
@@ -171,6 +181,8 @@ impl Default for FitOptions {
             data_sigma_mm: 10.0,
             shape_sd_factor: 0.5,
             angle_sd: 0.3,
+            standing_sd: None,
+            pose_coupling_sd: None,
             scale_sd: 0.02,
             landmark_weight: 0.0,
             vertex_stride: 2,
@@ -844,7 +856,10 @@ fn hold_fixed(
 /// Prior weights (per unit² of shape coefficient, angle, scale) in the data's units (mm²).
 struct PriorWeights {
     shape: Vec<f64>,
-    angle: f64,
+    /// Per angle of a pose (the model's joint order without the root).
+    angle: Vec<f64>,
+    /// Of the difference of an angle between consecutive frames (0: none).
+    coupling: f64,
     scale: f64,
 }
 
@@ -854,7 +869,11 @@ fn prior_weights(model: &SScape, k: usize, opts: &FitOptions) -> PriorWeights {
         shape: (0..k)
             .map(|q| s2 / (opts.shape_sd_factor.powi(2) * model.eigenvalues[q].max(1e-9)))
             .collect(),
-        angle: s2 / (opts.angle_sd * opts.angle_sd),
+        angle: angle_sds(model, opts)
+            .iter()
+            .map(|sd| s2 / (sd * sd))
+            .collect(),
+        coupling: opts.pose_coupling_sd.map_or(0.0, |sd| s2 / (sd * sd)),
         scale: s2 / (opts.scale_sd * opts.scale_sd),
     }
 }
@@ -876,8 +895,23 @@ fn add_priors(
     for (f, p) in state.poses.iter().enumerate() {
         for (a, &x) in p.angles.iter().enumerate() {
             let i = lay.angle(f, a);
-            h[(i, i)] += pw.angle;
-            g[i] += pw.angle * x;
+            h[(i, i)] += pw.angle[a];
+            g[i] += pw.angle[a] * x;
+        }
+    }
+    if pw.coupling > 0.0 {
+        for f in 1..state.poses.len() {
+            let (p, q) = (&state.poses[f - 1], &state.poses[f]);
+            for (a, (&x0, &x1)) in p.angles.iter().zip(&q.angles).enumerate() {
+                let (i0, i1) = (lay.angle(f - 1, a), lay.angle(f, a));
+                let w = pw.coupling;
+                h[(i0, i0)] += w;
+                h[(i1, i1)] += w;
+                h[(i0, i1)] -= w;
+                h[(i1, i0)] -= w;
+                g[i0] += w * (x0 - x1);
+                g[i1] += w * (x1 - x0);
+            }
         }
     }
 }
@@ -891,6 +925,21 @@ pub fn angle_limits(model: &SScape, opts: &FitOptions) -> Vec<f64> {
     for (j, jt) in model.skeleton.joints.iter().enumerate() {
         if j != root && jt.name.ends_with("ankle") {
             out[Pose::angle_index(root, j)] = opts.angle_limit.min(ANKLE_LIMIT_RAD);
+        }
+    }
+    out
+}
+
+/// The prior's s.d. of each angle of a pose (radians, the model's joint order without the
+/// root): `angle_sd`, and `standing_sd` for the knees and ankles when given.
+pub fn angle_sds(model: &SScape, opts: &FitOptions) -> Vec<f64> {
+    let root = model.skeleton.root;
+    let mut out = vec![opts.angle_sd; model.n_joints() - 1];
+    if let Some(sd) = opts.standing_sd {
+        for (j, jt) in model.skeleton.joints.iter().enumerate() {
+            if j != root && (jt.name.ends_with("knee") || jt.name.ends_with("ankle")) {
+                out[Pose::angle_index(root, j)] = sd;
+            }
         }
     }
     out
@@ -937,8 +986,13 @@ fn energy(
         for &(v, l) in &fr.landmarks {
             e += opts.landmark_weight * (pos[v as usize] - l).norm_squared();
         }
-        for &x in &s.poses[f].angles {
-            e += pw.angle * x * x;
+        for (&x, w) in s.poses[f].angles.iter().zip(&pw.angle) {
+            e += w * x * x;
+        }
+        if f > 0 {
+            for (&x0, &x1) in s.poses[f - 1].angles.iter().zip(&s.poses[f].angles) {
+                e += pw.coupling * (x1 - x0).powi(2);
+            }
         }
     }
     for q in 0..lay.k {

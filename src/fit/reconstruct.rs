@@ -65,6 +65,12 @@ pub struct ReconstructOptions {
     /// Postures the pose stage of each independent fit starts from when a frame has no
     /// landmarks (see [`fit_frame`]); one or none: the starting pose as it is.
     pub posture_starts: Vec<crate::population::posture::Posture>,
+    /// S.d. (radians) of each joint angle's change between the two frames in the joint fit
+    /// ([`FitOptions::pose_coupling_sd`]): the person turns on the spot holding one posture,
+    /// so an arm the back frame cannot see (held in front) follows the front frame instead
+    /// of hanging anywhere behind the body. The independent fits stay uncoupled (the
+    /// protocol fits each frame on its own first). None: uncoupled.
+    pub pose_coupling_sd: Option<f64>,
     pub fit: FitOptions,
 }
 
@@ -86,17 +92,21 @@ impl Default for ReconstructOptions {
                 crate::population::posture::Posture::APose,
                 crate::population::posture::Posture::HandsOnHips,
             ],
+            // About the change a person makes between two frames (a few degrees at the
+            // shoulders and elbows); measured: docs/true-body.md.
+            pose_coupling_sd: Some(0.05),
             // Data-to-model pairs weigh 3 (they are what a partial view has: every data
             // point must lie on the model, while model vertices may see data only where the
             // view covers them); a gate that ends at 60 mm and a wider robust loss keep the
             // pairs at the silhouettes, which fix the body's width and depth. The soles are
             // held on the floor (weight 0.3 per sole vertex): without it stature drifts
-            // short. Measurements: BENCHMARKS.md, "Reconstruction defaults".
+            // short; knees and ankles keep near their rest angles (a person standing). Measurements: BENCHMARKS.md, "Reconstruction defaults".
             fit: FitOptions {
                 data_to_model: 3.0,
                 gate_end_mm: 60.0,
                 robust_mm: 40.0,
                 floor_weight: 0.3,
+                standing_sd: Some(0.1),
                 ..FitOptions::default()
             },
         }
@@ -582,6 +592,7 @@ fn joint_start(
         data_sigma_mm: sigma,
         point_to_point: opts.joint_point_to_point,
         point_to_point_data: opts.joint_point_to_point,
+        pose_coupling_sd: opts.pose_coupling_sd,
         ..opts.fit.clone()
     };
     (joint, jo)

@@ -63,8 +63,11 @@ impl CaptureSettings {
     }
 }
 
-/// Joints whose angles change between frames (shoulders, elbows, hips, knees).
-const MOVING: [usize; 16] = [1, 2, 3, 5, 6, 7, 12, 13, 14, 15, 17, 18, 19, 20, 22, 23];
+/// Joints whose angles change between frames: shoulders, elbows and the legs' rotation
+/// about their own axis. The legs' flexion and spread stay as they are: either alone tips
+/// the foot (3 degrees lift a toe or a heel by about 13 mm), and a person standing keeps
+/// the feet flat on the floor.
+const MOVING: [usize; 10] = [12, 13, 14, 15, 17, 18, 19, 20, 22, 23];
 
 /// A posed body: full resolution (for rendering) and template topology (truth), world mm.
 pub struct Posed {
@@ -93,6 +96,19 @@ pub fn pose_body(g: &Generator, body: &Body, angles: &[f64], yaw: f64, offset: V
     let t = g.template.restrict(&body.positions);
     let template = skin(&skel, &g.template.weights, &flat(&t), &body.joints, &pose);
     Posed { full, template }
+}
+
+/// Move a posed body up or down so that its lowest point touches the floor (z = 0), as a
+/// person stands: a frame's change of leg angles would otherwise leave the feet floating
+/// above the floor or sunk into it by up to 20 mm, which no depth fit (held on the floor
+/// it sees) should be judged against.
+pub fn stand_on_floor(posed: &mut Posed) {
+    let low = posed.full.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    if low.is_finite() {
+        for p in posed.full.iter_mut().chain(posed.template.iter_mut()) {
+            p.z -= low;
+        }
+    }
 }
 
 fn write_mesh_mm(
@@ -237,7 +253,8 @@ pub fn record_subject(
         let angles = frame_angles(&mut rng);
         let yaw = base_yaw + 0.05 * rng.normal();
         let offset = Vec3::new(60.0 * rng.normal(), 60.0 * rng.normal(), 0.0);
-        let posed = pose_body(g, &body, &angles, yaw, offset);
+        let mut posed = pose_body(g, &body, &angles, yaw, offset);
+        stand_on_floor(&mut posed);
         let scene = Scene::new(&posed.full, &g.assets.body_faces, planes.clone());
         let r = render(&scene, &prof, &cam, true, rng.next_u64());
         r.depth
