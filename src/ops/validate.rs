@@ -68,7 +68,11 @@ pub struct ValidationSubject {
     /// reports.
     #[serde(default)]
     pub posed_oracle: Option<TruthErrors>,
+    /// Why the subject failed (no result).
     pub error: Option<String>,
+    /// Why a floor could not be computed (the result stands).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor_error: Option<String>,
 }
 
 /// Means over a group of subjects.
@@ -284,28 +288,31 @@ pub fn run_validate(
                 r.model = opts.model.display().to_string();
                 Ok(r)
             };
-            let floors = |r: DemoRow| -> Result<_> {
+            // The floors judge the model, not the fit: one that fails leaves the subject's
+            // result standing and says why.
+            let floors = || -> Result<_> {
                 let o = oracle(&model, &top, &dir.join("data/truth_rest.ply"))?;
                 let k = crate::fit::engine::fit_space(20, opts.fit_components, &model);
-                let po = posed_oracle(&model, &top, &dir, k)?;
-                Ok((o, po, r))
+                Ok((o, posed_oracle(&model, &top, &dir, k)?))
             };
-            let done = match run().and_then(floors) {
-                Ok((o, po, r)) => ValidationSubject {
-                    recording: rec,
-                    result: Some(r),
-                    oracle: Some(o),
-                    posed_oracle: Some(po),
-                    error: None,
-                },
-                Err(e) => ValidationSubject {
-                    recording: rec,
-                    result: None,
-                    oracle: None,
-                    posed_oracle: None,
-                    error: Some(e.to_string()),
-                },
+            let mut done = ValidationSubject {
+                recording: rec,
+                result: None,
+                oracle: None,
+                posed_oracle: None,
+                error: None,
+                floor_error: None,
             };
+            match run() {
+                Ok(r) => {
+                    done.result = Some(r);
+                    match floors() {
+                        Ok((o, po)) => (done.oracle, done.posed_oracle) = (Some(o), Some(po)),
+                        Err(e) => done.floor_error = Some(e.to_string()),
+                    }
+                }
+                Err(e) => done.error = Some(e.to_string()),
+            }
             let outcome = match (&done.result, &done.error) {
                 (Some(r), _) => format!(
                     "{} ok, {:.2} mm against the laser-scan fit",
