@@ -682,18 +682,22 @@ fn landmark_files_given_swapped_are_said_to_be_swapped() {
     assert_eq!(said.count(), 2, "{:?}", r.warnings);
 }
 
+/// The pose angle index of the broad model's joint `name`.
+fn angle_of(m: &SScape, name: &str) -> usize {
+    let j = m
+        .skeleton
+        .joints
+        .iter()
+        .position(|jt| jt.name == name)
+        .unwrap_or_else(|| panic!("no joint {name}"));
+    bodyfit::model::Pose::angle_index(m.skeleton.root, j)
+}
+
 /// A pose of the broad model with the arms and legs moved by `angles` (joint name, radians).
 fn pose_with(m: &SScape, angles: &[(&str, f64)]) -> bodyfit::model::Pose {
     let mut p = m.zero_pose();
-    let root = m.skeleton.root;
     for (name, a) in angles {
-        let j = m
-            .skeleton
-            .joints
-            .iter()
-            .position(|jt| jt.name == *name)
-            .unwrap_or_else(|| panic!("no joint {name}"));
-        p.angles[bodyfit::model::Pose::angle_index(root, j)] = *a;
+        p.angles[angle_of(m, name)] = *a;
     }
     p
 }
@@ -721,6 +725,7 @@ fn an_arm_a_frame_cannot_see_follows_the_frame_that_sees_it() {
         .map(|i| (body[i], normals[i]))
         .unzip();
     let hidden = FrameTarget::new(pts, nrm, false).unwrap();
+    let frames = [whole, hidden];
     let run = |coupling: Option<f64>| {
         let mut o = ReconstructOptions::default().fit;
         o.iterations = 15;
@@ -730,15 +735,8 @@ fn an_arm_a_frame_cannot_see_follows_the_frame_that_sees_it() {
             scale: 1.0,
             poses: vec![m.zero_pose(), m.zero_pose()],
         };
-        fit(
-            m,
-            &[whole_clone(&whole), whole_clone(&hidden)],
-            &mut st,
-            &o,
-            Free::Pose,
-        )
-        .unwrap();
-        let k = pose.angles.iter().position(|&a| a == -0.5).unwrap();
+        fit(m, &frames, &mut st, &o, Free::Pose).unwrap();
+        let k = angle_of(m, "left_shoulder_x");
         (st.poses[0].angles[k], st.poses[1].angles[k])
     };
     let (seen, hidden_free) = run(None);
@@ -758,11 +756,6 @@ fn an_arm_a_frame_cannot_see_follows_the_frame_that_sees_it() {
         (hidden_free + 0.5).abs() > 3.0 * (hidden_coupled + 0.5).abs(),
         "{msg}"
     );
-}
-
-fn whole_clone(t: &bodyfit::fit::engine::FrameTarget) -> bodyfit::fit::engine::FrameTarget {
-    bodyfit::fit::engine::FrameTarget::new(t.points.clone(), t.normals.clone(), t.sensor_view)
-        .unwrap()
 }
 
 #[test]

@@ -114,7 +114,8 @@ pub struct FitOptions {
     /// `angle_sd`, for a person standing: knees straight, feet flat. A depth frame hardly
     /// tells a slight crouch from a taller body standing straight (the head and the soles
     /// stay where they are), so without it the fit bent knees and ankles and made the
-    /// body's standard posture 15-50 mm too tall on some subjects (docs/true-body.md).
+    /// body's standard posture 15-60 mm too tall or too short on some subjects
+    /// (docs/true-body.md).
     pub standing_sd: Option<f64>,
     /// S.d. (radians) of each joint angle's change from one frame to the next, when given:
     /// one person turning on the spot holds one posture, and what a frame cannot see (arms
@@ -920,26 +921,32 @@ fn add_priors(
 /// [`ANKLE_LIMIT_RAD`] (a standing person's feet; without it a foot seen only above the
 /// floor cut can fold through the floor).
 pub fn angle_limits(model: &SScape, opts: &FitOptions) -> Vec<f64> {
-    let root = model.skeleton.root;
     let mut out = vec![opts.angle_limit; model.n_joints() - 1];
-    for (j, jt) in model.skeleton.joints.iter().enumerate() {
-        if j != root && jt.name.ends_with("ankle") {
-            out[Pose::angle_index(root, j)] = opts.angle_limit.min(ANKLE_LIMIT_RAD);
-        }
+    for a in angles_of(model, |name| name.ends_with("ankle")) {
+        out[a] = opts.angle_limit.min(ANKLE_LIMIT_RAD);
     }
     out
+}
+
+/// The pose angle indices (the model's joint order without the root) of the joints whose
+/// names `is` accepts.
+fn angles_of(model: &SScape, is: impl Fn(&str) -> bool) -> Vec<usize> {
+    let root = model.skeleton.root;
+    (0..model.n_joints())
+        .filter(|&j| j != root && is(&model.skeleton.joints[j].name))
+        .map(|j| Pose::angle_index(root, j))
+        .collect()
 }
 
 /// The prior's s.d. of each angle of a pose (radians, the model's joint order without the
 /// root): `angle_sd`, and `standing_sd` for the knees and ankles when given.
 pub fn angle_sds(model: &SScape, opts: &FitOptions) -> Vec<f64> {
-    let root = model.skeleton.root;
     let mut out = vec![opts.angle_sd; model.n_joints() - 1];
     if let Some(sd) = opts.standing_sd {
-        for (j, jt) in model.skeleton.joints.iter().enumerate() {
-            if j != root && (jt.name.ends_with("knee") || jt.name.ends_with("ankle")) {
-                out[Pose::angle_index(root, j)] = sd;
-            }
+        for a in angles_of(model, |name| {
+            name.ends_with("knee") || name.ends_with("ankle")
+        }) {
+            out[a] = sd;
         }
     }
     out

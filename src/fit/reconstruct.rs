@@ -100,7 +100,8 @@ impl Default for ReconstructOptions {
             // view covers them); a gate that ends at 60 mm and a wider robust loss keep the
             // pairs at the silhouettes, which fix the body's width and depth. The soles are
             // held on the floor (weight 0.3 per sole vertex): without it stature drifts
-            // short; knees and ankles keep near their rest angles (a person standing). Measurements: BENCHMARKS.md, "Reconstruction defaults".
+            // short; knees and ankles keep near their rest angles (a person standing).
+            // Measurements: BENCHMARKS.md, "Reconstruction defaults".
             fit: FitOptions {
                 data_to_model: 3.0,
                 gate_end_mm: 60.0,

@@ -161,43 +161,21 @@ fn summary(group: &str, rows: &[&ValidationSubject]) -> Option<GroupSummary> {
     })
 }
 
-/// The floor of one subject: its true body projected onto all the model's components.
-fn oracle(
-    m: &crate::model::SScape,
-    top: &crate::measure::Topology,
-    truth_rest: &std::path::Path,
-) -> Result<TruthErrors> {
-    use crate::fit::truth::{compare, oracle_projection, Body, Truth};
-    let t = crate::io::read_mesh(truth_rest)?;
-    let proj = oracle_projection(m, &t.positions, m.n_components())?;
-    // The surface distances of the floor are taken in the standard posture (the truth's
-    // own frame: the projection has no pose to get wrong).
-    let truth = Truth::new(
-        top,
-        Body {
-            rest: &t.positions,
-            posed: vec![t.positions.as_slice()],
-        },
-    )?;
-    compare(
-        top,
-        &Body {
-            rest: &proj,
-            posed: vec![proj.as_slice()],
-        },
-        &truth,
-    )
-}
-
-/// The floor with pose of one subject (see [`ValidationSubject::posed_oracle`]): started
-/// from its reconstruction in `dir` (`dir/data` its recording).
-fn posed_oracle(
+/// The two floors of one subject whose recording is in `dir/data` and reconstruction in
+/// `dir/fit`, each against its true bodies (read and measured once for both):
+/// - the floor: the true body projected onto all the model's components, surface
+///   distances in the standard posture (the truth's own frame: the projection has no pose
+///   to get wrong);
+/// - the posed floor ([`ValidationSubject::posed_oracle`]): pose and shape fitted to the
+///   posed true bodies with `k` components, started from the reconstruction, surface
+///   distances in the posed frames.
+fn floors(
     m: &crate::model::SScape,
     top: &crate::measure::Topology,
     dir: &std::path::Path,
     k: usize,
-) -> Result<TruthErrors> {
-    use crate::fit::truth::{compare, Body, Truth};
+) -> Result<(TruthErrors, TruthErrors)> {
+    use crate::fit::truth::{compare, oracle_projection, posed_oracle, Body, Truth};
     let data = dir.join("data");
     let read = |name: &str| crate::io::read_mesh(&data.join(name)).map(|t| t.positions);
     let (rest, front, back) = (
@@ -205,28 +183,45 @@ fn posed_oracle(
         read("truth_front.ply")?,
         read("truth_back.ply")?,
     );
-    let init = crate::ops::reconstruct::Params::read(
-        &dir.join(crate::ops::demo::files::FIT)
-            .join(crate::ops::reconstruct::files::PARAMS),
-    )?
-    .joint();
-    let (o_rest, o_posed) =
-        crate::fit::truth::posed_oracle(m, &[front.as_slice(), back.as_slice()], &init, k)?;
-    let truth = Truth::new(
+    let posed_truth = Truth::new(
         top,
         Body {
             rest: &rest,
             posed: vec![front.as_slice(), back.as_slice()],
         },
     )?;
-    compare(
+    let rest_truth = Truth {
+        body: Body {
+            rest: &rest,
+            posed: vec![rest.as_slice()],
+        },
+        measures: posed_truth.measures.clone(),
+        volume_l: posed_truth.volume_l,
+    };
+    let proj = oracle_projection(m, &rest, m.n_components())?;
+    let floor = compare(
+        top,
+        &Body {
+            rest: &proj,
+            posed: vec![proj.as_slice()],
+        },
+        &rest_truth,
+    )?;
+    let init = crate::ops::reconstruct::Params::read(
+        &dir.join(crate::ops::demo::files::FIT)
+            .join(crate::ops::reconstruct::files::PARAMS),
+    )?
+    .joint();
+    let (o_rest, o_posed) = posed_oracle(m, &[front.as_slice(), back.as_slice()], &init, k)?;
+    let posed_floor = compare(
         top,
         &Body {
             rest: &o_rest,
             posed: o_posed.iter().map(|p| p.as_slice()).collect(),
         },
-        &truth,
-    )
+        &posed_truth,
+    )?;
+    Ok((floor, posed_floor))
 }
 
 /// Generate, record, reconstruct and judge the validation subjects; writes
@@ -290,11 +285,6 @@ pub fn run_validate(
             };
             // The floors judge the model, not the fit: one that fails leaves the subject's
             // result standing and says why.
-            let floors = || -> Result<_> {
-                let o = oracle(&model, &top, &dir.join("data/truth_rest.ply"))?;
-                let k = crate::fit::engine::fit_space(20, opts.fit_components, &model);
-                Ok((o, posed_oracle(&model, &top, &dir, k)?))
-            };
             let mut done = ValidationSubject {
                 recording: rec,
                 result: None,
@@ -306,7 +296,8 @@ pub fn run_validate(
             match run() {
                 Ok(r) => {
                     done.result = Some(r);
-                    match floors() {
+                    let k = crate::fit::engine::fit_space(20, opts.fit_components, &model);
+                    match floors(&model, &top, &dir, k) {
                         Ok((o, po)) => (done.oracle, done.posed_oracle) = (Some(o), Some(po)),
                         Err(e) => done.floor_error = Some(e.to_string()),
                     }
