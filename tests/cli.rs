@@ -487,9 +487,10 @@ fn output_into_a_closed_pipe_ends_quietly() {
 fn validate_judges_unseen_subjects_against_their_true_bodies() {
     // The first three validation subjects (the same as in the full 30-subject run): an
     // A-pose at 3.13 m, arms down at 2.56 m, hands on hips at 3.02 m, Kinect v1. Measured
-    // (2026-12-18): fit->truth 5.65 / 4.55 / 6.49 mm, truth->fit 5.96 / 4.94 / 6.26 mm,
-    // volume -9.7 / -0.5 / +3.2%, the baseline 35.4 / 14.4 / 22.5 mm fit->truth; the posed
-    // floor 2.05 / 2.07 / 2.98 mm fit->truth, volume -0.2 / -0.0 / +1.0%.
+    // (2026-12-19, with the silhouette terms): fit->truth 4.50 / 4.73 / 6.63 mm, truth->fit
+    // 4.59 / 4.65 / 6.18 mm, p90 at most 13.9 mm, volume -5.2 / +3.5 / +6.9%, the baseline
+    // 33.4 / 14.9 / 22.3 mm fit->truth; the posed floor 2.05 / 2.07 / 2.98 mm fit->truth,
+    // volume -0.2 / -0.0 / +1.0%.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("val");
     let text = ok(&["validate", "--n", "3", "--out", s(&out)]);
@@ -507,9 +508,9 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         let f = |k: &str, w: &str| t["fit"][k][w].as_f64().unwrap();
         let b = |k: &str, w: &str| t["baseline"][k][w].as_f64().unwrap();
         for k in ["fit_to_truth", "truth_to_fit"] {
-            assert!(f(k, "mean_mm") < 9.0, "{posture}: {k} {}", f(k, "mean_mm"));
+            assert!(f(k, "mean_mm") < 8.0, "{posture}: {k} {}", f(k, "mean_mm"));
             assert!(
-                f(k, "p90_mm") < 20.0,
+                f(k, "p90_mm") < 17.0,
                 "{posture}: {k} p90 {}",
                 f(k, "p90_mm")
             );
@@ -517,7 +518,7 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         // At least twice as close to the true surface as the mean body at the true stature.
         assert!(2.0 * f("fit_to_truth", "mean_mm") < b("fit_to_truth", "mean_mm"));
         let vol = t["fit"]["volume_error_percent"].as_f64().unwrap();
-        assert!(vol.abs() < 12.0, "{posture}: volume {vol}%");
+        assert!(vol.abs() < 10.0, "{posture}: volume {vol}%");
         // The floor: the truth projected onto the model is within 1% in volume and about
         // 2 mm from the true surface both ways (2.0-2.2 mm on the 30 validation subjects).
         assert!(s["oracle"]["volume_error_percent"].as_f64().unwrap().abs() < 1.0);

@@ -219,8 +219,11 @@ fn thirty_percent_dropped_in_blobs_stays_close_to_the_clean_fit() {
     // 1.34x; 6.56 -> 8.06 mm (1.23x) on average. Re-recorded standing on the floor, with the
     // standing and coupled-pose priors (2026-12-18): the clean fits came closer (5.68 mm on
     // average, M1 3.73) and the dropped ones less so: F1 1.49x, F2 0.92x, F3 1.37x, M1 2.49x
-    // (9.30 mm), M2 1.22x, M3 1.20x, 5.68 -> 7.70 mm (1.36x) on average. Each is held to
-    // the paper's 10 mm and the average to 1.4x.
+    // (9.30 mm), M2 1.22x, M3 1.20x, 5.68 -> 7.70 mm (1.36x) on average. With the
+    // silhouette terms (2026-12-19) both came closer, the clean fits more: F1 1.75x, F2
+    // 1.20x, F3 1.35x, M1 3.26x (2.32 -> 7.57 mm), M2 1.34x, M3 1.08x, 4.57 -> 6.73 mm
+    // (1.47x). Each is held to the paper's 10 mm, the average to 7.2 mm and 1.5x (issue 5's
+    // figure for each).
     for (id, clean, holes) in &report {
         assert!(
             *holes <= 10.0,
@@ -228,7 +231,8 @@ fn thirty_percent_dropped_in_blobs_stays_close_to_the_clean_fit() {
         );
     }
     let mean = |f: &dyn Fn(&(&&str, f64, f64)) -> f64| report.iter().map(f).sum::<f64>() / 6.0;
-    assert!(mean(&|r| r.2) <= 1.4 * mean(&|r| r.1), "{report:?}");
+    assert!(mean(&|r| r.2) <= 1.5 * mean(&|r| r.1), "{report:?}");
+    assert!(mean(&|r| r.2) <= 7.2, "{report:?}");
 }
 
 #[test]
@@ -361,8 +365,11 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     // Re-recorded standing on the floor, with the standing and coupled-pose priors
     // (2026-12-18): v2 0.78-1.35x (5.39 mm on average), 1.8 m 1.12-1.27x (6.74), 3.2 m
     // M1 1.64x, F1 1.21x, M2 1.58x, F2 1.22x, M3 1.08x, F3 1.35x (7.45 mm, 1.31x): closer to
-    // the laser-scan fit than before at every setting, the clean fits closer still. Each
-    // is held to 1.75x and 10 mm, each setting's average to 1.35x.
+    // the laser-scan fit than before at every setting, the clean fits closer still. With
+    // the silhouette terms (2026-12-19) closer again, the clean fits most (4.57 mm on
+    // average): v2 0.84-1.68x (5.03 mm on average), 1.8 m 1.07-1.59x (6.27 mm, 1.37x),
+    // 3.2 m 0.94-1.68x (5.36 mm). Each is held to 1.75x and 10 mm, each setting's average
+    // to 1.4x and 6.6 mm.
     for (id, tag, e, clean) in &rows {
         assert!(
             *e <= 1.75 * clean && *e <= 10.0,
@@ -373,7 +380,7 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
         let of: Vec<_> = rows.iter().filter(|r| r.1 == *tag).collect();
         let (e, c): (f64, f64) = of.iter().fold((0.0, 0.0), |a, r| (a.0 + r.2, a.1 + r.3));
         assert!(
-            e <= 1.35 * c,
+            e <= 1.4 * c && e <= 6.6 * of.len() as f64,
             "{tag}: {e:.2} vs {c:.2} mm summed (all: {rows:?})"
         );
     }
@@ -795,4 +802,65 @@ fn the_posed_floor_recovers_a_body_the_model_can_express() {
             "frame {f}: {d:.2} mm per vertex from the model's own body"
         );
     }
+}
+
+/// The body as reconstructed (all 50 components) against the true body, with the
+/// silhouette terms (the defaults) or without them.
+fn body_against_truth(id: &str, silhouette: bool) -> bodyfit::fit::truth::TruthErrors {
+    let m = broad();
+    let d = root().join("kinect").join(id);
+    let (f, b, k) = frames(id);
+    let mut o = ReconstructOptions {
+        components: 50,
+        ..ReconstructOptions::default()
+    };
+    if !silhouette {
+        o.fit.free_space_weight = 0.0;
+        o.fit.outline_weight = 0.0;
+    }
+    let r = reconstruct(m, &seg(&f, &k, "front"), &seg(&b, &k, "back"), &o).unwrap();
+    let read = |n: &str| bodyfit::io::read_mesh(&d.join(n)).unwrap();
+    let posed = [read("truth_front.ply"), read("truth_back.ply")];
+    let top = bodyfit::measure::Topology::of(m);
+    bodyfit::ops::evaluate::truth_metrics_of(m, &top, &r.joint, &read("truth_rest.ply"), &posed)
+        .unwrap()
+        .fit
+}
+
+#[test]
+fn the_silhouette_brings_the_trunk_out_to_its_true_size() {
+    // Over the six fixtures, mean absolute errors against the true body. Measured
+    // (2026-12-19): with the silhouette terms volume 3.5%, chest + waist + hip girths 55.9
+    // mm, surfaces 4.93 / 4.75 mm; without them 4.5%, 71.8 mm, 5.58 / 5.56 mm (on the 30
+    // validation subjects 3.6% against 5.3%, girths 55 against 73 mm).
+    let (mut with, mut without) = ([0.0; 3], [0.0; 3]);
+    for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
+        for (acc, on) in [(&mut with, true), (&mut without, false)] {
+            let t = body_against_truth(id, on);
+            let s = |x: &Option<bodyfit::fit::truth::SurfaceStats>| x.as_ref().unwrap().mean_mm;
+            acc[0] += t.volume_error_percent.abs() / 6.0;
+            acc[1] +=
+                (t.chest.girth_mm.abs() + t.waist.girth_mm.abs() + t.hip.girth_mm.abs()) / 6.0;
+            acc[2] += (s(&t.fit_to_truth) + s(&t.truth_to_fit)) / 12.0;
+        }
+    }
+    eprintln!("with the silhouette {with:.2?}, without {without:.2?}");
+    assert!(
+        with[0] < without[0] - 0.5,
+        "volume {:.2}% vs {:.2}%",
+        with[0],
+        without[0]
+    );
+    assert!(
+        with[1] < 0.85 * without[1],
+        "girths {:.1} vs {:.1} mm",
+        with[1],
+        without[1]
+    );
+    assert!(
+        with[2] < without[2] - 0.3,
+        "surfaces {:.2} vs {:.2} mm",
+        with[2],
+        without[2]
+    );
 }

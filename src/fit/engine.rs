@@ -34,6 +34,201 @@ pub struct FrameTarget {
     /// The floor the person stands on, `(n, d)`: height above it `n·p - d` (mm, `n` unit,
     /// pointing up). With `FitOptions::floor_weight` the model's soles are held on it.
     pub floor: Option<(Vec3, f64)>,
+    /// The depth image the points came from, when they came from one: what the sensor saw
+    /// around the person, for the silhouette terms (`FitOptions::free_space_weight`,
+    /// `FitOptions::outline_weight`). None for a point cloud.
+    pub image: Option<PixelGrid>,
+}
+
+/// A depth image around a frame's data points (the person's pixels): which point each
+/// pixel holds, the depth the sensor read there, for each pixel where it read something
+/// other than the person (free space up to that depth) the nearest pixel that is the
+/// person's or has no reading, and the person's silhouette pixels.
+pub struct PixelGrid {
+    pub intrinsics: crate::sensor::camera::Intrinsics,
+    /// Per pixel (row-major), the index of its data point, `u32::MAX` for none.
+    point_of: Vec<u32>,
+    /// Per pixel, its depth (mm; 0 without a reading).
+    depth_mm: Vec<f32>,
+    /// Per pixel, the nearest pixel that is not free (itself when it is not), within
+    /// [`FREE_SPACE_REACH_PX`]; `u32::MAX` beyond.
+    nearest_held: Vec<u32>,
+    /// Pixels of the person's points with a 4-neighbour in the image that is not the
+    /// person's: the silhouette the data reach.
+    boundary: Vec<u32>,
+}
+
+/// How far (pixels) the free-space term looks for the person's silhouette: a model vertex
+/// farther outside it is left to the data pairs (an arm fitted somewhere else entirely).
+pub const FREE_SPACE_REACH_PX: usize = 10;
+
+/// How far (mm) in front of what the sensor read a model vertex may lie before the
+/// free-space term acts: about three times Kinect v1's depth step at 3 m, so a vertex
+/// in the noise of the person's own surface is left to the data pairs.
+pub const FREE_SPACE_MARGIN_MM: f64 = 20.0;
+
+/// How far (pixels) from a silhouette pixel of the person the outline term looks for the
+/// model's outline.
+pub const OUTLINE_GATE_PX: f64 = 4.0;
+
+/// The vertices the silhouette terms move, chosen once per fit.
+struct Silhouette {
+    /// Free space: the trunk, head and legs (vertices whose dominant joint is not a
+    /// shoulder, elbow or wrist, hands excluded). An arm's or a hand's vertices outside
+    /// the silhouette were mostly the fingers and the forearm held a little off, and
+    /// pulling them in shortened the arms by 15-25 mm.
+    trunk: Vec<u32>,
+    /// The outline: the usable vertices and the hands. A hand's outline takes the hand's
+    /// silhouette pixels (so they do not pull the forearm or the hip out) but is not moved.
+    outline: Vec<u32>,
+}
+
+/// What the pairs of one fit use besides the model and the frame, built once per fit.
+struct PairAids {
+    /// With `FitOptions::surface_pairs`.
+    rings: Option<Rings>,
+    /// With a silhouette weight, in a shape stage, for frames with a depth image.
+    silhouette: Option<Silhouette>,
+}
+
+impl Silhouette {
+    /// For a fit of `frames` with `opts` freeing `free`: none unless a silhouette term is on,
+    /// the stage fits the shape and some frame has its depth image.
+    fn for_fit(
+        model: &SScape,
+        frames: &[FrameTarget],
+        usable: &[u32],
+        opts: &FitOptions,
+        free: Free,
+    ) -> Option<Silhouette> {
+        let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
+        (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
+            .then(|| Silhouette::new(model, usable, opts.vertex_stride))
+    }
+
+    fn new(model: &SScape, usable: &[u32], stride: usize) -> Silhouette {
+        let trunk = usable
+            .iter()
+            .copied()
+            .filter(|&i| !moves_with_arm(model, i as usize))
+            .collect();
+        Silhouette {
+            trunk,
+            outline: usable_vertices(model, stride, true),
+        }
+    }
+}
+
+/// Whether vertex `i` moves with an arm: its dominant joint a shoulder, elbow or wrist
+/// (by the skeleton's joint names), or in the hands' region.
+fn moves_with_arm(model: &SScape, i: usize) -> bool {
+    let name = model.skeleton.joints[model.weights.dominant(i)]
+        .name
+        .as_str();
+    model.regions[i] == Region::Hands
+        || ["shoulder", "elbow", "wrist"]
+            .iter()
+            .any(|k| name.contains(k))
+}
+
+impl PixelGrid {
+    /// The grid of `pixels` (each data point's pixel index, row-major) in the depth image
+    /// `depth_mm` (mm, 0 without a reading; row-major, `k.width * k.height`, missing values
+    /// read as no reading).
+    pub fn new(
+        k: crate::sensor::camera::Intrinsics,
+        pixels: &[usize],
+        depth_mm: &[f32],
+    ) -> PixelGrid {
+        let (w, h) = (k.width, k.height);
+        let mut point_of = vec![u32::MAX; w * h];
+        for (j, &p) in pixels.iter().enumerate() {
+            if p < point_of.len() {
+                point_of[p] = j as u32;
+            }
+        }
+        // Multi-source breadth-first search from the held pixels (the person's, or no
+        // reading), 8-neighbours, each pixel taking its first-reached source.
+        let mut nearest_held = vec![u32::MAX; w * h];
+        let mut dist = vec![u16::MAX; w * h];
+        let mut queue = std::collections::VecDeque::new();
+        for i in 0..w * h {
+            if point_of[i] != u32::MAX || depth_mm.get(i).is_none_or(|&d| d <= 0.0) {
+                nearest_held[i] = i as u32;
+                dist[i] = 0;
+                queue.push_back(i);
+            }
+        }
+        while let Some(i) = queue.pop_front() {
+            if dist[i] as usize >= FREE_SPACE_REACH_PX {
+                continue;
+            }
+            let (u, v) = ((i % w) as isize, (i / w) as isize);
+            for (du, dv) in [
+                (-1, 0),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, 1),
+                (-1, 1),
+                (1, -1),
+            ] {
+                let (uu, vv) = (u + du, v + dv);
+                if uu < 0 || vv < 0 || uu >= w as isize || vv >= h as isize {
+                    continue;
+                }
+                let j = vv as usize * w + uu as usize;
+                if dist[j] == u16::MAX {
+                    dist[j] = dist[i] + 1;
+                    nearest_held[j] = nearest_held[i];
+                    queue.push_back(j);
+                }
+            }
+        }
+        let mut boundary = Vec::new();
+        for v in 0..h {
+            for u in 0..w {
+                let i = v * w + u;
+                if point_of[i] == u32::MAX {
+                    continue;
+                }
+                // Beyond the image's edge is not known to be free: a body cut off by the
+                // frame has no silhouette there.
+                let out = |uu: isize, vv: isize| {
+                    uu >= 0
+                        && vv >= 0
+                        && uu < w as isize
+                        && vv < h as isize
+                        && point_of[vv as usize * w + uu as usize] == u32::MAX
+                };
+                let (ui, vi) = (u as isize, v as isize);
+                if out(ui - 1, vi) || out(ui + 1, vi) || out(ui, vi - 1) || out(ui, vi + 1) {
+                    boundary.push(i as u32);
+                }
+            }
+        }
+        PixelGrid {
+            intrinsics: k,
+            point_of,
+            depth_mm: (0..w * h)
+                .map(|i| depth_mm.get(i).copied().unwrap_or(0.0))
+                .collect(),
+            nearest_held,
+            boundary,
+        }
+    }
+
+    /// The pixel `p` (camera frame, mm) projects to, if inside the image.
+    fn pixel(&self, p: &Vec3) -> Option<usize> {
+        let k = &self.intrinsics;
+        let (u, v) = k.project(p)?;
+        let (u, v) = (u.round(), v.round());
+        if u < 0.0 || v < 0.0 || u >= k.width as f64 || v >= k.height as f64 {
+            return None;
+        }
+        Some(v as usize * k.width + u as usize)
+    }
 }
 
 impl FrameTarget {
@@ -56,6 +251,7 @@ impl FrameTarget {
             sensor_view,
             landmarks: Vec::new(),
             floor: None,
+            image: None,
         })
     }
 
@@ -165,6 +361,22 @@ pub struct FitOptions {
     /// vertex normal by the model surface's offset from the tangent plane at the point's
     /// foot (the closest point of the triangles around the vertex).
     pub surface_pairs: bool,
+    /// Weight (per vertex, beside the data term's [`FitOptions::effective_pairs`]) of the
+    /// free-space term, in stages that fit the shape, for frames with a depth image: a
+    /// visible trunk, head or leg vertex over a pixel where the sensor read a surface more
+    /// than [`FREE_SPACE_MARGIN_MM`] behind it cannot be there. In front of the person's
+    /// own surface it is pulled back along its ray; over the background (the wall, the
+    /// floor) it is pulled sideways, at its depth, to the ray of the nearest pixel that is
+    /// the person's or has no reading, within [`FREE_SPACE_REACH_PX`]. 0: off.
+    pub free_space_weight: f64,
+    /// Weight (per silhouette pixel) of the outline term, in stages that fit the shape, for
+    /// frames with a depth image: each pixel of the person's silhouette (a person pixel
+    /// beside one that is not) lies inside the model's outline. Where it lies outside,
+    /// the nearest model outline vertex (normal across the ray) within [`OUTLINE_GATE_PX`]
+    /// is pulled out to the pixel's ray at its depth. The data stop at the sensor's grazing
+    /// limit, short of the silhouette, and without this the fitted trunk came out 4-11 mm
+    /// too narrow and too thin (docs/true-body.md, "The silhouette"). 0: off.
+    pub outline_weight: f64,
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -198,6 +410,8 @@ impl Default for FitOptions {
             point_to_point_data: 0.1,
             data_normals: false,
             surface_pairs: true,
+            free_space_weight: 0.0,
+            outline_weight: 0.0,
         }
     }
 }
@@ -355,7 +569,7 @@ fn correspondences(
     usable: &[u32],
     gate: f64,
     opts: &FitOptions,
-    rings: Option<&Rings>,
+    aids: &PairAids,
 ) -> Pairs {
     let normals = crate::geometry::mesh::vertex_normals(pos, &model.faces);
     let vis = frame
@@ -397,7 +611,15 @@ fn correspondences(
     }
     if opts.data_to_model > 0.0 && !cand.is_empty() {
         data_to_model_pairs(
-            model, pos, &normals, frame, &cand, gate, opts, rings, &mut acc,
+            model,
+            pos,
+            &normals,
+            frame,
+            &cand,
+            gate,
+            opts,
+            aids.rings.as_ref(),
+            &mut acc,
         );
     }
     // Ordered by vertex.
@@ -418,6 +640,37 @@ fn correspondences(
     }
     if let (Some(floor), true) = (frame.floor, opts.floor_weight > 0.0) {
         add_floor_pairs(model, pos, usable, floor, opts, &mut targets);
+    }
+    if let (Some(grid), Some(sil)) = (&frame.image, &aids.silhouette) {
+        if opts.free_space_weight > 0.0 {
+            let held: Vec<u32> = sil
+                .trunk
+                .iter()
+                .copied()
+                .filter(|&i| vis.as_ref().is_none_or(|v| v[i as usize]))
+                .collect();
+            add_free_space_pairs(
+                frame,
+                grid,
+                pos,
+                &normals,
+                &held,
+                opts.free_space_weight,
+                &mut targets,
+            );
+        }
+        if opts.outline_weight > 0.0 {
+            add_outline_pairs(
+                &model.regions,
+                frame,
+                grid,
+                pos,
+                &normals,
+                &sil.outline,
+                opts.outline_weight,
+                &mut targets,
+            );
+        }
     }
     Pairs {
         targets,
@@ -496,16 +749,173 @@ fn add_floor_pairs(
     let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
     for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
         let on_floor = pos[i as usize] - n * h;
-        let k = match targets.binary_search_by_key(&i, |t| t.0) {
-            Ok(k) => k,
-            Err(k) => {
-                targets.insert(k, (i, Quad::zero()));
-                k
+        quad_of(targets, i).add(opts.floor_weight, &on_floor, &n, opts.point_to_point);
+    }
+}
+
+/// Vertex `i`'s term in `targets` (ordered by vertex), inserted empty if it has none.
+fn quad_of(targets: &mut Vec<(u32, Quad)>, i: u32) -> &mut Quad {
+    let k = match targets.binary_search_by_key(&i, |t| t.0) {
+        Ok(k) => k,
+        Err(k) => {
+            targets.insert(k, (i, Quad::zero()));
+            k
+        }
+    };
+    &mut targets[k].1
+}
+
+/// The free-space term: where the sensor saw through a model vertex in `cand` (its pixel
+/// reads a surface more than [`FREE_SPACE_MARGIN_MM`] behind it), the vertex is pulled out
+/// of that ray. Over the person's own surface (a front-facing vertex), back along its ray
+/// to the margin in front of that surface; over the background (the wall, the floor),
+/// sideways at its depth to the ray of the nearest pixel that is the person's or has no
+/// reading (the silhouette), when one is within [`FREE_SPACE_REACH_PX`]. Each pull weighs
+/// `weight / (1 + (d / 100 mm)²)` at a distance `d` (a vertex far out is more likely
+/// fitted to something else). Into `targets`, ordered by vertex.
+#[allow(clippy::too_many_arguments)]
+fn add_free_space_pairs(
+    frame: &FrameTarget,
+    grid: &PixelGrid,
+    pos: &[Vec3],
+    normals: &[Vec3],
+    cand: &[u32],
+    weight: f64,
+    targets: &mut Vec<(u32, Quad)>,
+) {
+    let (k, margin) = (&grid.intrinsics, FREE_SPACE_MARGIN_MM);
+    for &i in cand {
+        let p = pos[i as usize];
+        let Some(px) = grid.pixel(&p) else {
+            continue;
+        };
+        let seen = grid.depth_mm[px] as f64;
+        if seen <= 0.0 || seen <= p.z + margin {
+            continue;
+        }
+        let (target, dir) = match grid.point_of[px] {
+            u32::MAX => {
+                let held = grid.nearest_held[px];
+                if held == u32::MAX {
+                    continue;
+                }
+                let (u, v) = (
+                    (held as usize % k.width) as f64,
+                    (held as usize / k.width) as f64,
+                );
+                let t = k.ray(u, v) * p.z;
+                let d = t - p;
+                if d.norm() < 1e-9 {
+                    continue;
+                }
+                (t, d.normalize())
+            }
+            j => {
+                let ray = p.normalize();
+                if -normals[i as usize].dot(&ray) < 0.5 {
+                    continue;
+                }
+                let s = frame.points[j as usize].z - margin;
+                if p.z >= s {
+                    continue;
+                }
+                (p * (s / p.z), ray)
             }
         };
-        targets[k]
-            .1
-            .add(opts.floor_weight, &on_floor, &n, opts.point_to_point);
+        let d = (target - p).norm();
+        let w = weight / (1.0 + (d / 100.0).powi(2));
+        quad_of(targets, i).add(w, &target, &dir, 0.03);
+    }
+}
+
+/// An outline vertex in the image: `(vertex, u, v, normal's u, normal's v)` (pixels; the
+/// normal unit in the image).
+type OutlinePoint = (u32, f64, f64, f64, f64);
+
+/// The outline term: each pixel of the person's silhouette (a person pixel beside one
+/// that is not) lies inside the model's outline. The model's outline vertices in `cand`
+/// (normal within 17 degrees of across the ray) are projected into the image; a silhouette
+/// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside by half a pixel
+/// or more (along the vertex's normal in the image) pulls that vertex out to the pixel's
+/// ray at the vertex's depth, unless the vertex is a hand's (the hands take their own
+/// pixels without being moved). Each pixel weighs `weight`. Into `targets`, ordered by
+/// vertex.
+#[allow(clippy::too_many_arguments)]
+fn add_outline_pairs(
+    regions: &[Region],
+    frame: &FrameTarget,
+    grid: &PixelGrid,
+    pos: &[Vec3],
+    normals: &[Vec3],
+    cand: &[u32],
+    weight: f64,
+    targets: &mut Vec<(u32, Quad)>,
+) {
+    let (k, gate_px) = (&grid.intrinsics, OUTLINE_GATE_PX);
+    let cell = gate_px.max(1.0);
+    let (gw, gh) = (
+        (k.width as f64 / cell).ceil() as usize + 1,
+        (k.height as f64 / cell).ceil() as usize + 1,
+    );
+    let mut buckets: Vec<Vec<OutlinePoint>> = vec![Vec::new(); gw * gh];
+    for &i in cand {
+        let p = pos[i as usize];
+        let n = normals[i as usize];
+        if p.z <= 0.0 || n.dot(&p.normalize()).abs() > 0.3 {
+            continue;
+        }
+        let (Some((u, v)), Some((u2, v2))) = (k.project(&p), k.project(&(p + n * 20.0))) else {
+            continue;
+        };
+        let (mu, mv) = (u2 - u, v2 - v);
+        let l = (mu * mu + mv * mv).sqrt();
+        if l < 1e-6 || u < 0.0 || v < 0.0 {
+            continue;
+        }
+        let (cu, cv) = ((u / cell) as usize, (v / cell) as usize);
+        if cu < gw && cv < gh {
+            buckets[cv * gw + cu].push((i, u, v, mu / l, mv / l));
+        }
+    }
+    for &b in &grid.boundary {
+        let (bu, bv) = ((b as usize % k.width) as f64, (b as usize / k.width) as f64);
+        let (cu, cv) = ((bu / cell) as isize, (bv / cell) as isize);
+        let mut best: Option<(f64, OutlinePoint)> = None;
+        for dv in -1..=1 {
+            for du in -1..=1 {
+                let (x, y) = (cu + du, cv + dv);
+                if x < 0 || y < 0 || x >= gw as isize || y >= gh as isize {
+                    continue;
+                }
+                for c in &buckets[y as usize * gw + x as usize] {
+                    let d2 = (c.1 - bu).powi(2) + (c.2 - bv).powi(2);
+                    if best.is_none_or(|b| d2 < b.0) {
+                        best = Some((d2, *c));
+                    }
+                }
+            }
+        }
+        let Some((d2, (i, u, v, mu, mv))) = best else {
+            continue;
+        };
+        if d2 > gate_px * gate_px || regions[i as usize] == Region::Hands {
+            continue;
+        }
+        let e = (bu - u) * mu + (bv - v) * mv;
+        if e < 0.5 {
+            continue;
+        }
+        let p = pos[i as usize];
+        let j = grid.point_of[b as usize] as usize;
+        if (frame.points[j].z - p.z).abs() > 150.0 {
+            continue;
+        }
+        let t = k.ray(bu, bv) * p.z;
+        let d = t - p;
+        if d.norm() < 1e-9 {
+            continue;
+        }
+        quad_of(targets, i).add(weight, &t, &d.normalize(), 0.03);
     }
 }
 
@@ -665,7 +1075,10 @@ pub fn fit(
         frames: frames.len(),
     };
     let usable = usable_vertices(model, opts.vertex_stride, opts.include_hands);
-    let rings = opts.surface_pairs.then(|| Rings::new(model));
+    let aids = PairAids {
+        rings: opts.surface_pairs.then(|| Rings::new(model)),
+        silhouette: Silhouette::for_fit(model, frames, &usable, opts, free),
+    };
     let pw = prior_weights(model, k, opts);
     let limits = angle_limits(model, opts);
     let mut report = FitReport::default();
@@ -691,7 +1104,7 @@ pub fn fit(
             .enumerate()
             .map(|(f, fr)| {
                 let pos = shaped.posed(model, &state.shape, &state.pose_with_scale(f));
-                correspondences(model, &pos, fr, &usable, gate, opts, rings.as_ref())
+                correspondences(model, &pos, fr, &usable, gate, opts, &aids)
             })
             .collect();
         if pairs.iter().any(|p| p.targets.len() < 30) {
@@ -1006,4 +1419,155 @@ fn energy(
         e += pw.shape[q] * s.shape[q] * s.shape[q];
     }
     e + pw.scale * (s.scale - 1.0).powi(2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensor::camera::Intrinsics;
+
+    /// A 40 x 40 camera (f = 40 px) looking at a wall 3 m away, with a person: a 10 x 10
+    /// pixel square of points 2 m away (columns and rows 15-24), and one pixel without a
+    /// reading at (5, 20).
+    fn scene() -> (FrameTarget, PixelGrid) {
+        let k = Intrinsics {
+            width: 40,
+            height: 40,
+            fx: 40.0,
+            fy: 40.0,
+            cx: 19.5,
+            cy: 19.5,
+        };
+        let mut depth = vec![3000.0f32; 40 * 40];
+        depth[20 * 40 + 5] = 0.0;
+        let (mut points, mut pixels) = (Vec::new(), Vec::new());
+        for v in 15..25 {
+            for u in 15..25 {
+                depth[v * 40 + u] = 2000.0;
+                points.push(k.ray(u as f64, v as f64) * 2000.0);
+                pixels.push(v * 40 + u);
+            }
+        }
+        let normals = vec![Vec3::new(0.0, 0.0, -1.0); points.len()];
+        let grid = PixelGrid::new(k, &pixels, &depth);
+        (FrameTarget::new(points, normals, true).unwrap(), grid)
+    }
+
+    /// The minimiser of one vertex's quadratic term.
+    fn pulled_to(q: &Quad) -> Vec3 {
+        q.a.try_inverse().unwrap() * q.b
+    }
+
+    #[test]
+    fn the_grid_knows_the_silhouette_and_the_nearest_held_pixel() {
+        let (_, g) = scene();
+        // The square's border: 4 x 10 - 4 pixels.
+        assert_eq!(g.boundary.len(), 36);
+        assert!(g.boundary.iter().all(|&b| {
+            let (u, v) = (b % 40, b / 40);
+            u == 15 || u == 24 || v == 15 || v == 24
+        }));
+        // A wall pixel 3 columns left of the square finds a square pixel 3 away; the
+        // pixel beside the unread one finds that; one 12 away from both, none.
+        let held = |u: usize, v: usize| g.nearest_held[v * 40 + u];
+        let h = held(12, 20) as usize;
+        assert_eq!(h % 40, 15);
+        assert!((17..=23).contains(&(h / 40)));
+        assert_eq!(held(6, 20) as usize, 20 * 40 + 5);
+        assert_eq!(held(39, 0), u32::MAX);
+        // A person filling the top half of a frame (cut off by its edges) has a silhouette
+        // only along row 4.
+        let k = Intrinsics {
+            width: 10,
+            height: 10,
+            ..g.intrinsics
+        };
+        let top: Vec<usize> = (0..50).collect();
+        let g = PixelGrid::new(k, &top, &[1000.0; 100]);
+        let rows: Vec<u32> = g.boundary.iter().map(|b| b / 10).collect();
+        assert_eq!(rows, [4; 10]);
+    }
+
+    #[test]
+    fn a_vertex_over_the_wall_is_pulled_to_the_silhouette_and_one_in_front_back() {
+        let (frame, g) = scene();
+        let k = g.intrinsics;
+        // Vertex 0 over wall pixel (12, 20), 2 m away: pulled sideways to column 15's ray.
+        // Vertex 1 over the square, 100 mm in front of it: pulled back to 20 mm in front.
+        // Vertex 2 over the square, 10 mm in front (within the margin): left alone.
+        // Vertex 3 over the wall but 3.05 m away (behind the wall's reading): left alone.
+        let pos = vec![
+            k.ray(12.0, 20.0) * 2000.0,
+            k.ray(20.0, 20.0) * 1900.0,
+            k.ray(18.0, 18.0) * 1990.0,
+            k.ray(5.0, 5.0) * 3050.0,
+        ];
+        let normals = vec![Vec3::new(0.0, 0.0, -1.0); 4];
+        let mut targets = Vec::new();
+        add_free_space_pairs(&frame, &g, &pos, &normals, &[0, 1, 2, 3], 0.1, &mut targets);
+        let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
+        assert_eq!(ids, [0, 1]);
+        let t0 = pulled_to(&targets[0].1);
+        let (u, _) = k.project(&t0).unwrap();
+        assert!((u - 15.0).abs() < 1e-6, "pulled to column {u}");
+        assert!((t0.z - 2000.0).abs() < 1e-6);
+        let t1 = pulled_to(&targets[1].1);
+        assert!((t1.z - 1980.0).abs() < 1e-6, "{t1:?}");
+        // Weight falls off with the distance pulled (3 px at 2 m: 150 mm).
+        let d = (t0 - pos[0]).norm();
+        assert!((targets[0].1.w - 0.1 / (1.0 + (d / 100.0).powi(2))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_silhouette_pixel_outside_the_outline_pulls_the_outline_out() {
+        let (frame, g) = scene();
+        let k = g.intrinsics;
+        // Outline vertices on the square's left side, 2 columns inside it (column 17),
+        // normal pointing left: the silhouette pixels of column 15 lie outside by 2 px and
+        // pull them out to column 15 at their depth. A vertex on the right side exactly at
+        // the silhouette (column 24) is left alone; a hand's vertex on the top row is not
+        // moved either.
+        let mut pos = Vec::new();
+        let mut normals = Vec::new();
+        for v in 16..24 {
+            pos.push(k.ray(17.0, v as f64) * 2000.0);
+            normals.push(Vec3::new(-1.0, 0.0, 0.0));
+        }
+        pos.push(k.ray(24.0, 20.0) * 2000.0);
+        normals.push(Vec3::new(1.0, 0.0, 0.0));
+        pos.push(k.ray(20.0, 16.5) * 2000.0);
+        normals.push(Vec3::new(0.0, -1.0, 0.0));
+        let mut regions = vec![Region::Body; pos.len()];
+        regions[9] = Region::Hands;
+        let cand: Vec<u32> = (0..pos.len() as u32).collect();
+        let mut targets = Vec::new();
+        add_outline_pairs(
+            &regions,
+            &frame,
+            &g,
+            &pos,
+            &normals,
+            &cand,
+            0.07,
+            &mut targets,
+        );
+        let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
+        assert_eq!(ids, (0..8).collect::<Vec<u32>>());
+        // Each of the middle six takes the one pixel beside it, the end ones the corner's
+        // pixels of the top and bottom rows too (columns 15 and 16: about column 15).
+        for (i, q) in &targets {
+            let t = pulled_to(q);
+            let (u, v) = k.project(&t).unwrap();
+            assert!((t.z - 2000.0).abs() < 1e-6, "{t:?}");
+            if (1..=6).contains(i) {
+                assert!((u - 15.0).abs() < 1e-6, "vertex {i} pulled to column {u}");
+                assert!(
+                    (v - (16 + i) as f64).abs() < 1e-6,
+                    "vertex {i} pulled to row {v}"
+                );
+            } else {
+                assert!((14.5..16.5).contains(&u), "vertex {i} pulled to column {u}");
+            }
+        }
+    }
 }

@@ -8,6 +8,7 @@ use super::segment::{estimate_normals, smooth_points, Segmented};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::{Pose, SScape};
+use crate::sensor::camera::Intrinsics;
 use crate::sensor::lnd::Landmarks;
 use nalgebra::{Matrix3, Rotation3};
 
@@ -108,6 +109,11 @@ impl Default for ReconstructOptions {
                 robust_mm: 40.0,
                 floor_weight: 0.3,
                 standing_sd: Some(0.1),
+                // The depth image around the person: where the model may not be (free
+                // space) and the outline it must reach; docs/true-body.md, "The
+                // silhouette".
+                free_space_weight: 0.1,
+                outline_weight: 0.07,
                 ..FitOptions::default()
             },
         }
@@ -227,6 +233,12 @@ pub fn target(s: &Segmented, sensor_view: bool, smooth: usize) -> Result<FrameTa
     };
     let mut t = FrameTarget::new(points, normals, sensor_view)?;
     t.floor = s.floor;
+    // A frame segmented from a depth image keeps the image, for the silhouette terms.
+    let whole =
+        |k: &Intrinsics| s.pixels.len() == t.points.len() && s.depth_mm.len() == k.width * k.height;
+    if let Some(k) = s.intrinsics.filter(whole) {
+        t.image = Some(super::engine::PixelGrid::new(k, &s.pixels, &s.depth_mm));
+    }
     Ok(t)
 }
 

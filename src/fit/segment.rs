@@ -20,6 +20,12 @@ pub struct Segmented {
     pub normals: Option<Vec<Vec3>>,
     /// Pixel index of each point.
     pub pixels: Vec<usize>,
+    /// The depth camera's intrinsics, for a person segmented from a depth frame (the pixels
+    /// index its grid); None for a point cloud.
+    pub intrinsics: Option<Intrinsics>,
+    /// The frame's depth per pixel (mm, 0 without a reading), beside `intrinsics`: what the
+    /// sensor saw around the person (free space); empty for a point cloud.
+    pub depth_mm: Vec<f32>,
     /// The floor plane `up · p = offset` (up unit, pointing away from the floor), if found.
     pub floor: Option<(Vec3, f64)>,
     /// Up direction in the camera frame (the floor normal, else the person's long axis).
@@ -153,6 +159,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     Ok(Segmented::of_frame(
         points,
         pixels,
+        (*k, f),
         floor,
         valid,
         Vec::new(),
@@ -424,7 +431,14 @@ pub fn segment_masked(
         points = retain(points, &keep);
         pixels = retain(pixels, &keep);
     }
-    Ok(Segmented::of_frame(points, pixels, floor, valid, warnings))
+    Ok(Segmented::of_frame(
+        points,
+        pixels,
+        (*k, f),
+        floor,
+        valid,
+        warnings,
+    ))
 }
 
 impl Segmented {
@@ -433,6 +447,7 @@ impl Segmented {
     fn of_frame(
         points: Vec<Vec3>,
         pixels: Vec<usize>,
+        (k, f): (Intrinsics, &DepthFrame),
         floor: Option<(Vec3, f64)>,
         valid_pixels: usize,
         warnings: Vec<String>,
@@ -443,6 +458,8 @@ impl Segmented {
             points,
             normals: None,
             pixels,
+            intrinsics: Some(k),
+            depth_mm: f.depth.iter().map(|d| d * 1000.0).collect(),
             floor,
             up,
             valid_pixels,
@@ -575,6 +592,8 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
         points,
         normals,
         pixels: Vec::new(),
+        intrinsics: None,
+        depth_mm: Vec::new(),
         floor: None,
         up,
         warnings,
