@@ -110,25 +110,13 @@ impl Silhouette {
         let trunk = usable
             .iter()
             .copied()
-            .filter(|&i| !moves_with_arm(model, i as usize))
+            .filter(|&i| !crate::measure::Part::of_vertex(model, i as usize).is_arm())
             .collect();
         Silhouette {
             trunk,
             outline: usable_vertices(model, stride, true),
         }
     }
-}
-
-/// Whether vertex `i` moves with an arm: its dominant joint a shoulder, elbow or wrist
-/// (by the skeleton's joint names), or in the hands' region.
-fn moves_with_arm(model: &SScape, i: usize) -> bool {
-    let name = model.skeleton.joints[model.weights.dominant(i)]
-        .name
-        .as_str();
-    model.regions[i] == Region::Hands
-        || ["shoulder", "elbow", "wrist"]
-            .iter()
-            .any(|k| name.contains(k))
 }
 
 impl PixelGrid {
@@ -838,8 +826,9 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside by half a pixel
 /// or more (along the vertex's normal in the image) pulls that vertex out to the pixel's
 /// ray at the vertex's depth, unless the vertex is a hand's (the hands take their own
-/// pixels without being moved). Each pixel weighs `weight`. Into `targets`, ordered by
-/// vertex.
+/// pixels without being moved) or the pixel's point lies more than 150 mm from it in depth
+/// (another part of the body in front or behind). Each pixel weighs `weight`. Into
+/// `targets`, ordered by vertex.
 #[allow(clippy::too_many_arguments)]
 fn add_outline_pairs(
     regions: &[Region],

@@ -26,8 +26,30 @@ pub enum Part {
 }
 
 impl Part {
-    fn is_arm(self) -> bool {
+    /// An arm (hands included).
+    pub fn is_arm(self) -> bool {
         matches!(self, Part::LeftArm | Part::RightArm)
+    }
+
+    /// The part model vertex `i` moves with, by its dominant joint (the release skeleton's
+    /// names: a shoulder, elbow or wrist is an arm, a hip, knee or ankle a leg; hands count
+    /// as arms).
+    pub fn of_vertex(model: &SScape, i: usize) -> Part {
+        let name = model.skeleton.joints[model.weights.dominant(i)]
+            .name
+            .as_str();
+        let arm = ["shoulder", "elbow", "wrist"]
+            .iter()
+            .any(|k| name.contains(k));
+        let leg = ["hip", "knee", "ankle"].iter().any(|k| name.contains(k));
+        let left = name.starts_with("left");
+        match (arm || model.regions[i] == Region::Hands, leg, left) {
+            (true, _, true) => Part::LeftArm,
+            (true, _, false) => Part::RightArm,
+            (false, true, true) => Part::LeftLeg,
+            (false, true, false) => Part::RightLeg,
+            _ => Part::Trunk,
+        }
     }
 }
 
@@ -131,23 +153,7 @@ impl<'a> Topology<'a> {
     /// hands count as arms).
     pub fn of(model: &'a SScape) -> Topology<'a> {
         let parts = (0..model.n_vertices())
-            .map(|i| {
-                let name = model.skeleton.joints[model.weights.dominant(i)]
-                    .name
-                    .as_str();
-                let arm = ["shoulder", "elbow", "wrist"]
-                    .iter()
-                    .any(|k| name.contains(k));
-                let leg = ["hip", "knee", "ankle"].iter().any(|k| name.contains(k));
-                let left = name.starts_with("left");
-                match (arm || model.regions[i] == Region::Hands, leg, left) {
-                    (true, _, true) => Part::LeftArm,
-                    (true, _, false) => Part::RightArm,
-                    (false, true, true) => Part::LeftLeg,
-                    (false, true, false) => Part::RightLeg,
-                    _ => Part::Trunk,
-                }
-            })
+            .map(|i| Part::of_vertex(model, i))
             .collect();
         Topology {
             faces: &model.faces,
