@@ -198,18 +198,19 @@ fn drop_blobs(f: &DepthFrame, k: &Intrinsics, fraction: f64, seed: u64) -> Depth
 #[test]
 fn thirty_percent_dropped_in_blobs_stays_close_to_the_clean_fit() {
     // Every fixture, front and back frames each with 30% of the person's pixels removed in
-    // blobs of radius 6 px; the error against the same laser-scan fit as the clean run.
+    // blobs of radius 6 px; each run against the true body (surface distance both ways,
+    // the body with all 50 components).
     let mut report = Vec::new();
     for (n, id) in ["F1", "F2", "F3", "M1", "M2", "M3"].iter().enumerate() {
-        let g = laser_fit(id);
+        let dir = root().join("kinect").join(id);
         let (f, b, k) = frames(id);
-        let clean = joint_error(&f, &b, &k, &g);
+        let clean = joint_error(&f, &b, &k, &dir);
         let seed = 2 * n as u64 + 1;
         let holes = joint_error(
             &drop_blobs(&f, &k, 0.3, seed),
             &drop_blobs(&b, &k, 0.3, seed + 1),
             &k,
-            &g,
+            &dir,
         );
         eprintln!("{id}: clean {clean:.2} mm, 30% dropped in blobs {holes:.2} mm");
         report.push((id, clean, holes));
@@ -222,17 +223,19 @@ fn thirty_percent_dropped_in_blobs_stays_close_to_the_clean_fit() {
     // (9.30 mm), M2 1.22x, M3 1.20x, 5.68 -> 7.70 mm (1.36x) on average. With the
     // silhouette terms (2026-12-19) both came closer, the clean fits more: F1 1.75x, F2
     // 1.20x, F3 1.35x, M1 3.26x (2.32 -> 7.57 mm), M2 1.34x, M3 1.08x, 4.57 -> 6.73 mm
-    // (1.47x). Each is held to the paper's 10 mm, the average to 7.2 mm and 1.5x (issue 5's
-    // figure for each).
+    // (1.47x). Those were against the laser-scan fit, which leaves the hands out; with the
+    // hands in the joint fit (2026-12-20) the yardstick is the true body: F1 1.64x (4.74 ->
+    // 7.76 mm), F2 1.10x, F3 1.16x, M1 1.24x, M2 1.21x, M3 1.38x, 4.64 -> 6.02 mm (1.30x).
+    // Each is held to 9 mm, the average to 6.8 mm and 1.45x.
     for (id, clean, holes) in &report {
         assert!(
-            *holes <= 10.0,
+            *holes <= 9.0,
             "{id}: {holes:.2} mm with 30% dropped vs {clean:.2} mm clean (all: {report:?})"
         );
     }
     let mean = |f: &dyn Fn(&(&&str, f64, f64)) -> f64| report.iter().map(f).sum::<f64>() / 6.0;
-    assert!(mean(&|r| r.2) <= 1.5 * mean(&|r| r.1), "{report:?}");
-    assert!(mean(&|r| r.2) <= 7.2, "{report:?}");
+    assert!(mean(&|r| r.2) <= 1.45 * mean(&|r| r.1), "{report:?}");
+    assert!(mean(&|r| r.2) <= 6.8, "{report:?}");
 }
 
 #[test]
@@ -284,36 +287,53 @@ fn laser_fit(id: &str) -> Vec<bodyfit::geometry::Vec3> {
     standard_posture(m, &gt)
 }
 
-/// Mean error (mm) of the joint fit to a front and a back frame against `truth` (a
-/// laser-scan fit in standard posture).
-fn joint_error(
-    front: &DepthFrame,
-    back: &DepthFrame,
-    k: &Intrinsics,
-    truth: &[bodyfit::geometry::Vec3],
-) -> f64 {
+/// Error (mm) of the body reconstructed (all 50 components) from a front and a back frame
+/// against the true body of the recording in `truth_dir` (`truth_front.ply`,
+/// `truth_back.ply`, `truth_rest.ply`): the mean of the surface distances fit->truth and
+/// truth->fit in the posed frames.
+fn joint_error(front: &DepthFrame, back: &DepthFrame, k: &Intrinsics, truth_dir: &Path) -> f64 {
     let m = broad();
-    let r = reconstruct(
-        m,
-        &seg(front, k, "front"),
-        &seg(back, k, "back"),
-        &ReconstructOptions::default(),
-    )
-    .unwrap();
-    error_stats(&vertex_errors(&standard_posture(m, &r.joint), truth)).mean_mm
+    let o = ReconstructOptions {
+        components: 50,
+        ..ReconstructOptions::default()
+    };
+    let r = reconstruct(m, &seg(front, k, "front"), &seg(back, k, "back"), &o).unwrap();
+    let (t, _) = against_truth(&r.joint, truth_dir);
+    let s = |x: &Option<bodyfit::fit::truth::SurfaceStats>| x.as_ref().unwrap().mean_mm;
+    0.5 * (s(&t.fit_to_truth) + s(&t.truth_to_fit))
 }
 
-/// [`joint_error`] of the recording in `dir`.
-fn frames_error(dir: &Path, truth: &[bodyfit::geometry::Vec3]) -> f64 {
+/// The truth metrics of a joint fit against the true body in `dir` (`truth_front.ply`,
+/// `truth_back.ply`, `truth_rest.ply`), and the two posed true bodies.
+fn against_truth(
+    joint: &bodyfit::fit::engine::FitState,
+    dir: &Path,
+) -> (
+    bodyfit::fit::truth::TruthErrors,
+    [bodyfit::geometry::mesh::Mesh; 2],
+) {
+    let m = broad();
+    let read = |n: &str| bodyfit::io::read_mesh(&dir.join(n)).unwrap();
+    let posed = [read("truth_front.ply"), read("truth_back.ply")];
+    let top = bodyfit::measure::Topology::of(m);
+    let t =
+        bodyfit::ops::evaluate::truth_metrics_of(m, &top, joint, &read("truth_rest.ply"), &posed)
+            .unwrap()
+            .fit;
+    (t, posed)
+}
+
+/// [`joint_error`] of the recording in `dir`, against its own true body.
+fn frames_error(dir: &Path) -> f64 {
     let (f, b, k) = read_frames(dir);
-    joint_error(&f, &b, &k, truth)
+    joint_error(&f, &b, &k, dir)
 }
 
 #[test]
 fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     // Every fixture recorded again (needs the wheel) as `bodyfit record` makes it, with a
     // Kinect v2, and with a Kinect v1 at 1.8 m and 3.2 m instead of 2.5 m; each against the
-    // same laser-scan fit as the committed (clean) recording.
+    // true body as the committed (clean) recording is against its own.
     use bodyfit::population::capture::{fixture_subjects, record_subject, CaptureSettings};
     use bodyfit::sensor::kinect::KinectVersion;
     let g = bodyfit::population::dataset::Generator::load(
@@ -346,12 +366,11 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     let tmp = tempfile::tempdir().unwrap();
     let mut rows = Vec::new();
     for (id, s, seed) in fixture_subjects(&g, 4242).unwrap() {
-        let truth = laser_fit(&id);
-        let clean = frames_error(&root().join("kinect").join(&id), &truth);
+        let clean = frames_error(&root().join("kinect").join(&id));
         for (tag, set) in &settings {
             let d = tmp.path().join(format!("{id}-{tag}"));
             record_subject(&g, &s, &id, set, &d, seed).unwrap();
-            let e = frames_error(&d, &truth);
+            let e = frames_error(&d);
             eprintln!(
                 "{id} {tag}: {e:.2} mm, clean {clean:.2} mm ({:.2}x)",
                 e / clean
@@ -368,11 +387,15 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     // the laser-scan fit than before at every setting, the clean fits closer still. With
     // the silhouette terms (2026-12-19) closer again, the clean fits most (4.57 mm on
     // average): v2 0.84-1.68x (5.03 mm on average), 1.8 m 1.07-1.59x (6.27 mm, 1.37x),
-    // 3.2 m 0.94-1.68x (5.36 mm). Each is held to 1.75x and 10 mm, each setting's average
-    // to 1.4x and 6.6 mm.
+    // 3.2 m 0.94-1.68x (5.36 mm). Those were against the laser-scan fit, which leaves the
+    // hands out; with the hands in the joint fit (2026-12-20) each run is judged against its
+    // own true body (surface distance both ways, all 50 components; clean 4.64 mm on
+    // average): v2 0.86-0.99x (4.31 mm on average), 1.8 m 0.93-1.22x (4.85 mm), 3.2 m
+    // 1.03-1.18x (5.13 mm). Each is held to 1.4x and 8 mm, each setting's average to 1.25x
+    // and 5.8 mm.
     for (id, tag, e, clean) in &rows {
         assert!(
-            *e <= 1.75 * clean && *e <= 10.0,
+            *e <= 1.4 * clean && *e <= 8.0,
             "{id} {tag}: {e:.2} mm vs {clean:.2} mm clean (all: {rows:?})"
         );
     }
@@ -380,7 +403,7 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
         let of: Vec<_> = rows.iter().filter(|r| r.1 == *tag).collect();
         let (e, c): (f64, f64) = of.iter().fold((0.0, 0.0), |a, r| (a.0 + r.2, a.1 + r.3));
         assert!(
-            e <= 1.4 * c && e <= 6.6 * of.len() as f64,
+            e <= 1.25 * c && e <= 5.8 * of.len() as f64,
             "{tag}: {e:.2} vs {c:.2} mm summed (all: {rows:?})"
         );
     }
@@ -804,9 +827,13 @@ fn the_posed_floor_recovers_a_body_the_model_can_express() {
     }
 }
 
-/// The body as reconstructed (all 50 components) against the true body, with the
-/// silhouette terms (the defaults) or without them.
-fn body_against_truth(id: &str, silhouette: bool) -> bodyfit::fit::truth::TruthErrors {
+/// The body as reconstructed (all 50 components) with the default options changed by
+/// `tweak`, against the true body; and the mean distance (mm) of the fit's hand vertices
+/// from the true ones in the two posed frames (the same topology).
+fn body_against_truth(
+    id: &str,
+    tweak: impl Fn(&mut ReconstructOptions),
+) -> (bodyfit::fit::truth::TruthErrors, f64) {
     let m = broad();
     let d = root().join("kinect").join(id);
     let (f, b, k) = frames(id);
@@ -814,17 +841,27 @@ fn body_against_truth(id: &str, silhouette: bool) -> bodyfit::fit::truth::TruthE
         components: 50,
         ..ReconstructOptions::default()
     };
-    if !silhouette {
-        o.fit.free_space_weight = 0.0;
-        o.fit.outline_weight = 0.0;
-    }
+    tweak(&mut o);
     let r = reconstruct(m, &seg(&f, &k, "front"), &seg(&b, &k, "back"), &o).unwrap();
-    let read = |n: &str| bodyfit::io::read_mesh(&d.join(n)).unwrap();
-    let posed = [read("truth_front.ply"), read("truth_back.ply")];
-    let top = bodyfit::measure::Topology::of(m);
-    bodyfit::ops::evaluate::truth_metrics_of(m, &top, &r.joint, &read("truth_rest.ply"), &posed)
-        .unwrap()
-        .fit
+    let (t, posed) = against_truth(&r.joint, &d);
+    let hands: Vec<usize> = (0..m.n_vertices())
+        .filter(|&i| m.regions[i] == bodyfit::model::Region::Hands)
+        .collect();
+    let mut hand_mm = 0.0;
+    for (fr, truth) in posed.iter().enumerate() {
+        let fit = bodyfit::fit::reconstruct::posed_frame(m, &r.joint, fr);
+        hand_mm += hands
+            .iter()
+            .map(|&i| (fit[i] - truth.positions[i]).norm())
+            .sum::<f64>()
+            / (2 * hands.len()) as f64;
+    }
+    (t, hand_mm)
+}
+
+fn no_silhouette(o: &mut ReconstructOptions) {
+    o.fit.free_space_weight = 0.0;
+    o.fit.outline_weight = 0.0;
 }
 
 #[test]
@@ -836,7 +873,11 @@ fn the_silhouette_brings_the_trunk_out_to_its_true_size() {
     let (mut with, mut without) = ([0.0; 3], [0.0; 3]);
     for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
         for (acc, on) in [(&mut with, true), (&mut without, false)] {
-            let t = body_against_truth(id, on);
+            let (t, _) = body_against_truth(id, |o| {
+                if !on {
+                    no_silhouette(o)
+                }
+            });
             let s = |x: &Option<bodyfit::fit::truth::SurfaceStats>| x.as_ref().unwrap().mean_mm;
             acc[0] += t.volume_error_percent.abs() / 6.0;
             acc[1] +=
@@ -845,22 +886,62 @@ fn the_silhouette_brings_the_trunk_out_to_its_true_size() {
         }
     }
     eprintln!("with the silhouette {with:.2?}, without {without:.2?}");
+    better("volume %", with[0], without[0], without[0] - 0.5);
+    better("girths mm", with[1], without[1], 0.85 * without[1]);
+    better("surfaces mm", with[2], without[2], without[2] - 0.3);
+}
+
+/// A figure with a change (`with`) below `bound`, set from the figure without it.
+fn better(what: &str, with: f64, without: f64, bound: f64) {
     assert!(
-        with[0] < without[0] - 0.5,
-        "volume {:.2}% vs {:.2}%",
-        with[0],
-        without[0]
+        with < bound,
+        "{what}: {with:.2} with, {without:.2} without (bound {bound:.2})"
     );
-    assert!(
-        with[1] < 0.85 * without[1],
-        "girths {:.1} vs {:.1} mm",
-        with[1],
-        without[1]
-    );
-    assert!(
-        with[2] < without[2] - 0.3,
-        "surfaces {:.2} vs {:.2} mm",
-        with[2],
-        without[2]
-    );
+}
+
+#[test]
+fn the_hands_place_the_wrists() {
+    // The joint fit's last iterations match the hands clear of the body. Measured
+    // (2026-12-20) over the six fixtures: hand vertices 23.7 mm from the true ones with
+    // them, 28.6 mm without; surfaces (both ways) 4.64 against 4.84 mm (on the 30
+    // validation subjects 4.94 / 4.88 against 5.32 / 5.27 mm).
+    let (mut with, mut without) = ([0.0; 2], [0.0; 2]);
+    for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
+        for (acc, hands) in [(&mut with, 15), (&mut without, 0)] {
+            let (t, hand_mm) = body_against_truth(id, |o| o.joint_hand_iterations = hands);
+            let s = |x: &Option<bodyfit::fit::truth::SurfaceStats>| x.as_ref().unwrap().mean_mm;
+            acc[0] += hand_mm / 6.0;
+            acc[1] += (s(&t.fit_to_truth) + s(&t.truth_to_fit)) / 12.0;
+        }
+    }
+    eprintln!("with the hands {with:.2?}, without {without:.2?}");
+    better("hands' distance mm", with[0], without[0], 0.9 * without[0]);
+    better("surfaces mm", with[1], without[1], without[1] - 0.1);
+}
+
+#[test]
+fn hands_on_the_hips_touch_the_body_and_hands_held_out_do_not() {
+    use bodyfit::fit::engine::FitState;
+    use bodyfit::population::posture::{apply, Posture};
+    let m = broad();
+    let state = |posture: Posture| {
+        let mut rng = bodyfit::rng::Rng::new(7);
+        let angles = apply(posture, &[0.0; 25], &mut rng);
+        let mut p = m.zero_pose();
+        p.angles.copy_from_slice(&angles[1..]);
+        FitState {
+            shape: vec![0.0; 20],
+            scale: 1.0,
+            poses: vec![p],
+        }
+    };
+    let free = bodyfit::fit::reconstruct::free_hands;
+    assert_eq!(free(m, &state(Posture::APose)), [true, true]);
+    assert_eq!(free(m, &state(Posture::ArmsForward)), [true, true]);
+    assert_eq!(free(m, &state(Posture::HandsOnHips)), [false, false]);
+    // One frame with a hand on the hip is enough to keep that hand out.
+    let mut both = state(Posture::APose);
+    both.poses
+        .push(state(Posture::HandsOnHips).poses[0].clone());
+    assert_eq!(free(m, &both), [false, false]);
 }

@@ -114,7 +114,7 @@ impl Silhouette {
             .collect();
         Silhouette {
             trunk,
-            outline: usable_vertices(model, stride, true),
+            outline: usable_vertices(model, stride, [true; 2]),
         }
     }
 }
@@ -324,9 +324,10 @@ pub struct FitOptions {
     /// and a free scale trades off against the first components (a flat valley the priors
     /// resolve only slowly).
     pub free_scale: bool,
-    /// Match the model's hand vertices too (off: the paper's release excludes hands, whose
-    /// scans are poor; on for clean synthetic scans).
-    pub include_hands: bool,
+    /// Match the model's left and right hand vertices too (off: the paper's release
+    /// excludes hands, whose scans are poor; on for clean synthetic scans, and for each hand
+    /// clear of the body in the last iterations of a reconstruction's joint fit).
+    pub hands: [bool; 2],
     /// Weight (per mm², as one data pair) of each floor-contact pair: the model's lowest
     /// foot vertices (within [`FLOOR_BAND_MM`] of the lowest) are pulled onto the frame's
     /// floor plane, from above or below, when the frame has one. 0: no floor term.
@@ -392,7 +393,7 @@ impl Default for FitOptions {
             angle_limit: 1.6,
             free_scale: false,
             effective_pairs: 1000.0,
-            include_hands: false,
+            hands: [false; 2],
             floor_weight: 0.0,
             point_to_point: 0.1,
             point_to_point_data: 0.1,
@@ -452,6 +453,19 @@ pub struct FitReport {
     pub seconds: f64,
 }
 
+impl FitReport {
+    /// `next`, a fit that went on from where this one stopped, appended: iterations, energies
+    /// and times add up; the pairs and convergence are the last fit's.
+    pub fn append(&mut self, next: FitReport) {
+        self.iterations += next.iterations;
+        self.energy.extend(next.energy);
+        self.mean_pair_mm = next.mean_pair_mm;
+        self.pairs = next.pairs;
+        self.converged = next.converged;
+        self.seconds += next.seconds;
+    }
+}
+
 /// The data term of one vertex as a quadratic form: `E_i(v) = vᵀ A v - 2 bᵀ v + c`, the sum
 /// of its pairs' `w ((1 - α) (n · (v - q))² + α |v - q|²)` (point-to-plane with a little
 /// point-to-point).
@@ -493,11 +507,16 @@ struct Pairs {
     count: usize,
 }
 
-/// Which template vertices take part: a stride over the template, hands excluded unless `hands`.
-pub fn usable_vertices(model: &SScape, stride: usize, hands: bool) -> Vec<u32> {
+/// Which template vertices take part: a stride over the template, the left and right hands
+/// only where `hands` says (`[left, right]`).
+pub fn usable_vertices(model: &SScape, stride: usize, hands: [bool; 2]) -> Vec<u32> {
+    let side = |i: usize| match crate::measure::Part::of_vertex(model, i) {
+        crate::measure::Part::LeftArm => 0,
+        _ => 1,
+    };
     (0..model.n_vertices())
         .step_by(stride.max(1))
-        .filter(|&i| hands || model.regions[i] != Region::Hands)
+        .filter(|&i| model.regions[i] != Region::Hands || hands[side(i)])
         .map(|i| i as u32)
         .collect()
 }
@@ -1063,7 +1082,7 @@ pub fn fit(
         np,
         frames: frames.len(),
     };
-    let usable = usable_vertices(model, opts.vertex_stride, opts.include_hands);
+    let usable = usable_vertices(model, opts.vertex_stride, opts.hands);
     let aids = PairAids {
         rings: opts.surface_pairs.then(|| Rings::new(model)),
         silhouette: Silhouette::for_fit(model, frames, &usable, opts, free),

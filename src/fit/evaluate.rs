@@ -171,7 +171,7 @@ pub fn fit_scan(
         effective_pairs: 2000.0,
         shape_sd_factor: so.shape_sd_factor,
         data_to_model: so.data_to_model,
-        include_hands: so.hands,
+        hands: [so.hands; 2],
         ..FitOptions::default()
     };
     let r1 = fit(

@@ -7,7 +7,7 @@ pub use super::landmarks::{landmark_pairs, pose_from_landmarks};
 use super::segment::{estimate_normals, smooth_points, Segmented};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
-use crate::model::{Pose, SScape};
+use crate::model::{Pose, Region, SScape};
 use crate::sensor::camera::Intrinsics;
 use crate::sensor::lnd::Landmarks;
 use nalgebra::{Matrix3, Rotation3};
@@ -40,6 +40,14 @@ pub struct ReconstructOptions {
     /// body still moves), so it runs a fixed count, about 12 ms an iteration (the count's
     /// measurements: BENCHMARKS.md, "Reconstruction defaults").
     pub joint_iterations: usize,
+    /// The last this many of the joint fit's iterations match the hands too, each hand that
+    /// touches neither the trunk nor a leg in the fits (see [`free_hands`]). Without the
+    /// hands, a hand's points pull the end of the forearm and nothing places the hand, and
+    /// the hands were the worst-fitted tenth of the body (wrists 33 mm off on average); in
+    /// every iteration, a back frame's arm the coupling had not yet brought to the front
+    /// frame's could hold on to the wrong points by its hand (docs/true-body.md, "The
+    /// hands").
+    pub joint_hand_iterations: usize,
     /// Point-to-point share of the joint fit's pairs (both directions; the independent fits
     /// keep `fit.point_to_point`). Nearest-point pairs pull the surface inwards; once the
     /// independent fits have placed both frames, the joint fit needs less of their sliding
@@ -83,6 +91,7 @@ impl Default for ReconstructOptions {
             pose_iterations: 12,
             shape_iterations: 20,
             joint_iterations: 40,
+            joint_hand_iterations: 15,
             joint_point_to_point: 0.03,
             landmark_weight: 1.0,
             noise_reference_mm: 5.5,
@@ -494,7 +503,13 @@ pub fn reconstruct_with_landmarks(
         ));
     }
     let (mut joint, jo) = joint_start(&sf, &sb, sigmas[2], opts);
-    let j = fit(model, &[tf, tb], &mut joint, &jo, Free::All)?;
+    let j = joint_fit(
+        model,
+        &[tf, tb],
+        &mut joint,
+        &jo,
+        opts.joint_hand_iterations,
+    )?;
     for st in [&mut sf, &mut sb, &mut joint] {
         st.shape.truncate(k_out);
     }
@@ -609,6 +624,74 @@ fn joint_start(
         ..opts.fit.clone()
     };
     (joint, jo)
+}
+
+/// A hand whose nearest vertex to the trunk or a leg is closer than this (mm) in a frame's
+/// fit touches the body: its data are the hip's or the thigh's as much as its own. On the
+/// validation set's true bodies a hand on the hip is 1-20 mm from it, every other hand
+/// 60 mm or more.
+pub const HAND_TOUCH_MM: f64 = 40.0;
+
+/// Which hands (`[left, right]`) touch neither the trunk nor a leg in any frame of `st`
+/// (nearest vertices [`HAND_TOUCH_MM`] or more apart).
+pub fn free_hands(model: &SScape, st: &FitState) -> [bool; 2] {
+    use crate::measure::Part;
+    let parts: Vec<Part> = (0..model.n_vertices())
+        .map(|i| Part::of_vertex(model, i))
+        .collect();
+    let mut free = [true; 2];
+    for f in 0..st.poses.len() {
+        let pos = posed_frame(model, st, f);
+        let body: Vec<Vec3> = (0..pos.len())
+            .filter(|&i| !parts[i].is_arm())
+            .map(|i| pos[i])
+            .collect();
+        let Ok(index) = crate::geometry::nearest::PointIndex::new(&body) else {
+            return [false; 2];
+        };
+        for (side, part) in [Part::LeftArm, Part::RightArm].into_iter().enumerate() {
+            let touches = (0..pos.len())
+                .filter(|&i| parts[i] == part && model.regions[i] == Region::Hands)
+                .any(|i| index.nearest(&pos[i]).1 < HAND_TOUCH_MM);
+            free[side] &= !touches;
+        }
+    }
+    free
+}
+
+/// The joint fit: `opts.iterations` in all, the last `hand_iterations` of them with the hands
+/// that are clear of the body (see [`ReconstructOptions::joint_hand_iterations`]).
+fn joint_fit(
+    model: &SScape,
+    frames: &[FrameTarget],
+    st: &mut FitState,
+    opts: &FitOptions,
+    hand_iterations: usize,
+) -> Result<FitReport> {
+    let late = hand_iterations.min(opts.iterations.saturating_sub(1));
+    let early = FitOptions {
+        iterations: opts.iterations - late,
+        ..opts.clone()
+    };
+    let mut report = fit(model, frames, st, &early, Free::All)?;
+    let hands = free_hands(model, st);
+    if late == 0 || hands == [false; 2] {
+        if late > 0 {
+            let rest = FitOptions {
+                iterations: late,
+                ..opts.clone()
+            };
+            report.append(fit(model, frames, st, &rest, Free::All)?);
+        }
+        return Ok(report);
+    }
+    let with_hands = FitOptions {
+        iterations: late,
+        hands,
+        ..opts.clone()
+    };
+    report.append(fit(model, frames, st, &with_hands, Free::All)?);
+    Ok(report)
 }
 
 /// The standard-posture mesh of a fitted state (zero pose, the fitted scale), N vertices mm.

@@ -340,7 +340,7 @@ pub fn posed_oracle(
         landmark_weight: 1.0,
         shape_sd_factor: 5.0,
         angle_sd: 3.0,
-        include_hands: true,
+        hands: [true; 2],
         free_scale: true,
         scale_sd: 0.2,
         ..FitOptions::default()
