@@ -2,7 +2,7 @@
 //! body measurements on real template bodies (arms kept out of torso girths).
 
 use bodyfit::fit::truth::{compare, oracle_projection, Body, Truth};
-use bodyfit::geometry::nearest::distances_to_surface;
+use bodyfit::geometry::nearest::{distances_to_surface, signed_distances_to_surface};
 use bodyfit::geometry::section::{
     convex_hull_2d, enclosed_volume, plane_section, polygon_perimeter, SectionPlane,
 };
@@ -106,6 +106,77 @@ fn a_sphere_inside_a_sphere_has_known_distances_and_volumes() {
         );
         assert!(d.iter().all(|&x| (x - 5.0).abs() < 0.2));
     }
+    // Signed: the inner sphere's vertices lie 5 mm inside the outer one, the outer's 5 mm
+    // outside the inner one.
+    for (a, b, fb, want) in [(&inner, &outer, &fo, -5.0), (&outer, &inner, &fi, 5.0)] {
+        let d = signed_distances_to_surface(a, b, fb, 16).unwrap();
+        assert!(
+            d.iter().all(|&x| (x - want).abs() < 0.2),
+            "signed distances {:?}..",
+            &d[..4]
+        );
+    }
+}
+
+#[test]
+fn offsets_by_region_and_view_show_a_thicker_and_a_farther_body() {
+    // F1's true body as the front frame sees it, against itself inflated by 5 mm along its
+    // normals (every region and view +5 mm), and moved 20 mm away from the camera (the
+    // surfaces facing the camera lie inside the true body, those facing away outside).
+    let m = broad();
+    let top = Topology::of(&m);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let read = |n: &str| bodyfit::io::read_mesh(&dir.join(n)).unwrap().positions;
+    let (rest, posed) = (read("truth_rest.ply"), read("truth_front.ply"));
+    let truth = Truth::new(
+        &top,
+        Body {
+            rest: &rest,
+            posed: vec![&posed],
+        },
+    )
+    .unwrap();
+    let normals = bodyfit::geometry::mesh::vertex_normals(&posed, &m.faces);
+    let inflated: Vec<Vec3> = posed
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| p + n * 5.0)
+        .collect();
+    let farther: Vec<Vec3> = posed
+        .iter()
+        .map(|p| p + Vec3::new(0.0, 0.0, 20.0))
+        .collect();
+    let offsets = |c: &[Vec3]| {
+        compare(
+            &top,
+            &Body {
+                rest: &rest,
+                posed: vec![c],
+            },
+            &truth,
+        )
+        .unwrap()
+        .offsets
+    };
+    let o = offsets(&inflated);
+    assert_eq!(o.len(), 18);
+    for r in &o {
+        assert!(r.vertices > 0, "{r:?}");
+        // Measured: 4.67-5.00 mm, the feet 4.28-4.72 (where a foot's concave parts, the
+        // arch and between the toes, moved out by 5 mm come nearer to another part of the
+        // true surface).
+        let tol = if r.region == "feet" { 1.0 } else { 0.5 };
+        assert!((r.signed_mm - 5.0).abs() < tol, "{r:?}");
+    }
+    let o = offsets(&farther);
+    let trunk = |view: &str| {
+        o.iter()
+            .find(|r| r.region == "trunk" && r.view == view)
+            .unwrap()
+            .signed_mm
+    };
+    assert!(trunk("facing") < -10.0, "{o:?}");
+    assert!(trunk("away") > 10.0, "{o:?}");
 }
 
 /// The tape-measure girth of a section curve: its hull's perimeter in the plane.
@@ -390,6 +461,7 @@ fn the_template_measures_a_body_as_its_full_resolution_mesh_does() {
                 .iter()
                 .map(|p| top.parts[index.nearest(p).0])
                 .collect(),
+            regions: Vec::new(),
         };
         let a = measure(&top, &coarse).unwrap().measurements;
         let b = measure(&full_top, &body.positions).unwrap().measurements;

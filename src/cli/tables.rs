@@ -164,4 +164,45 @@ pub fn print_validation(rep: &ValidationReport) {
             print_truth_row("|posed fl|", o);
         }
     }
+    if let Some(all) = &rep.overall {
+        print_offsets(&all.fit_mean.offsets);
+    }
+    for g in &rep.groups {
+        let trunk: Vec<String> = g
+            .fit_mean
+            .offsets
+            .iter()
+            .filter(|o| o.region == "trunk")
+            .map(|o| format!("{:+.1}", o.signed_mm))
+            .collect();
+        if !trunk.is_empty() {
+            println!("trunk, {}: {}", g.group, trunk.join(" / "));
+        }
+    }
+}
+
+/// The mean signed offsets of the fit from the true surface by region (rows) and view
+/// (columns), mm.
+fn print_offsets(offsets: &[bodyfit::fit::truth::RegionOffset]) {
+    use bodyfit::fit::truth::{OFFSET_REGIONS, OFFSET_VIEWS};
+    if offsets.len() != OFFSET_REGIONS.len() * OFFSET_VIEWS.len() {
+        return;
+    }
+    println!(
+        "signed offset of the fit from the true surface (mm, + outside; mean over subjects), by how the surface faces each frame's camera (facing: within 60 degrees; side: 60-90; away: beyond 90); the trunk's by posture group below:"
+    );
+    println!(
+        "{:<8} {:>9} {:>9} {:>9}",
+        "region", "facing", "side", "away"
+    );
+    for (r, row) in OFFSET_REGIONS
+        .iter()
+        .zip(offsets.chunks(OFFSET_VIEWS.len()))
+    {
+        let cell: Vec<String> = row
+            .iter()
+            .map(|o| format!("{:>+9.1}", o.signed_mm))
+            .collect();
+        println!("{r:<8} {}", cell.join(" "));
+    }
 }

@@ -9,10 +9,11 @@
 //! Every figure is mm except volumes (litres, and their error in percent).
 
 use crate::error::{Error, Result};
-use crate::geometry::nearest::distances_to_surface;
+use crate::geometry::nearest::{distances_to_surface, signed_distances_to_surface};
 use crate::geometry::section::enclosed_volume;
 use crate::geometry::Vec3;
-use crate::measure::{measure, BodyMeasures, Measurements, Topology};
+use crate::measure::{measure, BodyMeasures, Measurements, Part, Topology};
+use crate::model::Region;
 
 /// Distances from one surface to another (mm): mean and 90th percentile.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -46,6 +47,88 @@ pub struct SectionErrors {
     pub depth_mm: f64,
 }
 
+/// The body regions of [`RegionOffset`], in the order [`TruthErrors::offsets`] lists them.
+pub const OFFSET_REGIONS: [&str; 6] = ["head", "trunk", "arms", "hands", "legs", "feet"];
+
+/// How a surface faces the camera of a frame, by the angle between its normal and the
+/// direction to the camera: under 60 degrees, 60-90 (the sides, where the sensor's grazing
+/// limit ends the data), beyond 90 (seen only, if at all, by the other frame).
+pub const OFFSET_VIEWS: [&str; 3] = ["facing", "side", "away"];
+
+/// Where the candidate's surface lies against the true one, in one body region seen one
+/// way: its vertices' signed distances to the true surface (mm, positive outside the true
+/// body), pooled over the posed frames. Thickness shows here: a body too thick by δ that
+/// each frame's pose places on its visible side reads about 0 facing and +δ away.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RegionOffset {
+    /// One of [`OFFSET_REGIONS`].
+    pub region: String,
+    /// One of [`OFFSET_VIEWS`].
+    pub view: String,
+    /// Candidate vertices counted (over the frames); 0: none, the offsets are 0.
+    pub vertices: usize,
+    /// Mean signed distance (mm, + outside).
+    pub signed_mm: f64,
+    /// Mean absolute distance (mm).
+    pub abs_mm: f64,
+}
+
+/// The index into [`OFFSET_REGIONS`] of a vertex of `part` in `region`.
+fn offset_region(part: Part, region: Region) -> usize {
+    match (region, part) {
+        (Region::Head, _) => 0,
+        (Region::Hands, _) => 3,
+        (Region::Feet, _) => 5,
+        (_, Part::Trunk) => 1,
+        (_, Part::LeftArm | Part::RightArm) => 2,
+        _ => 4,
+    }
+}
+
+/// The offsets of the candidate's posed meshes `cand` from the true ones `truth` (camera
+/// frames, the camera at the origin), by region and view (see [`RegionOffset`]).
+fn region_offsets(
+    top: &Topology,
+    cand: &[&[Vec3]],
+    truth: &[&[Vec3]],
+) -> Result<Vec<RegionOffset>> {
+    let nv = OFFSET_VIEWS.len();
+    let mut acc = vec![(0usize, 0.0, 0.0); OFFSET_REGIONS.len() * nv];
+    for (c, t) in cand.iter().zip(truth) {
+        let d = signed_distances_to_surface(c, t, top.faces, 16)?;
+        let normals = crate::geometry::mesh::vertex_normals(c, top.faces);
+        for (i, (p, n)) in c.iter().zip(&normals).enumerate() {
+            let to_camera = -p.normalize();
+            let cos = n.dot(&to_camera);
+            let view = if cos >= 0.5 {
+                0
+            } else if cos >= 0.0 {
+                1
+            } else {
+                2
+            };
+            let a = &mut acc[offset_region(top.parts[i], top.regions[i]) * nv + view];
+            a.0 += 1;
+            a.1 += d[i];
+            a.2 += d[i].abs();
+        }
+    }
+    Ok(acc
+        .into_iter()
+        .enumerate()
+        .map(|(k, (n, sum, abs))| {
+            let per = |x: f64| if n > 0 { x / n as f64 } else { 0.0 };
+            RegionOffset {
+                region: OFFSET_REGIONS[k / nv].into(),
+                view: OFFSET_VIEWS[k % nv].into(),
+                vertices: n,
+                signed_mm: per(sum),
+                abs_mm: per(abs),
+            }
+        })
+        .collect())
+}
+
 /// One candidate body (the fit, or the baseline) against the truth.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TruthErrors {
@@ -65,6 +148,11 @@ pub struct TruthErrors {
     /// [`Measurements`].
     pub measurements: Measurements,
     pub measurements_of_candidate: Measurements,
+    /// Signed offsets from the true surface by body region and view, in the order of
+    /// [`OFFSET_REGIONS`] x [`OFFSET_VIEWS`] (empty without posed truth meshes, or on a
+    /// topology without regions; absent in older reports).
+    #[serde(default)]
+    pub offsets: Vec<RegionOffset>,
 }
 
 /// A body to compare: its standard-posture vertices and, optionally, its posed vertices in
@@ -126,6 +214,11 @@ pub fn compare(top: &Topology, cand: &Body, truth: &Truth) -> Result<TruthErrors
             ba.extend(distances_to_surface(t, c, top.faces, 16)?);
         }
     }
+    let offsets = if posed && top.regions.len() == n {
+        region_offsets(top, &cand.posed, &truth.body.posed)?
+    } else {
+        Vec::new()
+    };
     let tm = &truth.measures;
     let diff = |a: &Measurements, b: &Measurements| {
         let d: Vec<f64> = a
@@ -147,6 +240,7 @@ pub fn compare(top: &Topology, cand: &Body, truth: &Truth) -> Result<TruthErrors
         hip: section_errors(&m.sections.hip, &tm.sections.hip),
         measurements: diff(&m.measurements, &tm.measurements),
         measurements_of_candidate: m.measurements,
+        offsets,
     })
 }
 
@@ -229,7 +323,43 @@ pub fn mean_with(errs: &[&TruthErrors], f: fn(f64) -> f64) -> TruthErrors {
         hip: sec(&|e| e.hip),
         measurements: meas(&|e| &e.measurements, true),
         measurements_of_candidate: meas(&|e| &e.measurements_of_candidate, false),
+        offsets: mean_offsets(errs, f),
     }
+}
+
+/// The mean over `errs` of `f` of each region's signed offset (over the subjects that have
+/// vertices there), the mean absolute offset as it is, and the vertices summed; empty
+/// unless every one lists the same offsets.
+fn mean_offsets(errs: &[&TruthErrors], f: fn(f64) -> f64) -> Vec<RegionOffset> {
+    let Some(first) = errs.first() else {
+        return Vec::new();
+    };
+    if errs.iter().any(|e| e.offsets.len() != first.offsets.len()) {
+        return Vec::new();
+    }
+    (0..first.offsets.len())
+        .map(|k| {
+            let seen: Vec<&RegionOffset> = errs
+                .iter()
+                .map(|e| &e.offsets[k])
+                .filter(|o| o.vertices > 0)
+                .collect();
+            let mean = |g: &dyn Fn(&RegionOffset) -> f64| {
+                if seen.is_empty() {
+                    0.0
+                } else {
+                    seen.iter().map(|o| g(o)).sum::<f64>() / seen.len() as f64
+                }
+            };
+            RegionOffset {
+                region: first.offsets[k].region.clone(),
+                view: first.offsets[k].view.clone(),
+                vertices: seen.iter().map(|o| o.vertices).sum(),
+                signed_mm: mean(&|o| f(o.signed_mm)),
+                abs_mm: mean(&|o| o.abs_mm),
+            }
+        })
+        .collect()
 }
 
 /// Mean signed errors over subjects (the bias).

@@ -124,6 +124,21 @@ pub fn distances_to_surface(
     faces: &[[u32; 3]],
     k: usize,
 ) -> Result<Vec<f64>> {
+    let mut d = signed_distances_to_surface(queries, positions, faces, k)?;
+    d.iter_mut().for_each(|x| *x = x.abs());
+    Ok(d)
+}
+
+/// Signed distance from each query point to a closed triangle mesh's surface (as
+/// [`distances_to_surface`]): positive outside, on the side the faces' counter-clockwise
+/// normals point to. The side is that of the closest triangles' summed normals (at an edge
+/// or a vertex, of every triangle that reaches the closest point).
+pub fn signed_distances_to_surface(
+    queries: &[Vec3],
+    positions: &[Vec3],
+    faces: &[[u32; 3]],
+    k: usize,
+) -> Result<Vec<f64>> {
     let index = PointIndex::new(positions)?;
     let mut incident: Vec<Vec<u32>> = vec![Vec::new(); positions.len()];
     for (f, t) in faces.iter().enumerate() {
@@ -131,24 +146,41 @@ pub fn distances_to_surface(
             incident[v as usize].push(f as u32);
         }
     }
+    // Triangles this much (relative) farther than the closest still reach its point.
+    const TIE: f64 = 1e-9;
     use rayon::prelude::*;
     Ok(queries
         .par_iter()
         .map(|q| {
             let mut best = f64::INFINITY;
+            let mut normal = Vec3::zeros();
+            let mut foot = *q;
             for (v, _) in index.nearest_n(q, k) {
                 for &f in &incident[v] {
                     let t = faces[f as usize];
-                    let c = closest_point_on_triangle(
-                        q,
-                        &positions[t[0] as usize],
-                        &positions[t[1] as usize],
-                        &positions[t[2] as usize],
+                    let (a, b, c) = (
+                        positions[t[0] as usize],
+                        positions[t[1] as usize],
+                        positions[t[2] as usize],
                     );
-                    best = best.min((c - q).norm());
+                    let p = closest_point_on_triangle(q, &a, &b, &c);
+                    let d = (p - q).norm();
+                    let n = (b - a)
+                        .cross(&(c - a))
+                        .try_normalize(1e-12)
+                        .unwrap_or_else(Vec3::zeros);
+                    if d < best * (1.0 - TIE) - TIE {
+                        (best, normal, foot) = (d, n, p);
+                    } else if d <= best * (1.0 + TIE) + TIE {
+                        normal += n;
+                    }
                 }
             }
-            best
+            if (q - foot).dot(&normal) >= 0.0 {
+                best
+            } else {
+                -best
+            }
         })
         .collect())
 }

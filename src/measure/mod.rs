@@ -146,6 +146,9 @@ pub struct Topology<'a> {
     pub faces: &'a [[u32; 3]],
     pub landmarks: &'a [(String, u32)],
     pub parts: Vec<Part>,
+    /// Each vertex's region (head, hands, feet or the rest of the body); empty where the
+    /// topology is not a model's (the truth metrics' per-region offsets are then left out).
+    pub regions: Vec<Region>,
 }
 
 impl<'a> Topology<'a> {
@@ -159,6 +162,7 @@ impl<'a> Topology<'a> {
             faces: &model.faces,
             landmarks: &model.landmarks,
             parts,
+            regions: model.regions.clone(),
         }
     }
 
