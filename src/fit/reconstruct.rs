@@ -674,23 +674,16 @@ fn joint_fit(
         ..opts.clone()
     };
     let mut report = fit(model, frames, st, &early, Free::All)?;
-    let hands = free_hands(model, st);
-    if late == 0 || hands == [false; 2] {
-        if late > 0 {
-            let rest = FitOptions {
-                iterations: late,
-                ..opts.clone()
-            };
-            report.append(fit(model, frames, st, &rest, Free::All)?);
-        }
-        return Ok(report);
+    if late > 0 {
+        // With no hand clear of the body this is the joint fit going on as before.
+        let free = free_hands(model, st);
+        let with_hands = FitOptions {
+            iterations: late,
+            hands: [opts.hands[0] || free[0], opts.hands[1] || free[1]],
+            ..opts.clone()
+        };
+        report.append(fit(model, frames, st, &with_hands, Free::All)?);
     }
-    let with_hands = FitOptions {
-        iterations: late,
-        hands,
-        ..opts.clone()
-    };
-    report.append(fit(model, frames, st, &with_hands, Free::All)?);
     Ok(report)
 }
 

@@ -85,17 +85,13 @@ fn offset_region(part: Part, region: Region) -> usize {
     }
 }
 
-/// The offsets of the candidate's posed meshes `cand` from the true ones `truth` (camera
-/// frames, the camera at the origin), by region and view (see [`RegionOffset`]).
-fn region_offsets(
-    top: &Topology,
-    cand: &[&[Vec3]],
-    truth: &[&[Vec3]],
-) -> Result<Vec<RegionOffset>> {
+/// The offsets of the candidate's posed meshes `cand` (camera frames, the camera at the
+/// origin) from the true ones, by region and view (see [`RegionOffset`]); `signed`: per
+/// frame, each candidate vertex's signed distance to the true surface.
+fn region_offsets(top: &Topology, cand: &[&[Vec3]], signed: &[Vec<f64>]) -> Vec<RegionOffset> {
     let nv = OFFSET_VIEWS.len();
     let mut acc = vec![(0usize, 0.0, 0.0); OFFSET_REGIONS.len() * nv];
-    for (c, t) in cand.iter().zip(truth) {
-        let d = signed_distances_to_surface(c, t, top.faces, 16)?;
+    for (c, d) in cand.iter().zip(signed) {
         let normals = crate::geometry::mesh::vertex_normals(c, top.faces);
         for (i, (p, n)) in c.iter().zip(&normals).enumerate() {
             let to_camera = -p.normalize();
@@ -113,8 +109,7 @@ fn region_offsets(
             a.2 += d[i].abs();
         }
     }
-    Ok(acc
-        .into_iter()
+    acc.into_iter()
         .enumerate()
         .map(|(k, (n, sum, abs))| {
             let per = |x: f64| if n > 0 { x / n as f64 } else { 0.0 };
@@ -126,7 +121,7 @@ fn region_offsets(
                 abs_mm: per(abs),
             }
         })
-        .collect())
+        .collect()
 }
 
 /// One candidate body (the fit, or the baseline) against the truth.
@@ -206,16 +201,18 @@ pub fn compare(top: &Topology, cand: &Body, truth: &Truth) -> Result<TruthErrors
     }
     let m = measure(top, cand.rest)?;
     let volume_l = enclosed_volume(cand.rest, top.faces) * 1e-6;
-    let (mut ab, mut ba) = (Vec::new(), Vec::new());
+    let (mut ab, mut ba, mut signed) = (Vec::new(), Vec::new(), Vec::new());
     let posed = !truth.body.posed.is_empty() && truth.body.posed.len() == cand.posed.len();
     if posed {
         for (c, t) in cand.posed.iter().zip(&truth.body.posed) {
-            ab.extend(distances_to_surface(c, t, top.faces, 16)?);
+            let d = signed_distances_to_surface(c, t, top.faces, 16)?;
+            ab.extend(d.iter().map(|x| x.abs()));
+            signed.push(d);
             ba.extend(distances_to_surface(t, c, top.faces, 16)?);
         }
     }
     let offsets = if posed && top.regions.len() == n {
-        region_offsets(top, &cand.posed, &truth.body.posed)?
+        region_offsets(top, &cand.posed, &signed)
     } else {
         Vec::new()
     };
