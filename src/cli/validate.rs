@@ -2,7 +2,15 @@
 
 use super::tables::print_validation;
 use bodyfit::ops::validate::{run_validate, ValidateOptions};
+use bodyfit::population::posture::Posture;
 use std::path::PathBuf;
+
+fn parse_posture(name: &str) -> Result<Posture, String> {
+    Posture::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = Posture::ALL.iter().map(|p| p.name()).collect();
+        format!("unknown posture {name:?}; one of {}", names.join(", "))
+    })
+}
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -23,6 +31,10 @@ pub struct Args {
     /// as `reconstruct --fit-components`.
     #[arg(long, default_value_t = 50)]
     pub fit_components: usize,
+    /// Every subject in this posture (a-pose, arms-down, hands-on-hips, arms-forward,
+    /// feet-apart) instead of the five in turn: the same people, sensors and distances.
+    #[arg(long, value_parser = parse_posture)]
+    pub posture: Option<Posture>,
     #[command(flatten)]
     pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
@@ -40,6 +52,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             model: a.model,
             landmarks: a.landmarks,
             fit_components: a.fit_components,
+            posture: a.posture,
             out: a.out.clone(),
         },
         &super::progress::CliProgress::new(),

@@ -33,6 +33,11 @@ pub struct ValidateOptions {
     /// them all). Absent in older reports: the default, 50.
     #[serde(default = "default_fit_components")]
     pub fit_components: usize,
+    /// Every subject in this posture instead of the five in turn: the same people, sensors,
+    /// distances and turns as the default mix, so that postures compare without comparing
+    /// people. Absent in older reports: None.
+    #[serde(default)]
+    pub posture: Option<Posture>,
     pub out: PathBuf,
 }
 
@@ -104,9 +109,10 @@ pub struct ValidationReport {
     pub units: String,
 }
 
-/// The recording plan of subject `k` (posture, sensor, distance, turn), drawn from `rng`.
-fn plan(k: usize, rng: &mut Rng) -> (Posture, KinectVersion, f64, f64) {
-    let posture = Posture::ALL[k % Posture::ALL.len()];
+/// The recording plan of subject `k` (posture, sensor, distance, turn), drawn from `rng`:
+/// the postures in turn, or `only` for every subject (the rest drawn alike either way).
+fn plan(k: usize, only: Option<Posture>, rng: &mut Rng) -> (Posture, KinectVersion, f64, f64) {
+    let posture = only.unwrap_or(Posture::ALL[k % Posture::ALL.len()]);
     let kinect = if k % 4 == 3 {
         KinectVersion::V2
     } else {
@@ -247,7 +253,7 @@ pub fn run_validate(
         .enumerate()
         .map(|(k, mut s)| {
             let mut rng = Rng::new(opts.seed ^ 0x5a11d ^ ((k as u64) << 8));
-            let (posture, kinect, distance_mm, back_turn_deg) = plan(k, &mut rng);
+            let (posture, kinect, distance_mm, back_turn_deg) = plan(k, opts.posture, &mut rng);
             s.angles = posture::apply(posture, &s.angles, &mut rng);
             let id = format!("V{:02}", k + 1);
             let rec = Recording {
@@ -338,4 +344,25 @@ pub fn run_validate(
     };
     crate::io::atomic::write_json_atomic(&opts.out.join("validation.json"), &report)?;
     Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_posture_for_every_subject_keeps_the_rest_of_the_plan() {
+        for k in 0..12 {
+            let seed = 0x5a11d ^ ((k as u64) << 8);
+            let mixed = plan(k, None, &mut Rng::new(seed));
+            let one = plan(k, Some(Posture::HandsOnHips), &mut Rng::new(seed));
+            assert_eq!(mixed.0, Posture::ALL[k % Posture::ALL.len()]);
+            assert_eq!(one.0, Posture::HandsOnHips);
+            assert_eq!((mixed.1, mixed.2, mixed.3), (one.1, one.2, one.3));
+        }
+        for p in Posture::ALL {
+            assert_eq!(Posture::from_name(p.name()), Some(p));
+        }
+        assert_eq!(Posture::from_name("t-pose"), None);
+    }
 }

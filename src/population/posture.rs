@@ -32,6 +32,11 @@ impl Posture {
         Posture::FeetApart,
     ];
 
+    /// The posture of a name ([`Posture::name`]); None for any other.
+    pub fn from_name(name: &str) -> Option<Posture> {
+        Posture::ALL.into_iter().find(|p| p.name() == name)
+    }
+
     /// The name (as serialised).
     pub fn name(self) -> &'static str {
         match self {
