@@ -4,6 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/fetch_anny.sh
 cargo build --release --locked -q
-./target/release/bodyfit learn --population broad --n 1000 --seed 1 --components 50 -o fixtures/models/broad.npz
+./target/release/bodyfit learn --population broad --n 1000 --seed 1 --components 50 --learn-joints -o fixtures/models/broad.npz
 ./target/release/bodyfit learn --population narrow --n 111 --seed 1 --components 50 -o fixtures/models/narrow.npz
 ./target/release/bodyfit template -o target/template.npz --report fixtures/models/template_report.json

@@ -487,10 +487,10 @@ fn output_into_a_closed_pipe_ends_quietly() {
 fn validate_judges_unseen_subjects_against_their_true_bodies() {
     // The first three validation subjects (the same as in the full 30-subject run): an
     // A-pose at 3.13 m, arms down at 2.56 m, hands on hips at 3.02 m, Kinect v1. Measured
-    // (2026-12-19, with the silhouette terms): fit->truth 4.50 / 4.73 / 6.63 mm, truth->fit
-    // 4.59 / 4.65 / 6.18 mm, p90 at most 13.9 mm, volume -5.2 / +3.5 / +6.9%, the baseline
-    // 33.4 / 14.9 / 22.3 mm fit->truth; the posed floor 2.05 / 2.07 / 2.98 mm fit->truth,
-    // volume -0.2 / -0.0 / +1.0%.
+    // (2026-12-20, with the learned joints): fit->truth 4.08 / 4.00 / 5.83 mm, truth->fit
+    // 4.03 / 4.06 / 5.06 mm, p90 at most 12.8 mm, volume -3.6 / +3.6 / +2.2%, the baseline
+    // 33.6 / 14.6 / 18.0 mm fit->truth; the posed floor 2.04 / 1.98 / 2.08 mm fit->truth,
+    // volume -0.0 / +0.1 / +0.0%.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("val");
     let text = ok(&["validate", "--n", "3", "--out", s(&out)]);
@@ -549,6 +549,43 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         ] {
             assert!(m["measurements"][k].as_f64().unwrap() > 0.0, "{k}");
         }
+    }
+}
+
+#[test]
+fn validate_puts_every_subject_in_one_posture_and_refuses_an_unknown_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("val");
+    let err = fails(&["validate", "--posture", "t-pose", "--out", s(&out)]);
+    assert!(
+        err.contains("unknown posture") && err.contains("hands-on-hips"),
+        "{err}"
+    );
+    // The first subject of the default mix (the A-pose at 3.13 m, Kinect v1), with its
+    // hands on its hips instead: 6.23 / 6.64 mm against its true body (2026-12-20).
+    ok(&[
+        "validate",
+        "--n",
+        "1",
+        "--posture",
+        "hands-on-hips",
+        "--out",
+        s(&out),
+    ]);
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("validation.json")).unwrap()).unwrap();
+    assert_eq!(r["options"]["posture"], "hands-on-hips");
+    let rec = &r["subjects"][0]["recording"];
+    assert_eq!(rec["posture"], "hands-on-hips");
+    assert_eq!(rec["kinect"], "v1");
+    assert!(
+        (rec["distance_mm"].as_f64().unwrap() - 3130.0).abs() < 1.0,
+        "{rec}"
+    );
+    let f = &r["subjects"][0]["result"]["truth_metrics"]["fit"];
+    for k in ["fit_to_truth", "truth_to_fit"] {
+        let d = f[k]["mean_mm"].as_f64().unwrap();
+        assert!(d < 8.0, "{k} {d} mm");
     }
 }
 

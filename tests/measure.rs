@@ -360,7 +360,10 @@ fn arms_are_kept_out_of_torso_girths_in_every_posture() {
         let p = model.posed(&[], &pose);
         let m = measure(&top, &p).unwrap();
         // A hand on the hip would add 100-300 mm to the hip or waist girth; what changes is
-        // the torso's own skinning near the shoulders and hips (measured: at most 15 mm).
+        // the torso's own skinning near the shoulders and hips (measured with the learned
+        // joints: chest -6.9 / +7.9 / -1.8 mm with the arms down, on the hips, forward;
+        // with the feet apart the legs turned about the hip joints move the hip section
+        // itself, +44.9 mm, where no arm is near it).
         for (name, a, b) in [
             (
                 "chest",
@@ -374,8 +377,13 @@ fn arms_are_kept_out_of_torso_girths_in_every_posture() {
             ),
             ("hip", m.sections.hip.girth_mm, rest.sections.hip.girth_mm),
         ] {
+            let bound = if posture == Posture::FeetApart && name == "hip" {
+                60.0
+            } else {
+                40.0
+            };
             assert!(
-                (a - b).abs() < 40.0,
+                (a - b).abs() < bound,
                 "{}: {name} girth {a:.1} vs {b:.1} mm in the A-pose",
                 posture.name()
             );

@@ -120,9 +120,9 @@ impl Default for ReconstructOptions {
                 standing_sd: Some(0.1),
                 // The depth image around the person: where the model may not be (free
                 // space) and the outline it must reach; docs/true-body.md, "The
-                // silhouette".
+                // silhouette" and "The joints" (0.1 since the model's joints are learned).
                 free_space_weight: 0.1,
-                outline_weight: 0.07,
+                outline_weight: 0.1,
                 ..FitOptions::default()
             },
         }
@@ -284,10 +284,11 @@ pub fn unexplained_mm2(posed: &[Vec3], faces: &[[u32; 3]], t: &FrameTarget) -> R
 /// An alternative starting posture is kept when it leaves at most this fraction of the
 /// first start's unexplained data ([`unexplained_mm2`]).
 pub const ALTERNATIVE_START_GAIN: f64 = 0.8;
-/// The start facing the other way must explain a frame this much better still: on the six
-/// fixtures with front and back swapped it reads 0.26-0.70 of the labelled start's
-/// unexplained area, on frames given the right way round 0.79 and above.
-pub const TURNED_START_GAIN: f64 = 0.75;
+/// The start facing the other way must explain a frame this much better: on the six
+/// fixtures with front and back swapped it reads 0.26-0.76 of the labelled start's
+/// unexplained area, on frames given the right way round 1.46 and above (0.99 and above on
+/// the 60 validation subjects of `bodyfit validate` and `--seed 31337`).
+pub const TURNED_START_GAIN: f64 = 0.85;
 
 /// The front and back frames' own fits differ by more than this (mm per vertex, standard
 /// posture): a warning that they may show two people. The fixtures' pairs read 8-23 mm,
