@@ -123,6 +123,10 @@ impl Default for ReconstructOptions {
                 // silhouette" and "The joints" (0.1 since the model's joints are learned).
                 free_space_weight: 0.1,
                 outline_weight: 0.1,
+                // The shape prior's s.d., 0.7 of each component's (FitOptions' 0.5 was set
+                // before the silhouette terms and the learned joints; 0.7 gains on both
+                // validation seeds, 1.0 no more: docs/true-body.md, "The shape prior").
+                shape_sd_factor: 0.7,
                 ..FitOptions::default()
             },
         }
