@@ -79,8 +79,14 @@ struct Silhouette {
     /// pulling them in shortened the arms by 15-25 mm.
     trunk: Vec<u32>,
     /// The outline: the usable vertices and the hands. A hand's outline takes the hand's
-    /// silhouette pixels (so they do not pull the forearm or the hip out) but is not moved.
+    /// silhouette pixels (so they do not pull the forearm or the hip out).
     outline: Vec<u32>,
+    /// Per vertex: its outline takes pixels but is not moved: the vertices of a hand the
+    /// fit does not match (`FitOptions::hands`). A matched hand (in a reconstruction, each
+    /// hand clear of the body in the joint fit's last iterations) is moved to its own
+    /// silhouette like the rest: its place across the image is what the frame shows best
+    /// (docs/true-body.md, "The hands' outline").
+    held: Vec<bool>,
 }
 
 /// What the pairs of one fit use besides the model and the frame, built once per fit.
@@ -103,18 +109,26 @@ impl Silhouette {
     ) -> Option<Silhouette> {
         let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
         (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
-            .then(|| Silhouette::new(model, usable, opts.vertex_stride))
+            .then(|| Silhouette::new(model, usable, opts.vertex_stride, opts.hands))
     }
 
-    fn new(model: &SScape, usable: &[u32], stride: usize) -> Silhouette {
+    fn new(model: &SScape, usable: &[u32], stride: usize, hands: [bool; 2]) -> Silhouette {
+        use crate::measure::Part;
         let trunk = usable
             .iter()
             .copied()
-            .filter(|&i| !crate::measure::Part::of_vertex(model, i as usize).is_arm())
+            .filter(|&i| !Part::of_vertex(model, i as usize).is_arm())
+            .collect();
+        let held = (0..model.n_vertices())
+            .map(|i| {
+                let side = usize::from(Part::of_vertex(model, i) != Part::LeftArm);
+                model.regions[i] == Region::Hands && !hands[side]
+            })
             .collect();
         Silhouette {
             trunk,
             outline: usable_vertices(model, stride, [true; 2]),
+            held,
         }
     }
 }
@@ -668,7 +682,7 @@ fn correspondences(
         }
         if opts.outline_weight > 0.0 {
             add_outline_pairs(
-                &model.regions,
+                &sil.held,
                 frame,
                 grid,
                 pos,
@@ -844,13 +858,13 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// (normal within 17 degrees of across the ray) are projected into the image; a silhouette
 /// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside by half a pixel
 /// or more (along the vertex's normal in the image) pulls that vertex out to the pixel's
-/// ray at the vertex's depth, unless the vertex is a hand's (the hands take their own
-/// pixels without being moved) or the pixel's point lies more than 150 mm from it in depth
-/// (another part of the body in front or behind). Each pixel weighs `weight`. Into
-/// `targets`, ordered by vertex.
+/// ray at the vertex's depth, unless the vertex is `held` (a hand the fit does not match:
+/// it takes its own pixels without being moved) or the pixel's point lies more than 150 mm
+/// from it in depth (another part of the body in front or behind). Each pixel weighs
+/// `weight`. Into `targets`, ordered by vertex.
 #[allow(clippy::too_many_arguments)]
 fn add_outline_pairs(
-    regions: &[Region],
+    held: &[bool],
     frame: &FrameTarget,
     grid: &PixelGrid,
     pos: &[Vec3],
@@ -906,7 +920,7 @@ fn add_outline_pairs(
         let Some((d2, (i, u, v, mu, mv))) = best else {
             continue;
         };
-        if d2 > gate_px * gate_px || regions[i as usize] == Region::Hands {
+        if d2 > gate_px * gate_px || held[i as usize] {
             continue;
         }
         let e = (bu - u) * mu + (bv - v) * mv;
@@ -1545,20 +1559,11 @@ mod tests {
         normals.push(Vec3::new(1.0, 0.0, 0.0));
         pos.push(k.ray(20.0, 16.5) * 2000.0);
         normals.push(Vec3::new(0.0, -1.0, 0.0));
-        let mut regions = vec![Region::Body; pos.len()];
-        regions[9] = Region::Hands;
+        let mut held = vec![false; pos.len()];
+        held[9] = true;
         let cand: Vec<u32> = (0..pos.len() as u32).collect();
         let mut targets = Vec::new();
-        add_outline_pairs(
-            &regions,
-            &frame,
-            &g,
-            &pos,
-            &normals,
-            &cand,
-            0.07,
-            &mut targets,
-        );
+        add_outline_pairs(&held, &frame, &g, &pos, &normals, &cand, 0.07, &mut targets);
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
         assert_eq!(ids, (0..8).collect::<Vec<u32>>());
         // Each of the middle six takes the one pixel beside it, the end ones the corner's
@@ -1577,5 +1582,19 @@ mod tests {
                 assert!((14.5..16.5).contains(&u), "vertex {i} pulled to column {u}");
             }
         }
+        // The same hand matched by the fit (not held) is moved to the top row's pixels.
+        let mut targets = Vec::new();
+        let free = vec![false; pos.len()];
+        add_outline_pairs(&free, &frame, &g, &pos, &normals, &cand, 0.07, &mut targets);
+        let hand = targets
+            .iter()
+            .find(|t| t.0 == 9)
+            .expect("the hand's vertex is moved");
+        let (u, v) = k.project(&pulled_to(&hand.1)).unwrap();
+        // Up from row 16.5 to about the top row (15), along which its pixels lie.
+        assert!(
+            (14.0..16.0).contains(&v) && (17.0..24.0).contains(&u),
+            "to ({u}, {v})"
+        );
     }
 }
