@@ -82,7 +82,7 @@ struct Silhouette {
     /// silhouette pixels (so they do not pull the forearm or the hip out).
     outline: Vec<u32>,
     /// Per vertex: its outline takes pixels but is not moved: the vertices of a hand the
-    /// fit does not match (`FitOptions::hands`). A matched hand (in a reconstruction, each
+    /// fit does not match (`FitOptions::hands`: not among its usable vertices). A matched hand (in a reconstruction, each
     /// hand clear of the body in the joint fit's last iterations) is moved to its own
     /// silhouette like the rest: its place across the image is what the frame shows best
     /// (docs/true-body.md, "The hands' outline").
@@ -109,22 +109,22 @@ impl Silhouette {
     ) -> Option<Silhouette> {
         let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
         (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
-            .then(|| Silhouette::new(model, usable, opts.vertex_stride, opts.hands))
+            .then(|| Silhouette::new(model, usable, opts.vertex_stride))
     }
 
-    fn new(model: &SScape, usable: &[u32], stride: usize, hands: [bool; 2]) -> Silhouette {
-        use crate::measure::Part;
+    /// `usable`: the fit's vertices ([`usable_vertices`] with `stride` and the hands it
+    /// matches), so a hand vertex of the outline (the same stride, every hand) is matched
+    /// exactly when it is usable.
+    fn new(model: &SScape, usable: &[u32], stride: usize) -> Silhouette {
         let trunk = usable
             .iter()
             .copied()
-            .filter(|&i| !Part::of_vertex(model, i as usize).is_arm())
+            .filter(|&i| !crate::measure::Part::of_vertex(model, i as usize).is_arm())
             .collect();
-        let held = (0..model.n_vertices())
-            .map(|i| {
-                let side = usize::from(Part::of_vertex(model, i) != Part::LeftArm);
-                model.regions[i] == Region::Hands && !hands[side]
-            })
-            .collect();
+        let mut held: Vec<bool> = model.regions.iter().map(|&r| r == Region::Hands).collect();
+        for &i in usable {
+            held[i as usize] = false;
+        }
         Silhouette {
             trunk,
             outline: usable_vertices(model, stride, [true; 2]),
