@@ -95,6 +95,42 @@ struct PairAids {
     rings: Option<Rings>,
     /// With a silhouette weight, in a shape stage, for frames with a depth image.
     silhouette: Option<Silhouette>,
+    /// With `FitOptions::held_hands_absorb`: the hand vertices (the fit's stride) of the
+    /// hands it does not match.
+    held_hands: Vec<u32>,
+}
+
+impl PairAids {
+    /// For a fit of `frames` with `opts` freeing `free`, whose vertices are `usable`.
+    fn new(
+        model: &SScape,
+        frames: &[FrameTarget],
+        usable: &[u32],
+        opts: &FitOptions,
+        free: Free,
+    ) -> PairAids {
+        let held_hands = if opts.held_hands_absorb {
+            let all = usable_vertices(model, opts.vertex_stride, [true; 2]);
+            all.into_iter()
+                .filter(|i| usable.binary_search(i).is_err())
+                .collect()
+        } else {
+            Vec::new()
+        };
+        PairAids {
+            rings: opts.surface_pairs.then(|| Rings::new(model)),
+            silhouette: Silhouette::for_fit(model, frames, usable, opts, free),
+            held_hands,
+        }
+    }
+}
+
+/// The vertices of `list` that `vis` (per vertex, if any) says are visible.
+fn visible_of(list: &[u32], vis: Option<&Vec<bool>>) -> Vec<u32> {
+    list.iter()
+        .copied()
+        .filter(|&i| vis.is_none_or(|v| v[i as usize]))
+        .collect()
 }
 
 impl Silhouette {
@@ -380,6 +416,13 @@ pub struct FitOptions {
     /// limit, short of the silhouette, and without this the fitted trunk came out 4-11 mm
     /// too narrow and too thin (docs/true-body.md, "The silhouette"). 0: off.
     pub outline_weight: f64,
+    /// A hand the fit does not match (`hands`) still takes its own data points: a data point
+    /// nearer to one of its visible vertices than to any matched vertex pairs with nothing
+    /// (in the data-to-model pairs), so a hand's points do not pull the forearm's end or the
+    /// hip under it. Off by default: early in a fit the model's hand can lie where the
+    /// forearm's points are. A reconstruction turns it on in the joint fit's last
+    /// iterations, for a hand on the hip (docs/true-body.md, "Hands on the hips").
+    pub held_hands_absorb: bool,
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -415,6 +458,7 @@ impl Default for FitOptions {
             surface_pairs: true,
             free_space_weight: 0.0,
             outline_weight: 0.0,
+            held_hands_absorb: false,
         }
     }
 }
@@ -596,11 +640,7 @@ fn correspondences(
     let vis = frame
         .sensor_view
         .then(|| visible_from_origin(pos, &normals));
-    let cand: Vec<u32> = usable
-        .iter()
-        .copied()
-        .filter(|&i| vis.as_ref().is_none_or(|v| v[i as usize]))
-        .collect();
+    let cand = visible_of(usable, vis.as_ref());
     let cos_max = opts.max_normal_deg.to_radians().cos();
     let robust = |d: f64| {
         let x = d / opts.robust_mm;
@@ -631,12 +671,13 @@ fn correspondences(
         }
     }
     if opts.data_to_model > 0.0 && !cand.is_empty() {
+        let sinks = visible_of(&aids.held_hands, vis.as_ref());
         data_to_model_pairs(
             model,
             pos,
             &normals,
             frame,
-            &cand,
+            (&cand, &sinks),
             gate,
             opts,
             aids.rings.as_ref(),
@@ -664,12 +705,7 @@ fn correspondences(
     }
     if let (Some(grid), Some(sil)) = (&frame.image, &aids.silhouette) {
         if opts.free_space_weight > 0.0 {
-            let held: Vec<u32> = sil
-                .trunk
-                .iter()
-                .copied()
-                .filter(|&i| vis.as_ref().is_none_or(|v| v[i as usize]))
-                .collect();
+            let held = visible_of(&sil.trunk, vis.as_ref());
             add_free_space_pairs(
                 frame,
                 grid,
@@ -713,7 +749,7 @@ fn data_to_model_pairs(
     pos: &[Vec3],
     normals: &[Vec3],
     frame: &FrameTarget,
-    cand: &[u32],
+    (cand, sinks): (&[u32], &[u32]),
     gate: f64,
     opts: &FitOptions,
     rings: Option<&Rings>,
@@ -724,13 +760,16 @@ fn data_to_model_pairs(
         let x = d / opts.robust_mm;
         1.0 / (1.0 + x * x)
     };
-    let cpos: Vec<Vec3> = cand.iter().map(|&i| pos[i as usize]).collect();
+    let cpos: Vec<Vec3> = cand.iter().chain(sinks).map(|&i| pos[i as usize]).collect();
     let Ok(mi) = PointIndex::new(&cpos) else {
         return;
     };
     let step = (frame.points.len() / opts.max_data_points.max(1)).max(1);
     for j in (0..frame.points.len()).step_by(step) {
         let (k, d) = mi.nearest(&frame.points[j]);
+        if k >= cand.len() {
+            continue;
+        }
         let i = cand[k];
         let n = normals[i as usize];
         if d < gate && n.dot(&frame.normals[j]) > cos_max {
@@ -1097,10 +1136,7 @@ pub fn fit(
         frames: frames.len(),
     };
     let usable = usable_vertices(model, opts.vertex_stride, opts.hands);
-    let aids = PairAids {
-        rings: opts.surface_pairs.then(|| Rings::new(model)),
-        silhouette: Silhouette::for_fit(model, frames, &usable, opts, free),
-    };
+    let aids = PairAids::new(model, frames, &usable, opts, free);
     let pw = prior_weights(model, k, opts);
     let limits = angle_limits(model, opts);
     let mut report = FitReport::default();
@@ -1596,5 +1632,45 @@ mod tests {
             (14.0..16.0).contains(&v) && (17.0..24.0).contains(&u),
             "to ({u}, {v})"
         );
+    }
+
+    #[test]
+    fn a_held_hand_takes_its_own_data_points() {
+        // Two vertices over the square of points, at columns 16 and 23 of row 20: the first
+        // matched, the second a held hand's. Without the hand every point pairs with the
+        // first vertex (pulled to the square's centre, column 19.5); with it, only the
+        // points nearer the first (columns 15-19, pulled to about column 17).
+        let (frame, g) = scene();
+        let k = g.intrinsics;
+        let model = crate::model::synthetic::synthetic_model(0, 1);
+        let pos = vec![k.ray(16.0, 20.0) * 2000.0, k.ray(23.0, 20.0) * 2000.0];
+        let normals = vec![Vec3::new(0.0, 0.0, -1.0); 2];
+        // Every pair at full weight (one pixel is 50 mm at 2 m here).
+        let opts = FitOptions {
+            robust_mm: 1e9,
+            ..FitOptions::default()
+        };
+        let column = |sinks: &[u32]| {
+            let mut acc = vec![None; 2];
+            data_to_model_pairs(
+                &model,
+                &pos,
+                &normals,
+                &frame,
+                (&[0], sinks),
+                1000.0,
+                &opts,
+                None,
+                &mut acc,
+            );
+            assert!(acc[1].is_none(), "the held hand's vertex is not moved");
+            let q = acc[0].as_ref().expect("the matched vertex is paired");
+            (k.project(&pulled_to(q)).unwrap().0, q.w)
+        };
+        let (u_all, w_all) = column(&[]);
+        let (u_own, w_own) = column(&[1]);
+        assert!((u_all - 19.5).abs() < 0.05, "to column {u_all}");
+        assert!((u_own - 17.0).abs() < 0.05, "to column {u_own}");
+        assert!((w_own / w_all - 0.5).abs() < 1e-9, "{w_own} of {w_all}");
     }
 }

@@ -46,7 +46,8 @@ pub struct ReconstructOptions {
     /// the hands were the worst-fitted tenth of the body (wrists 33 mm off on average); in
     /// every iteration, a back frame's arm the coupling had not yet brought to the front
     /// frame's could hold on to the wrong points by its hand (docs/true-body.md, "The
-    /// hands").
+    /// hands"). A hand that touches the body stays out and takes its own data points in
+    /// these iterations ([`FitOptions::held_hands_absorb`]).
     pub joint_hand_iterations: usize,
     /// Point-to-point share of the joint fit's pairs (both directions; the independent fits
     /// keep `fit.point_to_point`). Nearest-point pairs pull the surface inwards; once the
@@ -682,9 +683,13 @@ fn joint_fit(
     if late > 0 {
         // With no hand clear of the body this is the joint fit going on as before.
         let free = free_hands(model, st);
+        // A hand left out (on the hip) takes its own data points from here on: by now the
+        // model's hand lies near the true one, and its points no longer pull the forearm's
+        // end over it (docs/true-body.md, "Hands on the hips").
         let with_hands = FitOptions {
             iterations: late,
             hands: [opts.hands[0] || free[0], opts.hands[1] || free[1]],
+            held_hands_absorb: true,
             ..opts.clone()
         };
         report.append(fit(model, frames, st, &with_hands, Free::All)?);
