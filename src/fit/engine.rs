@@ -82,8 +82,8 @@ struct Silhouette {
     /// silhouette pixels (so they do not pull the forearm or the hip out).
     outline: Vec<u32>,
     /// Per vertex: its outline takes pixels but is not moved: the vertices of a hand the
-    /// fit does not match (`FitOptions::hands`: not among its usable vertices). A matched hand (in a reconstruction, each
-    /// hand clear of the body in the joint fit's last iterations) is moved to its own
+    /// fit does not match ([`PairAids::held_hands`]). A matched hand (in a reconstruction,
+    /// each hand clear of the body in the joint fit's last iterations) is moved to its own
     /// silhouette like the rest: its place across the image is what the frame shows best
     /// (docs/true-body.md, "The hands' outline").
     held: Vec<bool>,
@@ -95,13 +95,16 @@ struct PairAids {
     rings: Option<Rings>,
     /// With a silhouette weight, in a shape stage, for frames with a depth image.
     silhouette: Option<Silhouette>,
-    /// With `FitOptions::held_hands_absorb`: the hand vertices (the fit's stride) of the
-    /// hands it does not match.
+    /// The hand vertices (the fit's stride) of the hands it does not match (`FitOptions::hands`):
+    /// the outline's vertices that are not usable. With `FitOptions::held_hands_absorb`
+    /// they take their own data points.
     held_hands: Vec<u32>,
 }
 
 impl PairAids {
-    /// For a fit of `frames` with `opts` freeing `free`, whose vertices are `usable`.
+    /// For a fit of `frames` with `opts` freeing `free`, whose vertices are `usable`. The
+    /// silhouette terms only if one is on, the stage fits the shape and some frame has its
+    /// depth image.
     fn new(
         model: &SScape,
         frames: &[FrameTarget],
@@ -109,24 +112,26 @@ impl PairAids {
         opts: &FitOptions,
         free: Free,
     ) -> PairAids {
-        let held_hands = if opts.held_hands_absorb {
-            let all = usable_vertices(model, opts.vertex_stride, [true; 2]);
-            all.into_iter()
-                .filter(|i| usable.binary_search(i).is_err())
-                .collect()
-        } else {
-            Vec::new()
-        };
+        // Every hand's vertices at the fit's stride; those not usable are the held hands'.
+        let outline = usable_vertices(model, opts.vertex_stride, [true; 2]);
+        let held_hands: Vec<u32> = outline
+            .iter()
+            .copied()
+            .filter(|i| usable.binary_search(i).is_err())
+            .collect();
+        let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
+        let silhouette = (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
+            .then(|| Silhouette::new(model, usable, outline, &held_hands));
         PairAids {
             rings: opts.surface_pairs.then(|| Rings::new(model)),
-            silhouette: Silhouette::for_fit(model, frames, usable, opts, free),
+            silhouette,
             held_hands,
         }
     }
 }
 
 /// The vertices of `list` that `vis` (per vertex, if any) says are visible.
-fn visible_of(list: &[u32], vis: Option<&Vec<bool>>) -> Vec<u32> {
+fn visible_of(list: &[u32], vis: Option<&[bool]>) -> Vec<u32> {
     list.iter()
         .copied()
         .filter(|&i| vis.is_none_or(|v| v[i as usize]))
@@ -134,36 +139,22 @@ fn visible_of(list: &[u32], vis: Option<&Vec<bool>>) -> Vec<u32> {
 }
 
 impl Silhouette {
-    /// For a fit of `frames` with `opts` freeing `free`: none unless a silhouette term is on,
-    /// the stage fits the shape and some frame has its depth image.
-    fn for_fit(
-        model: &SScape,
-        frames: &[FrameTarget],
-        usable: &[u32],
-        opts: &FitOptions,
-        free: Free,
-    ) -> Option<Silhouette> {
-        let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
-        (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
-            .then(|| Silhouette::new(model, usable, opts.vertex_stride))
-    }
-
-    /// `usable`: the fit's vertices ([`usable_vertices`] with `stride` and the hands it
-    /// matches), so a hand vertex of the outline (the same stride, every hand) is matched
-    /// exactly when it is usable.
-    fn new(model: &SScape, usable: &[u32], stride: usize) -> Silhouette {
+    /// `usable`: the fit's vertices ([`usable_vertices`] with its stride and the hands it
+    /// matches); `outline`: the same with every hand; `held_hands`: those of `outline` not
+    /// usable.
+    fn new(model: &SScape, usable: &[u32], outline: Vec<u32>, held_hands: &[u32]) -> Silhouette {
         let trunk = usable
             .iter()
             .copied()
             .filter(|&i| !crate::measure::Part::of_vertex(model, i as usize).is_arm())
             .collect();
-        let mut held: Vec<bool> = model.regions.iter().map(|&r| r == Region::Hands).collect();
-        for &i in usable {
-            held[i as usize] = false;
+        let mut held = vec![false; model.n_vertices()];
+        for &i in held_hands {
+            held[i as usize] = true;
         }
         Silhouette {
             trunk,
-            outline: usable_vertices(model, stride, [true; 2]),
+            outline,
             held,
         }
     }
@@ -640,7 +631,7 @@ fn correspondences(
     let vis = frame
         .sensor_view
         .then(|| visible_from_origin(pos, &normals));
-    let cand = visible_of(usable, vis.as_ref());
+    let cand = visible_of(usable, vis.as_deref());
     let cos_max = opts.max_normal_deg.to_radians().cos();
     let robust = |d: f64| {
         let x = d / opts.robust_mm;
@@ -671,7 +662,11 @@ fn correspondences(
         }
     }
     if opts.data_to_model > 0.0 && !cand.is_empty() {
-        let sinks = visible_of(&aids.held_hands, vis.as_ref());
+        let sinks = if opts.held_hands_absorb {
+            visible_of(&aids.held_hands, vis.as_deref())
+        } else {
+            Vec::new()
+        };
         data_to_model_pairs(
             model,
             pos,
@@ -705,7 +700,7 @@ fn correspondences(
     }
     if let (Some(grid), Some(sil)) = (&frame.image, &aids.silhouette) {
         if opts.free_space_weight > 0.0 {
-            let held = visible_of(&sil.trunk, vis.as_ref());
+            let held = visible_of(&sil.trunk, vis.as_deref());
             add_free_space_pairs(
                 frame,
                 grid,
