@@ -1144,6 +1144,7 @@ pub fn fit(
     let mut mu = 1e-3;
     let mut last = f64::INFINITY;
     let mut shaped = Shaped::new();
+    let (mut m_buf, mut hf_buf) = (Vec::new(), Vec::new());
     for it in 0..opts.iterations.max(1) {
         let a = if opts.iterations > 1 {
             it as f64 / (opts.iterations - 1) as f64
@@ -1176,6 +1177,8 @@ pub fn fit(
             opts,
             &mut shaped,
             &mut jac,
+            free == Free::All,
+            (&mut m_buf, &mut hf_buf),
         );
         add_priors(&pw, state, &lay, &mut h, &mut g);
         hold_fixed(&mut h, &mut g, &lay, free, opts.free_scale);
@@ -1235,8 +1238,13 @@ fn normal_equations(
     opts: &FitOptions,
     shaped: &mut Shaped,
     jac: &mut Jacobian,
+    shape_free: bool,
+    (m, hf): (&mut Vec<f64>, &mut Vec<f64>),
 ) -> (DMatrix<f64>, DVector<f64>) {
     let n = lay.len();
+    // A stage that holds the shape needs no shape columns (hold_fixed would overwrite them):
+    // the Jacobian is then taken against no coefficients and its columns start at the pose.
+    let ks = if shape_free { state.shape.len() } else { 0 };
     let mut h = DMatrix::<f64>::zeros(n, n);
     let mut g = DVector::<f64>::zeros(n);
     for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
@@ -1250,7 +1258,7 @@ fn normal_equations(
         }
         let c = shaped.at(model, &state.shape);
         let pos = model.posed_with_jacobian_subset_from(
-            &state.shape,
+            &state.shape[..ks],
             &c.v,
             &c.joints,
             &state.pose_with_scale(f),
@@ -1258,11 +1266,14 @@ fn normal_equations(
             jac,
         );
         let cols = jac.cols;
-        let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c)).collect();
+        let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c + lay.k - ks)).collect();
         // Each pair's term is |Lᵀ (v - A⁻¹b)|² with A = L Lᵀ (A is positive definite:
         // every pair has a point-to-point share), so the frame's Gauss-Newton matrix is
         // MᵀM with M the stacked rows Lᵀ J (3 per vertex): one matrix product.
-        let mut m = DMatrix::<f64>::zeros(3 * quads.len(), cols);
+        let rows3 = 3 * quads.len();
+        // M column-major in a buffer kept across iterations (no fresh 10 MB each time).
+        m.clear();
+        m.resize(rows3 * cols, 0.0);
         for (e, q) in quads.iter().enumerate() {
             let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
             let grad = q.a * pos[e] - q.b;
@@ -1276,19 +1287,61 @@ fn normal_equations(
                     continue;
                 }
                 g[map[c]] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
-                for r in 0..3 {
-                    m[(3 * e + r, c)] = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
+                let col = &mut m[c * rows3 + 3 * e..c * rows3 + 3 * e + 3];
+                for (r, x) in col.iter_mut().enumerate() {
+                    *x = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
                 }
             }
         }
-        let hf = m.transpose() * &m;
+        gram(m, rows3, cols, hf);
         for a in 0..cols {
             for b in 0..cols {
-                h[(map[a], map[b])] += hf[(a, b)];
+                h[(map[a], map[b])] += hf[a + b * cols];
             }
         }
     }
     (h, g)
+}
+
+/// `out` = MᵀM (`cols` square, column-major) of the column-major `rows` x `cols` matrix `m`.
+/// The product is symmetric: only the blocks on and above the diagonal are multiplied
+/// (matrixmultiply's dgemm on strided views), the rest is mirrored.
+fn gram(m: &[f64], rows: usize, cols: usize, out: &mut Vec<f64>) {
+    const BLOCK: usize = 48;
+    assert_eq!(m.len(), rows * cols);
+    out.clear();
+    out.resize(cols * cols, 0.0);
+    for b0 in (0..cols).step_by(BLOCK) {
+        let nb = BLOCK.min(cols - b0);
+        for a0 in (0..=b0).step_by(BLOCK) {
+            let na = BLOCK.min(cols - a0);
+            // SAFETY: the views stay inside `m` (columns a0..a0+na and b0..b0+nb of `rows`
+            // entries each) and `out` (rows a0.., columns b0.. of a cols x cols matrix).
+            unsafe {
+                matrixmultiply::dgemm(
+                    na,
+                    rows,
+                    nb,
+                    1.0,
+                    m.as_ptr().add(a0 * rows),
+                    rows as isize,
+                    1,
+                    m.as_ptr().add(b0 * rows),
+                    1,
+                    rows as isize,
+                    0.0,
+                    out.as_mut_ptr().add(a0 + b0 * cols),
+                    1,
+                    cols as isize,
+                );
+            }
+        }
+    }
+    for b in 0..cols {
+        for a in b + 1..cols {
+            out[a + b * cols] = out[b + a * cols];
+        }
+    }
 }
 
 /// Hold the parameters that `free` (and `free_scale`) leave fixed: their rows and columns
