@@ -469,7 +469,7 @@ fn protocol_cases(
     };
     let o = ReconstructOptions::default();
     results.push(measure(
-        "fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components fitted with 50, 1 thread)",
+        "fits of the Helten protocol: 2 per-frame + joint (F1, broad, 20 components fitted with 100, 1 thread)",
         reps,
         || {
             on_pool(&one, &mut || {

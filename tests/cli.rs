@@ -487,10 +487,10 @@ fn output_into_a_closed_pipe_ends_quietly() {
 fn validate_judges_unseen_subjects_against_their_true_bodies() {
     // The first three validation subjects (the same as in the full 30-subject run): an
     // A-pose at 3.13 m, arms down at 2.56 m, hands on hips at 3.02 m, Kinect v1. Measured
-    // (2026-12-20, with the learned joints): fit->truth 4.08 / 4.00 / 5.83 mm, truth->fit
-    // 4.03 / 4.06 / 5.06 mm, p90 at most 12.8 mm, volume -3.6 / +3.6 / +2.2%, the baseline
-    // 33.6 / 14.6 / 18.0 mm fit->truth; the posed floor 2.04 / 1.98 / 2.08 mm fit->truth,
-    // volume -0.0 / +0.1 / +0.0%.
+    // (2026-12-21, fits in the broad space's 100 components): fit->truth 3.63 / 2.93 / 5.02
+    // mm, truth->fit 3.52 / 2.97 / 4.33 mm, p90 at most 11.1 mm, volume -4.1 / +2.2 / +1.2%,
+    // the baseline 34.9 / 16.0 / 18.0 mm fit->truth; the floor 0.73-0.78 mm both ways, the
+    // posed floor 0.70-0.73 mm, volume +0.12 to +0.25%.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("val");
     let text = ok(&["validate", "--n", "3", "--out", s(&out)]);
@@ -508,9 +508,9 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         let f = |k: &str, w: &str| t["fit"][k][w].as_f64().unwrap();
         let b = |k: &str, w: &str| t["baseline"][k][w].as_f64().unwrap();
         for k in ["fit_to_truth", "truth_to_fit"] {
-            assert!(f(k, "mean_mm") < 8.0, "{posture}: {k} {}", f(k, "mean_mm"));
+            assert!(f(k, "mean_mm") < 6.5, "{posture}: {k} {}", f(k, "mean_mm"));
             assert!(
-                f(k, "p90_mm") < 17.0,
+                f(k, "p90_mm") < 14.0,
                 "{posture}: {k} p90 {}",
                 f(k, "p90_mm")
             );
@@ -518,19 +518,19 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         // At least twice as close to the true surface as the mean body at the true stature.
         assert!(2.0 * f("fit_to_truth", "mean_mm") < b("fit_to_truth", "mean_mm"));
         let vol = t["fit"]["volume_error_percent"].as_f64().unwrap();
-        assert!(vol.abs() < 10.0, "{posture}: volume {vol}%");
-        // The floor: the truth projected onto the model is within 1% in volume and about
-        // 2 mm from the true surface both ways (2.0-2.2 mm on the 30 validation subjects).
-        assert!(s["oracle"]["volume_error_percent"].as_f64().unwrap().abs() < 1.0);
+        assert!(vol.abs() < 7.0, "{posture}: volume {vol}%");
+        // The floor: the truth projected onto the model is within 0.5% in volume and under
+        // a millimetre from the true surface both ways (0.8 mm on the 30 validation subjects).
+        assert!(s["oracle"]["volume_error_percent"].as_f64().unwrap().abs() < 0.5);
         for k in ["fit_to_truth", "truth_to_fit"] {
             let d = s["oracle"][k]["mean_mm"].as_f64().unwrap();
-            assert!(d > 0.5 && d < 3.0, "{posture}: floor {k} {d} mm");
-            // The posed floor: pose and shape fitted to the posed truth (2.0-3.0 mm).
+            assert!(d > 0.3 && d < 1.5, "{posture}: floor {k} {d} mm");
+            // The posed floor: pose and shape fitted to the posed truth (0.7-0.8 mm).
             let p = s["posed_oracle"][k]["mean_mm"].as_f64().unwrap();
-            assert!(p > 0.5 && p < 3.5, "{posture}: posed floor {k} {p} mm");
+            assert!(p > 0.3 && p < 1.5, "{posture}: posed floor {k} {p} mm");
         }
         let pv = s["posed_oracle"]["volume_error_percent"].as_f64().unwrap();
-        assert!(pv.abs() < 2.0, "{posture}: posed floor volume {pv}%");
+        assert!(pv.abs() < 1.0, "{posture}: posed floor volume {pv}%");
         // reconstruct's measurements.json beside the fit has exactly the documented keys.
         let id = s["recording"]["id"].as_str().unwrap();
         let m: serde_json::Value = serde_json::from_slice(

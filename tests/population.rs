@@ -107,15 +107,17 @@ fn fixture_models_generalize_as_required() {
         .unwrap();
     let broad = read_model(&fixture("broad.npz")).unwrap();
     let narrow = read_model(&fixture("narrow.npz")).unwrap();
-    assert_eq!(broad.n_components(), 50);
+    assert_eq!(broad.n_components(), 100);
     assert_eq!(narrow.n_components(), 50);
-    let cb = reconstruction_curve(&broad, &held_out, 50).unwrap();
+    let cb = reconstruction_curve(&broad, &held_out, 100).unwrap();
     let cn = reconstruction_curve(&narrow, &held_out, 50).unwrap();
     eprintln!(
-        "broad: 10 -> {:.2} mm, 50 -> {:.2} mm; narrow: 10 -> {:.2}, 50 -> {:.2}",
-        cb[10], cb[50], cn[10], cn[50]
+        "broad: 10 -> {:.2} mm, 50 -> {:.2} mm, 100 -> {:.2} mm; narrow: 10 -> {:.2}, 50 -> {:.2}",
+        cb[10], cb[50], cb[100], cn[10], cn[50]
     );
     assert!(cb[50] <= 5.0, "broad at 50 components: {} mm", cb[50]);
+    // All 100 of the broad space (2,000 bodies): 1.44 mm measured, 3.56 at 50.
+    assert!(cb[100] <= 2.0, "broad at 100 components: {} mm", cb[100]);
     assert!(
         cb[10] >= 5.0,
         "broad at 10 components should need more: {} mm",

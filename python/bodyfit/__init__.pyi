@@ -80,7 +80,7 @@ def reconstruct(
     depth_scale: float = 1000.0,
     model: Optional[Union[Model, str]] = None,
     components: int = 0,
-    fit_components: int = 50,
+    fit_components: int = 100,
     mask_front: Optional[npt.ArrayLike] = None,
     mask_back: Optional[npt.ArrayLike] = None,
 ) -> Reconstruction:

@@ -342,7 +342,7 @@ fn segment(
 /// Reconstruct a body from a front and a back depth frame (the command line's
 /// `reconstruct`). Returns a dict of numpy arrays and plain values; see the stub file.
 #[pyfunction]
-#[pyo3(signature = (front, back, K, depth_scale=1000.0, model=None, components=0, fit_components=50, mask_front=None, mask_back=None))]
+#[pyo3(signature = (front, back, K, depth_scale=1000.0, model=None, components=0, fit_components=100, mask_front=None, mask_back=None))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 fn reconstruct<'py>(
     py: Python<'py>,

@@ -164,8 +164,8 @@ def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
     cli_msg = r.stderr.strip().split(": ", 3)[-1]
     assert cli_msg in str(e.value), (cli_msg, str(e.value))
     model = bodyfit.load_model()
-    with pytest.raises(bodyfit.BodyfitError, match="51 coefficients"):
-        model.pose(np.zeros(51))
+    with pytest.raises(bodyfit.BodyfitError, match="101 coefficients"):
+        model.pose(np.zeros(101))
     with pytest.raises(bodyfit.BodyfitError, match="the model needs 30"):
         model.pose(None, np.zeros(7))
 

@@ -35,7 +35,7 @@ pub struct Args {
     /// the result keeps the first --components: pose is estimated against the richer
     /// space, so shape detail beyond --components is not taken up by the joint angles.
     /// `evaluate` fits the laser scan the same way. --fit-components 0: no richer space.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = bodyfit::fit::reconstruct::FIT_COMPONENTS)]
     pub fit_components: usize,
     /// Landmarks placed on the front frame (CAESAR .lnd or JSON `{"landmarks": {name:
     /// [x, y, z]}}`, mm unless `"units": "m"`; the frame's camera coordinates; e.g. the

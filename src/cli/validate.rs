@@ -29,7 +29,7 @@ pub struct Args {
     pub landmarks: bool,
     /// Shape components the fits run with (at most the model's; the result keeps them all),
     /// as `reconstruct --fit-components`.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = bodyfit::fit::reconstruct::FIT_COMPONENTS)]
     pub fit_components: usize,
     /// Every subject in this posture (a-pose, arms-down, hands-on-hips, arms-forward,
     /// feet-apart) instead of the five in turn: the same people, sensors and distances.

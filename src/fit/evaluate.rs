@@ -102,7 +102,7 @@ impl Default for ScanFitOptions {
             hands: false,
             shape_sd_factor: 0.5,
             data_to_model: 1.0,
-            fit_components: 50,
+            fit_components: super::reconstruct::FIT_COMPONENTS,
             landmark_weight: 0.005,
         }
     }

@@ -21,6 +21,11 @@ pub enum Side {
 }
 
 /// Settings of the protocol.
+/// Shape components a reconstruction's fits run with by default: all of the built-in broad
+/// space's 100 (clamped to a model's own count). Against the true body, 50 -> 100: 4.23 /
+/// 4.10 -> 3.68 / 3.60 mm on `bodyfit validate` (BENCHMARKS.md, "Reconstruction defaults").
+pub const FIT_COMPONENTS: usize = 100;
+
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ReconstructOptions {
     /// Shape components of the result.
@@ -88,7 +93,7 @@ impl Default for ReconstructOptions {
     fn default() -> Self {
         ReconstructOptions {
             components: 20,
-            fit_components: 50,
+            fit_components: FIT_COMPONENTS,
             pose_iterations: 12,
             shape_iterations: 20,
             joint_iterations: 40,

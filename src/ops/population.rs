@@ -260,7 +260,7 @@ pub struct HoldoutReport {
 }
 
 /// Reconstruction error of `n` held-out generated bodies (seed `seed`, rest posture unless
-/// `posed`) by number of components (up to 50); `json`: also written there.
+/// `posed`) by number of components (0 to all of the model's); `json`: also written there.
 pub fn holdout(
     m: &SScape,
     g: &Generator,
@@ -277,7 +277,7 @@ pub fn holdout(
         n,
         seed,
         posed,
-        mean_vertex_error_mm_by_components: reconstruction_curve(m, &data, 50)?,
+        mean_vertex_error_mm_by_components: reconstruction_curve(m, &data, m.n_components())?,
     };
     if let Some(p) = json {
         write_json_atomic(p, &rep)?;
