@@ -1271,8 +1271,8 @@ fn normal_equations(
         // every pair has a point-to-point share), so the frame's Gauss-Newton matrix is
         // MᵀM with M the stacked rows Lᵀ J (3 per vertex): one matrix product.
         let rows3 = 3 * quads.len();
-        // M column-major in a buffer kept across iterations (no fresh 10 MB each time).
-        m.clear();
+        // M column-major in a buffer kept across iterations (no fresh 10 MB each time); the
+        // loop writes every entry, so the buffer is only sized, not cleared.
         m.resize(rows3 * cols, 0.0);
         for (e, q) in quads.iter().enumerate() {
             let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
@@ -1283,11 +1283,12 @@ fn normal_equations(
                     .unwrap_or_else(nalgebra::Matrix3::zeros);
             for c in 0..cols {
                 let (j0, j1, j2) = (block[c], block[cols + c], block[2 * cols + c]);
+                let col = &mut m[c * rows3 + 3 * e..c * rows3 + 3 * e + 3];
                 if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
+                    col.fill(0.0);
                     continue;
                 }
                 g[map[c]] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
-                let col = &mut m[c * rows3 + 3 * e..c * rows3 + 3 * e + 3];
                 for (r, x) in col.iter_mut().enumerate() {
                     *x = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
                 }

@@ -430,7 +430,8 @@ impl SScape {
         jac.rows = 3 * n;
         jac.cols = cols;
         jac.n_shape = k;
-        jac.data.clear();
+        // Every entry is written below (the translation's and the angles' columns zeroed per
+        // row first), so the buffer is only sized, not cleared.
         jac.data.resize(3 * n * cols, 0.0);
         let data = &mut jac.data;
         let mut blend_t = vec![0.0; 3 * k];
@@ -459,6 +460,9 @@ impl SScape {
             }
             out.push((y - j0) * s + j0 + pose.translation);
             let rows = &mut data[3 * e * cols..3 * (e + 1) * cols];
+            for r in 0..3 {
+                rows[r * cols + k + 3..(r + 1) * cols].fill(0.0);
+            }
             // Shape: s (Rbar B_i + sum_j w_ij T_j) + (1 - s) JB_root.
             if k > 0 {
                 let base = slot * 3 * k;
