@@ -197,8 +197,12 @@ impl<'a> Topology<'a> {
     }
 }
 
+/// A section's convex hull: its polygon in the plane's coordinates (mm), its perimeter (mm)
+/// and its outline in 3-D.
+type Hull = (Vec<[f64; 2]>, f64, Vec<Vec3>);
+
 /// The hull outline of `loops` in `plane`, its perimeter, and the hull in 3D.
-fn hull_of(plane: &SectionPlane, loops: &[&SectionLoop]) -> (Vec<[f64; 2]>, f64, Vec<Vec3>) {
+fn hull_of(plane: &SectionPlane, loops: &[&SectionLoop]) -> Hull {
     let pts: Vec<[f64; 2]> = loops
         .iter()
         .flat_map(|l| l.points.iter().map(|p| plane.project(p)))
@@ -252,17 +256,37 @@ fn limb_girth(
             .map(|q| (q - near).norm())
             .fold(f64::INFINITY, f64::min)
     };
-    let best = loops
+    let hulls: Vec<(&SectionLoop, Hull)> = loops
         .iter()
         .filter(|l| l.closed && top.part_of(l) == part)
-        .min_by(|a, b| dist(a).total_cmp(&dist(b)));
+        .map(|l| (l, hull_of(plane, &[l])))
+        .collect();
+    // The tape goes round the limb: the largest curve whose hull holds `near` (a point on
+    // the limb's axis), else the curve nearest to it. By distance alone a sliver the plane
+    // cuts off a fold or the chin's underside can come nearer than the neck's own curve.
+    let inside = plane.project(near);
+    let best = hulls
+        .iter()
+        .filter(|(_, h)| hull_contains(&h.0, inside))
+        .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+        .or_else(|| hulls.iter().min_by(|a, b| dist(a.0).total_cmp(&dist(b.0))));
     match best {
-        Some(l) => {
-            let (_, g, outline) = hull_of(plane, &[l]);
-            (g, outline)
-        }
+        Some((_, (_, g, outline))) => (*g, outline.clone()),
         None => (0.0, Vec::new()),
     }
+}
+
+/// Whether the convex polygon `hull` (either orientation) holds `q`.
+fn hull_contains(hull: &[[f64; 2]], q: [f64; 2]) -> bool {
+    if hull.len() < 3 {
+        return false;
+    }
+    let side =
+        |a: &[f64; 2], b: &[f64; 2]| (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]);
+    let signs: Vec<f64> = (0..hull.len())
+        .map(|i| side(&hull[i], &hull[(i + 1) % hull.len()]))
+        .collect();
+    signs.iter().all(|&x| x >= 0.0) || signs.iter().all(|&x| x <= 0.0)
 }
 
 /// Levels tried between two heights for the waist's smallest and the hips' largest girth.
@@ -365,4 +389,70 @@ pub fn measure(top: &Topology, p: &[Vec3]) -> Result<BodyMeasures> {
         sections: TorsoSections { chest, waist, hip },
         lines,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tube of radius `r` (n sides, z 0..100) and, inside it, a closed 4 mm box at
+    /// x = 40: two closed curves at z = 50, the box's nearer to the axis than the tube's.
+    fn tube_with_a_sliver(r: f64, n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p = Vec::new();
+        let mut f = Vec::new();
+        for z in [0.0, 100.0] {
+            for i in 0..n {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                p.push(Vec3::new(r * a.cos(), r * a.sin(), z));
+            }
+        }
+        for i in 0..n as u32 {
+            let j = (i + 1) % n as u32;
+            let n = n as u32;
+            f.push([i, j, j + n]);
+            f.push([i, j + n, i + n]);
+        }
+        let b = p.len() as u32;
+        for k in 0..8 {
+            let (x, y, z) = ((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64);
+            p.push(Vec3::new(38.0 + 4.0 * x, -2.0 + 4.0 * y, 48.0 + 4.0 * z));
+        }
+        // The box's 12 triangles, outward, as corner indices (bit 0: x, 1: y, 2: z).
+        const BOX: [u32; 36] = [
+            0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4,
+            6, 1, 3, 5, 3, 7, 5,
+        ];
+        for q in BOX.chunks(3) {
+            f.push([b + q[0], b + q[1], b + q[2]]);
+        }
+        (p, f)
+    }
+
+    #[test]
+    fn a_limb_girth_goes_round_the_limb_not_a_nearer_sliver() {
+        let (p, f) = tube_with_a_sliver(60.0, 64);
+        let top = Topology {
+            faces: &f,
+            landmarks: &[],
+            parts: vec![Part::Trunk; p.len()],
+            regions: Vec::new(),
+        };
+        let plane = SectionPlane::horizontal(50.0);
+        let axis = Vec3::new(0.0, 0.0, 50.0);
+        // Two closed curves; the box's (38 mm from the axis) is the nearer.
+        let loops = plane_section(&p, &f, &plane);
+        let near = |l: &SectionLoop| {
+            l.points
+                .iter()
+                .map(|q| (q - axis).norm())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut d: Vec<f64> = loops.iter().filter(|l| l.closed).map(near).collect();
+        d.sort_by(f64::total_cmp);
+        assert!(d.len() == 2 && d[0] < 40.0 && d[1] > 59.0, "{d:?}");
+        let (g, _) = limb_girth(&top, &p, &plane, Part::Trunk, &axis);
+        // The 64-gon's perimeter; the box's would be 16 mm.
+        let expected = 2.0 * 64.0 * 60.0 * (std::f64::consts::PI / 64.0).sin();
+        assert!((g - expected).abs() < 1e-6, "{g} mm, expected {expected}");
+    }
 }
