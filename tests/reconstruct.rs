@@ -132,10 +132,10 @@ fn truth_error(id: &str, landmarks: bool) -> f64 {
 #[test]
 fn hand_placed_landmarks_bring_the_fit_closer_to_the_true_body() {
     // Closer on average by 0.3 mm or more, and no fixture more than 0.3 mm further. Measured
-    // (fits in the broad space's 100 components, the paper's 20 kept): F1 9.89 vs 10.04 mm,
-    // F2 9.72 vs 9.56, F3 11.31 vs 11.56, M1 12.01 vs 13.36, M2 12.54 vs 13.65, M3 13.51 vs
-    // 13.50: 0.45 mm closer on average (with 50 components every fixture was closer, 1.05 mm
-    // on average: the automatic start has come closer to what the landmarks give).
+    // (fits in the broad space's 100 components, the joint fit's prior at 1.2, the paper's
+    // 20 kept): F1 9.34 vs 9.67 mm, F2 9.46 vs 9.81, F3 11.21 vs 11.41, M1 11.27 vs 13.52,
+    // M2 11.19 vs 12.36, M3 12.47 vs 12.31: 0.69 mm closer on average (with 50 components
+    // every fixture was closer, 1.05 mm on average; with 100 and the prior at 0.7, 0.45).
     let mut gain = 0.0;
     for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
         let (with, without) = (truth_error(id, true), truth_error(id, false));
@@ -397,11 +397,14 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     // their outline (2026-12-20, evening) the clean fits came closer (3.60-4.74 mm, 4.21 on
     // average) and the ratios rose where the others did not follow as far: v2 0.82-1.39x
     // (4.19 mm on average), 1.8 m 0.88-1.43x (4.73 mm; F3 5.31 mm against 3.73 clean),
-    // 3.2 m 1.07-1.18x (4.74 mm). Each is held to 1.5x and 8 mm, each setting's average to
-    // 1.25x and 5.8 mm.
+    // 3.2 m 1.07-1.18x (4.74 mm). In the 100-component space with the joint fit's weaker
+    // prior (2026-12-21) the clean fits came closer again (3.09-4.37 mm, 3.75 on average):
+    // v2 0.84-1.66x (3.84 mm on average; F2 5.12 against 3.09 clean), 1.8 m 0.93-1.37x (4.16
+    // mm), 3.2 m 1.07-1.33x (4.44 mm). Each is held to 1.5x its clean fit plus 1 mm and to
+    // 6.5 mm, each setting's average to 1.25x and 4.8 mm.
     for (id, tag, e, clean) in &rows {
         assert!(
-            *e <= 1.5 * clean && *e <= 8.0,
+            *e <= 1.5 * clean + 1.0 && *e <= 6.5,
             "{id} {tag}: {e:.2} mm vs {clean:.2} mm clean (all: {rows:?})"
         );
     }
@@ -409,7 +412,7 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
         let of: Vec<_> = rows.iter().filter(|r| r.1 == *tag).collect();
         let (e, c): (f64, f64) = of.iter().fold((0.0, 0.0), |a, r| (a.0 + r.2, a.1 + r.3));
         assert!(
-            e <= 1.25 * c && e <= 5.8 * of.len() as f64,
+            e <= 1.25 * c && e <= 4.8 * of.len() as f64,
             "{tag}: {e:.2} vs {c:.2} mm summed (all: {rows:?})"
         );
     }

@@ -95,8 +95,9 @@ pub struct ScanFitOptions {
 }
 
 impl Default for ScanFitOptions {
-    /// The release's setting, used by `evaluate` for the ground-truth fit: hands excluded,
-    /// pairs both ways, the engine's usual shape prior.
+    /// The release's setting: hands excluded, pairs both ways, the engine's usual shape
+    /// prior (`register` without `--hands`; `evaluate` matches the hands too, see
+    /// [`ScanFitOptions::reference`]).
     fn default() -> Self {
         ScanFitOptions {
             hands: false,
@@ -109,6 +110,18 @@ impl Default for ScanFitOptions {
 }
 
 impl ScanFitOptions {
+    /// The laser-scan fit that `evaluate` judges a reconstruction against (the paper's
+    /// measure): the release's setting with the hands matched. A laser scan sees the hands
+    /// all round; left out (the release's choice, for CAESAR's poorly scanned hands) they
+    /// hang where the prior puts them: on the six fixtures the reference came 12.1-14.4 mm
+    /// per vertex from the true body (20 components, after alignment), with them 10.0-12.0.
+    pub fn reference() -> Self {
+        ScanFitOptions {
+            hands: true,
+            ..ScanFitOptions::default()
+        }
+    }
+
     /// For clean, complete scans (the project's virtual laser scans), used by `register`:
     /// hands matched, model-to-scan pairs only (a full scan covers the body; scan-to-model
     /// pairs only pull at unmodelled detail), a weaker shape prior. No richer space

@@ -59,6 +59,13 @@ pub struct ReconstructOptions {
     /// independent fits have placed both frames, the joint fit needs less of their sliding
     /// resistance (docs/true-body.md).
     pub joint_point_to_point: f64,
+    /// The joint fit's shape prior s.d., as a multiple of each component's (the independent
+    /// fits keep `fit.shape_sd_factor`): the joint fit sees both sides of the person and
+    /// needs less of the prior that holds a half view's shape.
+    pub joint_shape_sd_factor: f64,
+    /// Data points per frame in the joint fit's data-to-model pairs (the independent fits
+    /// keep `fit.max_data_points`).
+    pub joint_max_data_points: usize,
     /// Weight of a landmark residual (per mm²; a model-to-data pair weighs about 1) in the
     /// rigid and pose stages, when landmarks are given; a tenth of it in the shape stages.
     pub landmark_weight: f64,
@@ -99,6 +106,12 @@ impl Default for ReconstructOptions {
             joint_iterations: 40,
             joint_hand_iterations: 15,
             joint_point_to_point: 0.03,
+            // With the 100-component space (docs/true-body.md, "The joint fit's prior"):
+            // validate 3.68 / 3.60 -> 3.45 / 3.28 mm with both, seed 31337 3.92 / 4.00 ->
+            // 3.66 / 3.64; 1.2 alone 3.54 / 3.38, 8,000 points with the prior at 1.0
+            // everywhere 3.52 / 3.37.
+            joint_shape_sd_factor: 1.2,
+            joint_max_data_points: 8000,
             landmark_weight: 1.0,
             noise_reference_mm: 5.5,
             smooth_neighbours: 8,
@@ -632,6 +645,8 @@ fn joint_start(
         point_to_point: opts.joint_point_to_point,
         point_to_point_data: opts.joint_point_to_point,
         pose_coupling_sd: opts.pose_coupling_sd,
+        shape_sd_factor: opts.joint_shape_sd_factor,
+        max_data_points: opts.joint_max_data_points,
         ..opts.fit.clone()
     };
     (joint, jo)

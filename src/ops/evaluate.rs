@@ -188,7 +188,7 @@ pub fn evaluate(inp: &EvalInputs) -> Result<EvaluateReport> {
     };
     let so = crate::fit::evaluate::ScanFitOptions {
         fit_components: fit_k,
-        ..Default::default()
+        ..crate::fit::evaluate::ScanFitOptions::reference()
     };
     let (gt, gt_reports) = fit_scan(&model, &scan, &lms, k, &so)?;
     let t_gt = t0.elapsed().as_secs_f64();
