@@ -113,8 +113,8 @@ impl ScanFitOptions {
     /// The laser-scan fit that `evaluate` judges a reconstruction against (the paper's
     /// measure): the release's setting with the hands matched. A laser scan sees the hands
     /// all round; left out (the release's choice, for CAESAR's poorly scanned hands) they
-    /// hang where the prior puts them: on the six fixtures the reference came 12.1-14.4 mm
-    /// per vertex from the true body (20 components, after alignment), with them 10.0-12.0.
+    /// hang where the prior puts them, and the reference drifts from the true body
+    /// (measured: BENCHMARKS.md, "Reconstruction defaults").
     pub fn reference() -> Self {
         ScanFitOptions {
             hands: true,

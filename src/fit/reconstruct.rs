@@ -22,8 +22,8 @@ pub enum Side {
 
 /// Settings of the protocol.
 /// Shape components a reconstruction's fits run with by default: all of the built-in broad
-/// space's 100 (clamped to a model's own count). Against the true body, 50 -> 100: 4.23 /
-/// 4.10 -> 3.68 / 3.60 mm on `bodyfit validate` (BENCHMARKS.md, "Reconstruction defaults").
+/// space's 100 (clamped to a model's own count; measured: BENCHMARKS.md, "Reconstruction
+/// defaults").
 pub const FIT_COMPONENTS: usize = 100;
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -106,10 +106,8 @@ impl Default for ReconstructOptions {
             joint_iterations: 40,
             joint_hand_iterations: 15,
             joint_point_to_point: 0.03,
-            // With the 100-component space (docs/true-body.md, "The joint fit's prior"):
-            // validate 3.68 / 3.60 -> 3.45 / 3.28 mm with both, seed 31337 3.92 / 4.00 ->
-            // 3.66 / 3.64; 1.2 alone 3.54 / 3.38, 8,000 points with the prior at 1.0
-            // everywhere 3.52 / 3.37.
+            // Chosen with the 100-component space on both validation seeds
+            // (docs/true-body.md, "The joint fit's prior"; BENCHMARKS.md).
             joint_shape_sd_factor: 1.2,
             joint_max_data_points: 8000,
             landmark_weight: 1.0,
