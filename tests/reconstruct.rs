@@ -954,3 +954,67 @@ fn hands_on_the_hips_touch_the_body_and_hands_held_out_do_not() {
         .push(state(Posture::HandsOnHips).poses[0].clone());
     assert_eq!(free(m, &both), [false, false]);
 }
+
+#[test]
+fn a_hand_held_out_takes_its_own_points_and_the_forearm_keeps_its_length() {
+    // The mean body with its hands on the hips, every vertex a data point, fitted from its
+    // true pose with the hands held out (as a reconstruction holds a hand that touches the
+    // body). Without absorbing, the hands' points pair with the forearms' ends and pull
+    // them over the hands: the forearms grow. With it the hands take their points and the
+    // forearms' ends take none.
+    use bodyfit::fit::engine::{fit, FitState, FrameTarget, Free};
+    use bodyfit::population::posture::{apply, Posture};
+    let m = broad();
+    let mut pose = m.zero_pose();
+    let angles = apply(
+        Posture::HandsOnHips,
+        &[0.0; 25],
+        &mut bodyfit::rng::Rng::new(7),
+    );
+    pose.angles.copy_from_slice(&angles[1..]);
+    let body = m.posed(&[], &pose);
+    let normals = bodyfit::geometry::mesh::vertex_normals(&body, &m.faces);
+    let frame = FrameTarget::new(body, normals, false).unwrap();
+    let landmark = |name: &str| m.landmarks.iter().find(|l| l.0 == name).unwrap().1 as usize;
+    let forearms = |v: &[bodyfit::geometry::Vec3]| {
+        ["Lt.", "Rt."].map(|s| {
+            let (a, b) = (
+                landmark(&format!("{s} Radiale")),
+                landmark(&format!("{s} Radial Styloid")),
+            );
+            (v[a] - v[b]).norm()
+        })
+    };
+    let truth = forearms(&bodyfit::fit::reconstruct::standard_posture(
+        m,
+        &FitState {
+            shape: vec![],
+            scale: 1.0,
+            poses: vec![],
+        },
+    ));
+    let run = |absorb: [bool; 2]| {
+        let mut o = ReconstructOptions::default().fit;
+        o.iterations = 30;
+        o.hands = [false; 2];
+        o.held_hands_absorb = absorb;
+        o.shape_sd_factor = 1.2;
+        let mut st = FitState {
+            shape: vec![0.0; 100],
+            scale: 1.0,
+            poses: vec![pose.clone()],
+        };
+        fit(m, std::slice::from_ref(&frame), &mut st, &o, Free::All).unwrap();
+        let f = forearms(&bodyfit::fit::reconstruct::standard_posture(m, &st));
+        [f[0] - truth[0], f[1] - truth[1]]
+    };
+    let (without, with, left) = (run([false; 2]), run([true; 2]), run([true, false]));
+    let msg = format!(
+        "forearms' growth mm (left, right): without {without:.1?}, absorbing {with:.1?}, the left only {left:.1?}"
+    );
+    eprintln!("{msg}");
+    // Measured: without [7.0, 11.4], absorbing [1.5, 1.7], the left only [2.4, 11.2].
+    assert!(without.iter().all(|&g| g > 5.0), "{msg}");
+    assert!(with.iter().all(|g| g.abs() < 3.0), "{msg}");
+    assert!(left[0].abs() < 3.0 && left[1] > 5.0, "{msg}");
+}

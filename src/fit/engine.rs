@@ -95,10 +95,12 @@ struct PairAids {
     rings: Option<Rings>,
     /// With a silhouette weight, in a shape stage, for frames with a depth image.
     silhouette: Option<Silhouette>,
-    /// The hand vertices (the fit's stride) of the hands it does not match (`FitOptions::hands`):
-    /// the outline's vertices that are not usable. With `FitOptions::held_hands_absorb`
-    /// they take their own data points.
-    held_hands: Vec<u32>,
+    /// The vertices (the fit's stride) of the hands it does not match (`FitOptions::hands`)
+    /// on the sides `FitOptions::held_hands_absorb` names: they take their own data points.
+    sinks: Vec<u32>,
+    /// Per vertex (empty when no side absorbs): the end of an absorbing side's forearm
+    /// ([`wrist_band`]), which takes no data-to-model pairs.
+    wrist_band: Vec<bool>,
 }
 
 impl PairAids {
@@ -122,12 +124,62 @@ impl PairAids {
         let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
         let silhouette = (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
             .then(|| Silhouette::new(model, usable, outline, &held_hands));
+        let absorbs = |i: &u32| {
+            let side = crate::measure::Part::of_vertex(model, *i as usize);
+            opts.held_hands_absorb[usize::from(side == crate::measure::Part::RightArm)]
+        };
+        let sinks: Vec<u32> = held_hands.iter().copied().filter(absorbs).collect();
+        let wrist_band = if sinks.is_empty() {
+            Vec::new()
+        } else {
+            wrist_band(model, opts.held_hands_absorb)
+        };
         PairAids {
             rings: opts.surface_pairs.then(|| Rings::new(model)),
             silhouette,
-            held_hands,
+            sinks,
+            wrist_band,
         }
     }
+}
+
+/// How far (mm, in the mean shape) from a held hand's wrist the forearm's end takes no
+/// data-to-model pairs (see [`FitOptions::held_hands_absorb`]).
+pub const WRIST_BAND_MM: f64 = 60.0;
+
+/// Per vertex: the arm vertices outside the hands within [`WRIST_BAND_MM`] of the wrist
+/// (the joint most of the side's hand vertices follow, at its rest position) of each side
+/// `sides` names (`[left, right]`), in the mean shape.
+pub fn wrist_band(model: &SScape, sides: [bool; 2]) -> Vec<bool> {
+    use crate::measure::Part;
+    let n = model.n_vertices();
+    let parts: Vec<Part> = (0..n).map(|i| Part::of_vertex(model, i)).collect();
+    let mut band = vec![false; n];
+    for (side, part) in [Part::LeftArm, Part::RightArm].into_iter().enumerate() {
+        if !sides[side] {
+            continue;
+        }
+        let mut votes = vec![0usize; model.n_joints()];
+        for i in (0..n).filter(|&i| parts[i] == part && model.regions[i] == Region::Hands) {
+            votes[model.weights.dominant(i)] += 1;
+        }
+        let Some((wrist, _)) = votes.iter().enumerate().max_by_key(|v| *v.1) else {
+            continue;
+        };
+        if votes[wrist] == 0 {
+            continue;
+        }
+        let w = model.skeleton.joints[wrist].rest;
+        for i in (0..n).filter(|&i| parts[i] == part && model.regions[i] != Region::Hands) {
+            let p = Vec3::new(
+                model.mean[3 * i],
+                model.mean[3 * i + 1],
+                model.mean[3 * i + 2],
+            );
+            band[i] = (p - w).norm() < WRIST_BAND_MM;
+        }
+    }
+    band
 }
 
 /// The vertices of `list` that `vis` (per vertex, if any) says are visible.
@@ -407,13 +459,15 @@ pub struct FitOptions {
     /// limit, short of the silhouette, and without this the fitted trunk came out 4-11 mm
     /// too narrow and too thin (docs/true-body.md, "The silhouette"). 0: off.
     pub outline_weight: f64,
-    /// A hand the fit does not match (`hands`) still takes its own data points: a data point
-    /// nearer to one of its visible vertices than to any matched vertex pairs with nothing
-    /// (in the data-to-model pairs), so a hand's points do not pull the forearm's end or the
-    /// hip under it. Off by default: early in a fit the model's hand can lie where the
-    /// forearm's points are. A reconstruction turns it on in the joint fit's last
-    /// iterations, for a hand on the hip (docs/true-body.md, "Hands on the hips").
-    pub held_hands_absorb: bool,
+    /// Per side (`[left, right]`): a hand the fit does not match (`hands`) still takes its
+    /// own data points: a data point nearer to one of its visible vertices than to any
+    /// matched vertex pairs with nothing (in the data-to-model pairs), and the forearm's end
+    /// ([`wrist_band`]) takes none, so a hand's points do not pull the forearm's end or the
+    /// hip under it (without the band the forearm's end reached over the hand's points and
+    /// pushed the model's hand on). Off by default: early in a fit the model's hand can lie
+    /// where the forearm's points are. A reconstruction turns it on for a hand that touches
+    /// the body, on the hip (docs/true-body.md, "Hands on the hips").
+    pub held_hands_absorb: [bool; 2],
 }
 
 /// Foot vertices this close (mm) above the model's lowest one are its soles on the floor.
@@ -449,7 +503,7 @@ impl Default for FitOptions {
             surface_pairs: true,
             free_space_weight: 0.0,
             outline_weight: 0.0,
-            held_hands_absorb: false,
+            held_hands_absorb: [false; 2],
         }
     }
 }
@@ -662,17 +716,13 @@ fn correspondences(
         }
     }
     if opts.data_to_model > 0.0 && !cand.is_empty() {
-        let sinks = if opts.held_hands_absorb {
-            visible_of(&aids.held_hands, vis.as_deref())
-        } else {
-            Vec::new()
-        };
+        let sinks = visible_of(&aids.sinks, vis.as_deref());
         data_to_model_pairs(
             model,
             pos,
             &normals,
             frame,
-            (&cand, &sinks),
+            (&cand, &sinks, &aids.wrist_band),
             gate,
             opts,
             aids.rings.as_ref(),
@@ -737,14 +787,16 @@ fn correspondences(
 
 /// The data-to-model pairs: every `step`-th data point (at most `max_data_points`) to its
 /// nearest candidate vertex, within the gate and the normal angle, added to that vertex's
-/// sum in `acc` (with `rings`, the target is the surface under the data point).
+/// sum in `acc` (with `rings`, the target is the surface under the data point). A data
+/// point nearest one of `sinks` pairs with nothing, one nearest a vertex `band` marks
+/// neither.
 #[allow(clippy::too_many_arguments)]
 fn data_to_model_pairs(
     model: &SScape,
     pos: &[Vec3],
     normals: &[Vec3],
     frame: &FrameTarget,
-    (cand, sinks): (&[u32], &[u32]),
+    (cand, sinks, band): (&[u32], &[u32], &[bool]),
     gate: f64,
     opts: &FitOptions,
     rings: Option<&Rings>,
@@ -766,6 +818,9 @@ fn data_to_model_pairs(
             continue;
         }
         let i = cand[k];
+        if band.get(i as usize) == Some(&true) {
+            continue;
+        }
         let n = normals[i as usize];
         if d < gate && n.dot(&frame.normals[j]) > cos_max {
             let w = opts.data_to_model * robust(d) * step as f64 * 0.5;
@@ -1699,19 +1754,23 @@ mod tests {
             robust_mm: 1e9,
             ..FitOptions::default()
         };
-        let column = |sinks: &[u32]| {
+        let pairs = |sinks: &[u32], band: &[bool]| {
             let mut acc = vec![None; 2];
             data_to_model_pairs(
                 &model,
                 &pos,
                 &normals,
                 &frame,
-                (&[0], sinks),
+                (&[0], sinks, band),
                 1000.0,
                 &opts,
                 None,
                 &mut acc,
             );
+            acc
+        };
+        let column = |sinks: &[u32]| {
+            let acc = pairs(sinks, &[]);
             assert!(acc[1].is_none(), "the held hand's vertex is not moved");
             let q = acc[0].as_ref().expect("the matched vertex is paired");
             (k.project(&pulled_to(q)).unwrap().0, q.w)
@@ -1721,5 +1780,8 @@ mod tests {
         assert!((u_all - 19.5).abs() < 0.05, "to column {u_all}");
         assert!((u_own - 17.0).abs() < 0.05, "to column {u_own}");
         assert!((w_own / w_all - 0.5).abs() < 1e-9, "{w_own} of {w_all}");
+        // The matched vertex as the forearm's end beside the held hand: no pairs at all.
+        let acc = pairs(&[1], &[true, false]);
+        assert!(acc[0].is_none() && acc[1].is_none());
     }
 }

@@ -51,8 +51,8 @@ pub struct ReconstructOptions {
     /// the hands were the worst-fitted tenth of the body (wrists 33 mm off on average); in
     /// every iteration, a back frame's arm the coupling had not yet brought to the front
     /// frame's could hold on to the wrong points by its hand (docs/true-body.md, "The
-    /// hands"). A hand that touches the body stays out and takes its own data points in
-    /// these iterations ([`FitOptions::held_hands_absorb`]).
+    /// hands"). A hand that touches the body stays out and takes its own data points in the
+    /// whole joint fit and in each frame's shape stage ([`FitOptions::held_hands_absorb`]).
     pub joint_hand_iterations: usize,
     /// Point-to-point share of the joint fit's pairs (both directions; the independent fits
     /// keep `fit.point_to_point`). Nearest-point pairs pull the surface inwards; once the
@@ -395,11 +395,18 @@ pub fn fit_frame(
             }
         }
     }
+    // A hand the pose stage left on the hip takes its own points from here on (the
+    // forearm's end would reach over them otherwise).
+    let free = free_hands(model, &st);
     let so = FitOptions {
         iterations: opts.shape_iterations,
         gate_start_mm: 60.0,
         gate_end_mm: opts.fit.gate_end_mm,
         landmark_weight: 0.1 * opts.landmark_weight,
+        held_hands_absorb: [
+            opts.fit.held_hands_absorb[0] || !free[0],
+            opts.fit.held_hands_absorb[1] || !free[1],
+        ],
         ..opts.fit.clone()
     };
     let r2 = fit(model, std::slice::from_ref(t), &mut st, &so, Free::All)?;
@@ -693,21 +700,27 @@ fn joint_fit(
     hand_iterations: usize,
 ) -> Result<FitReport> {
     let late = hand_iterations.min(opts.iterations.saturating_sub(1));
+    // A hand on the hip is left out and takes its own data points, so that they do not pull
+    // the forearm's end over them (docs/true-body.md, "Hands on the hips").
+    let absorb = |free: [bool; 2]| {
+        [
+            opts.held_hands_absorb[0] || !free[0],
+            opts.held_hands_absorb[1] || !free[1],
+        ]
+    };
     let early = FitOptions {
         iterations: opts.iterations - late,
+        held_hands_absorb: absorb(free_hands(model, st)),
         ..opts.clone()
     };
     let mut report = fit(model, frames, st, &early, Free::All)?;
     if late > 0 {
         // With no hand clear of the body this is the joint fit going on as before.
         let free = free_hands(model, st);
-        // A hand left out (on the hip) takes its own data points from here on: by now the
-        // model's hand lies near the true one, and its points no longer pull the forearm's
-        // end over it (docs/true-body.md, "Hands on the hips").
         let with_hands = FitOptions {
             iterations: late,
             hands: [opts.hands[0] || free[0], opts.hands[1] || free[1]],
-            held_hands_absorb: true,
+            held_hands_absorb: absorb(free),
             ..opts.clone()
         };
         report.append(fit(model, frames, st, &with_hands, Free::All)?);
