@@ -124,11 +124,11 @@ impl PairAids {
         let on = opts.free_space_weight > 0.0 || opts.outline_weight > 0.0;
         let silhouette = (on && free == Free::All && frames.iter().any(|f| f.image.is_some()))
             .then(|| Silhouette::new(model, usable, outline, &held_hands));
-        let absorbs = |i: &u32| {
-            let side = crate::measure::Part::of_vertex(model, *i as usize);
-            opts.held_hands_absorb[usize::from(side == crate::measure::Part::RightArm)]
-        };
-        let sinks: Vec<u32> = held_hands.iter().copied().filter(absorbs).collect();
+        let sinks: Vec<u32> = held_hands
+            .iter()
+            .copied()
+            .filter(|&i| opts.held_hands_absorb[hand_side(model, i as usize)])
+            .collect();
         let wrist_band = if sinks.is_empty() {
             Vec::new()
         } else {
@@ -613,15 +613,19 @@ struct Pairs {
 /// Which template vertices take part: a stride over the template, the left and right hands
 /// only where `hands` says (`[left, right]`).
 pub fn usable_vertices(model: &SScape, stride: usize, hands: [bool; 2]) -> Vec<u32> {
-    let side = |i: usize| match crate::measure::Part::of_vertex(model, i) {
-        crate::measure::Part::LeftArm => 0,
-        _ => 1,
-    };
     (0..model.n_vertices())
         .step_by(stride.max(1))
-        .filter(|&i| model.regions[i] != Region::Hands || hands[side(i)])
+        .filter(|&i| model.regions[i] != Region::Hands || hands[hand_side(model, i)])
         .map(|i| i as u32)
         .collect()
+}
+
+/// The side of hand vertex `i`, as the per-side options index it: 0 left, 1 right.
+fn hand_side(model: &SScape, i: usize) -> usize {
+    match crate::measure::Part::of_vertex(model, i) {
+        crate::measure::Part::LeftArm => 0,
+        _ => 1,
+    }
 }
 
 /// A multiply-rotate hasher (FxHash's) for small integer keys: the default SipHash was a

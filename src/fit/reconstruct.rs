@@ -403,10 +403,7 @@ pub fn fit_frame(
         gate_start_mm: 60.0,
         gate_end_mm: opts.fit.gate_end_mm,
         landmark_weight: 0.1 * opts.landmark_weight,
-        held_hands_absorb: [
-            opts.fit.held_hands_absorb[0] || !free[0],
-            opts.fit.held_hands_absorb[1] || !free[1],
-        ],
+        held_hands_absorb: absorbing(opts.fit.held_hands_absorb, free),
         ..opts.fit.clone()
     };
     let r2 = fit(model, std::slice::from_ref(t), &mut st, &so, Free::All)?;
@@ -690,6 +687,12 @@ pub fn free_hands(model: &SScape, st: &FitState) -> [bool; 2] {
     free
 }
 
+/// The sides whose held hand takes its own data points: those `base` names and each hand
+/// that is not `free` (it touches the body, see [`free_hands`]).
+fn absorbing(base: [bool; 2], free: [bool; 2]) -> [bool; 2] {
+    [base[0] || !free[0], base[1] || !free[1]]
+}
+
 /// The joint fit: `opts.iterations` in all, the last `hand_iterations` of them with the hands
 /// that are clear of the body (see [`ReconstructOptions::joint_hand_iterations`]).
 fn joint_fit(
@@ -702,15 +705,9 @@ fn joint_fit(
     let late = hand_iterations.min(opts.iterations.saturating_sub(1));
     // A hand on the hip is left out and takes its own data points, so that they do not pull
     // the forearm's end over them (docs/true-body.md, "Hands on the hips").
-    let absorb = |free: [bool; 2]| {
-        [
-            opts.held_hands_absorb[0] || !free[0],
-            opts.held_hands_absorb[1] || !free[1],
-        ]
-    };
     let early = FitOptions {
         iterations: opts.iterations - late,
-        held_hands_absorb: absorb(free_hands(model, st)),
+        held_hands_absorb: absorbing(opts.held_hands_absorb, free_hands(model, st)),
         ..opts.clone()
     };
     let mut report = fit(model, frames, st, &early, Free::All)?;
@@ -720,7 +717,7 @@ fn joint_fit(
         let with_hands = FitOptions {
             iterations: late,
             hands: [opts.hands[0] || free[0], opts.hands[1] || free[1]],
-            held_hands_absorb: absorb(free),
+            held_hands_absorb: absorbing(opts.held_hands_absorb, free),
             ..opts.clone()
         };
         report.append(fit(model, frames, st, &with_hands, Free::All)?);
