@@ -98,23 +98,32 @@ pub fn plane_section(
     faces: &[[u32; 3]],
     plane: &SectionPlane,
 ) -> Vec<SectionLoop> {
-    let side = |i: u32| plane.normal.dot(&positions[i as usize]) - plane.offset >= 0.0;
+    let above: Vec<bool> = positions
+        .iter()
+        .map(|q| plane.normal.dot(q) - plane.offset >= 0.0)
+        .collect();
+    let side = |i: u32| above[i as usize];
     let key = |a: u32, b: u32| if a < b { (a, b) } else { (b, a) };
     // Each crossed edge and the (at most two) faces whose segments end on it.
     let mut at_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
     let mut segs: Vec<[(u32, u32); 2]> = Vec::new();
     for t in faces {
-        let crossed: Vec<(u32, u32)> = [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
-            .into_iter()
-            .filter(|&(a, b)| side(a) != side(b))
-            .map(|(a, b)| key(a, b))
-            .collect();
-        if crossed.len() == 2 {
-            let s = segs.len();
-            segs.push([crossed[0], crossed[1]]);
-            for e in crossed {
-                at_edge.entry(e).or_default().push(s);
+        if side(t[0]) == side(t[1]) && side(t[1]) == side(t[2]) {
+            continue;
+        }
+        // A crossed face has exactly two edges with ends on both sides.
+        let mut crossed = [(0, 0); 2];
+        let mut n = 0;
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            if side(a) != side(b) {
+                crossed[n] = key(a, b);
+                n += 1;
             }
+        }
+        let s = segs.len();
+        segs.push(crossed);
+        for e in crossed {
+            at_edge.entry(e).or_default().push(s);
         }
     }
     let point = |(a, b): (u32, u32)| {
