@@ -276,6 +276,22 @@ fn limb_girth(
     }
 }
 
+/// The neck's girth: the smallest trunk girth perpendicular to `base -> ears` over
+/// [`NECK_LEVELS`] levels from [`NECK_FROM`] to [`NECK_TO`] of the way up (0 when no level
+/// has a curve), and its curve.
+fn neck_girth(top: &Topology, p: &[Vec3], base: &Vec3, ears: &Vec3) -> (f64, Vec<Vec3>) {
+    (0..NECK_LEVELS)
+        .map(|k| {
+            let t = NECK_FROM + (NECK_TO - NECK_FROM) * k as f64 / (NECK_LEVELS - 1) as f64;
+            let at = base + (ears - base) * t;
+            let plane = SectionPlane::through(&at, &(ears - base));
+            limb_girth(top, p, &plane, Part::Trunk, &at)
+        })
+        .filter(|(g, _)| *g > 0.0)
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap_or((0.0, Vec::new()))
+}
+
 /// Whether the convex polygon `hull` (either orientation) holds `q`.
 fn hull_contains(hull: &[[f64; 2]], q: [f64; 2]) -> bool {
     if hull.len() < 3 {
@@ -291,6 +307,13 @@ fn hull_contains(hull: &[[f64; 2]], q: [f64; 2]) -> bool {
 
 /// Levels tried between two heights for the waist's smallest and the hips' largest girth.
 const SEARCH_LEVELS: usize = 24;
+
+/// The neck's levels, as fractions of the way from its base to the ears: its girth falls
+/// steeply over the shoulders' slope below a quarter of the way and rises at the chin
+/// above six tenths; its smallest lies between (0.33-0.5 on 60 generated bodies).
+const NECK_FROM: f64 = 0.25;
+const NECK_TO: f64 = 0.6;
+const NECK_LEVELS: usize = 15;
 
 /// Measure a body in the template topology in its standard posture (see the module doc).
 /// `p`: the body's N vertices (mm). Errors when the model lacks a landmark the definitions
@@ -341,19 +364,13 @@ pub fn measure(top: &Topology, p: &[Vec3]) -> Result<BodyMeasures> {
     let (tr, tr_line) = limb_girth(top, p, &thigh_plane, Part::RightLeg, &troch.1);
     lines.push(("thigh_girth_left_mm".to_string(), tl_line));
     lines.push(("thigh_girth_right_mm".to_string(), tr_line));
-    // Neck: perpendicular to the neck's axis (base: between Cervicale and Suprasternale; top:
-    // between the ears), a third of the way up.
+    // Neck: the smallest girth perpendicular to the neck's axis (base: between Cervicale and
+    // Suprasternale; top: between the ears) from a quarter to six tenths of the way up,
+    // above the shoulders' slope and below the chin: just below the larynx.
     let base = 0.5 * (lm("Cervicale")? + lm("Suprasternale")?);
     let tragion = pair("Tragion")?;
     let ears = 0.5 * (tragion.0 + tragion.1);
-    let at = base + (ears - base) / 3.0;
-    let (neck, neck_line) = limb_girth(
-        top,
-        p,
-        &SectionPlane::through(&at, &(ears - base)),
-        Part::Trunk,
-        &at,
-    );
+    let (neck, neck_line) = neck_girth(top, p, &base, &ears);
     lines.push(("neck_girth_mm".to_string(), neck_line));
     // Upper arms: perpendicular to acromion -> radiale, midway; arm lengths: acromion ->
     // radiale -> radial styloid, along the arm.
@@ -426,6 +443,79 @@ mod tests {
             f.push([b + q[0], b + q[1], b + q[2]]);
         }
         (p, f)
+    }
+
+    /// A closed tube (n sides, rings at `zs`) of radius `r(z)`, capped at both ends.
+    fn tube(r: impl Fn(f64) -> f64, n: usize, zs: &[f64]) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p = Vec::new();
+        let mut f = Vec::new();
+        for &z in zs {
+            for i in 0..n {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                p.push(Vec3::new(r(z) * a.cos(), r(z) * a.sin(), z));
+            }
+        }
+        let n = n as u32;
+        for ring in 0..zs.len() as u32 - 1 {
+            for i in 0..n {
+                let (a, b) = (ring * n + i, ring * n + (i + 1) % n);
+                f.push([a, b, b + n]);
+                f.push([a, b + n, a + n]);
+            }
+        }
+        for (ring, centre) in [(0, zs[0]), (zs.len() as u32 - 1, zs[zs.len() - 1])] {
+            let c = p.len() as u32;
+            p.push(Vec3::new(0.0, 0.0, centre));
+            for i in 0..n {
+                let (a, b) = (ring * n + i, ring * n + (i + 1) % n);
+                f.push(if ring == 0 { [c, b, a] } else { [c, a, b] });
+            }
+        }
+        (p, f)
+    }
+
+    #[test]
+    fn the_neck_is_read_at_its_smallest_girth_between_the_shoulders_and_the_chin() {
+        // Base at z = 0, ears at z = 200: the shoulders' slope below z = 50 (radius 149 at
+        // the base), the chin above z = 120, and between them a waist of radius 50 at z = 80
+        // (0.4 of the way up); a third of the way up (z = 66.7) the radius is 51.8.
+        let r = |z: f64| {
+            if z < 50.0 {
+                59.0 + 0.036 * (50.0 - z) * (50.0 - z)
+            } else if z <= 120.0 {
+                50.0 + 0.01 * (z - 80.0) * (z - 80.0)
+            } else {
+                66.0 + (z - 120.0)
+            }
+        };
+        let zs: Vec<f64> = (0..=100).map(|k| -10.0 + 2.2 * k as f64).collect();
+        let (p, f) = tube(r, 96, &zs);
+        let top = Topology {
+            faces: &f,
+            landmarks: &[],
+            parts: vec![Part::Trunk; p.len()],
+            regions: Vec::new(),
+        };
+        let (base, ears) = (Vec3::zeros(), Vec3::new(0.0, 0.0, 200.0));
+        let (g, line) = neck_girth(&top, &p, &base, &ears);
+        let polygon = |r: f64| 2.0 * 96.0 * r * (std::f64::consts::PI / 96.0).sin();
+        // The levels lie 5 mm apart (z = 50, 55, ..., 120): the smallest is z = 80 itself.
+        assert!(
+            (g - polygon(r(80.0))).abs() < 0.2,
+            "{g} mm, expected {}",
+            polygon(50.0)
+        );
+        assert!(line.iter().all(|q| (q.z - 80.0).abs() < 1e-6));
+        // One level a third of the way up would read the tube there.
+        let at = Vec3::new(0.0, 0.0, 200.0 / 3.0);
+        let (third, _) = limb_girth(
+            &top,
+            &p,
+            &SectionPlane::through(&at, &ears),
+            Part::Trunk,
+            &at,
+        );
+        assert!(third > g + 10.0, "{third} vs {g} mm");
     }
 
     #[test]
