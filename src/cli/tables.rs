@@ -120,6 +120,53 @@ pub fn print_demo_truth(rows: &[DemoRow]) {
     print_truth_row("|mean|", &mean_abs_errors(&fits));
     print_truth_row("baseline", &mean_errors(&bases));
     print_truth_row("|baseline|", &mean_abs_errors(&bases));
+    print_measurement_errors(
+        &mean_errors(&fits),
+        &mean_abs_errors(&fits),
+        &mean_abs_errors(&bases),
+        None,
+    );
+}
+
+/// The 13 measurements' errors against the true body (ISO 7250-1, docs/measurements.md):
+/// the fit's mean absolute and mean signed error beside the trivial baseline's and,
+/// where given, the floor's mean absolute error (mm).
+pub fn print_measurement_errors(
+    bias: &TruthErrors,
+    abs: &TruthErrors,
+    baseline_abs: &TruthErrors,
+    floor_abs: Option<&TruthErrors>,
+) {
+    println!(
+        "measurements against the true body (mm; signed: candidate - truth; baseline: the mean body at the true stature):"
+    );
+    println!(
+        "{:<26} {:>9} {:>9} {:>10} {:>8}",
+        "measurement", "|error|", "bias", "|baseline|", "|floor|"
+    );
+    let floor = floor_abs.map(|f| f.measurements.entries());
+    let (e, b, base) = (
+        abs.measurements.entries(),
+        bias.measurements.entries(),
+        baseline_abs.measurements.entries(),
+    );
+    for k in 0..e.len() {
+        let fl = floor.map_or("-".to_string(), |f| format!("{:.1}", f[k].1));
+        println!(
+            "{:<26} {:>9.1} {:>+9.1} {:>10.1} {:>8}",
+            e[k].0, e[k].1, b[k].1, base[k].1, fl
+        );
+    }
+    let mean = |m: &[(&str, f64); 13]| m.iter().map(|x| x.1).sum::<f64>() / 13.0;
+    let fl = floor.map_or("-".to_string(), |f| format!("{:.1}", mean(&f)));
+    println!(
+        "{:<26} {:>9.1} {:>9} {:>10.1} {:>8}",
+        "mean of the 13",
+        mean(&e),
+        "",
+        mean(&base),
+        fl
+    );
 }
 
 pub fn print_validation(rep: &ValidationReport) {
@@ -165,6 +212,12 @@ pub fn print_validation(rep: &ValidationReport) {
         }
     }
     if let Some(all) = &rep.overall {
+        print_measurement_errors(
+            &all.fit_mean,
+            &all.fit_abs,
+            &all.baseline_abs,
+            all.oracle_abs.as_ref(),
+        );
         print_offsets(&all.fit_mean.offsets);
     }
     for g in &rep.groups {
