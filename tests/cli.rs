@@ -223,6 +223,27 @@ fn demo_reconstructs_and_evaluates_every_recorded_subject() {
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     let subjects = report["subjects"].as_array().unwrap();
     assert_eq!(subjects.len(), 6);
+    // The measurements' table: the waist's mean absolute error over the six subjects, as
+    // report.json's signed errors give it (demo 2026-12-21: 5.9 mm, the baseline 40.9).
+    let waist: Vec<f64> = subjects
+        .iter()
+        .map(|s| {
+            s["truth_metrics"]["fit"]["measurements"]["waist_girth_mm"]
+                .as_f64()
+                .unwrap()
+        })
+        .collect();
+    let mean_abs = waist.iter().map(|x| x.abs()).sum::<f64>() / 6.0;
+    let row = text
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some("waist_girth_mm"))
+        .unwrap_or_else(|| panic!("no waist row in\n{text}"));
+    let printed: f64 = row.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(
+        (printed - mean_abs).abs() < 0.051,
+        "{printed} vs {mean_abs}"
+    );
+    assert!(mean_abs < 15.0, "waist girth {mean_abs} mm off on average");
     for s in subjects {
         for key in [
             "id",
@@ -499,6 +520,30 @@ fn validate_judges_unseen_subjects_against_their_true_bodies() {
         serde_json::from_slice(&std::fs::read(out.join("validation.json")).unwrap()).unwrap();
     let subjects = r["subjects"].as_array().unwrap();
     assert_eq!(subjects.len(), 3);
+    // The measurements' table: each row the overall mean absolute error, mean signed error
+    // and the baseline's mean absolute error of validation.json, to the printed 0.1 mm.
+    for key in [
+        "stature_mm",
+        "waist_girth_mm",
+        "neck_girth_mm",
+        "arm_length_left_mm",
+    ] {
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(key))
+            .unwrap_or_else(|| panic!("no {key} row in\n{text}"));
+        let cols: Vec<f64> = line
+            .split_whitespace()
+            .skip(1)
+            .take(3)
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let o = &r["overall"];
+        for (c, part) in cols.iter().zip(["fit_abs", "fit_mean", "baseline_abs"]) {
+            let v = o[part]["measurements"][key].as_f64().unwrap();
+            assert!((c - v).abs() < 0.051, "{key} {part}: printed {c}, json {v}");
+        }
+    }
     for (s, posture) in subjects
         .iter()
         .zip(["a-pose", "arms-down", "hands-on-hips"])
