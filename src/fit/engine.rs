@@ -443,6 +443,13 @@ pub struct FitOptions {
     /// vertex normal by the model surface's offset from the tangent plane at the point's
     /// foot (the closest point of the triangles around the vertex).
     pub surface_pairs: bool,
+    /// Model-to-data pairs by projection, for frames with a depth image: a visible vertex
+    /// pairs with the data point the sensor read at the vertex's own pixel (projective
+    /// association, as depth-image trackers pair), the nearest data point only where that
+    /// pixel holds none of the person's. A depth sensor's error lies along the pixel's
+    /// ray; which point of a noisy cloud (a Kinect v1's readings 18-26 mm apart in depth)
+    /// lies nearest a vertex depends on that error, the point at its pixel does not.
+    pub projective_pairs: bool,
     /// Weight (per vertex, beside the data term's [`FitOptions::effective_pairs`]) of the
     /// free-space term, in stages that fit the shape, for frames with a depth image: a
     /// visible trunk, head or leg vertex over a pixel where the sensor read a surface more
@@ -501,6 +508,7 @@ impl Default for FitOptions {
             point_to_point_data: 0.1,
             data_normals: false,
             surface_pairs: true,
+            projective_pairs: true,
             free_space_weight: 0.0,
             outline_weight: 0.0,
             held_hands_absorb: [false; 2],
@@ -702,7 +710,7 @@ fn correspondences(
     let mut count = 0usize;
     for &i in &cand {
         let v = pos[i as usize];
-        let (j, d) = frame.index.nearest(&v);
+        let (j, d) = data_point_for(frame, &v, opts.projective_pairs);
         if d < gate && normals[i as usize].dot(&frame.normals[j]) > cos_max {
             let n = if opts.data_normals {
                 frame.normals[j]
@@ -786,6 +794,23 @@ fn correspondences(
             f64::NAN
         },
         count,
+    }
+}
+
+/// The data point model vertex position `v` pairs with, and its distance (mm): with
+/// `projective` and a depth image, the person's point the sensor read at `v`'s pixel, else
+/// (or where that pixel holds none) the nearest data point (see
+/// [`FitOptions::projective_pairs`]).
+fn data_point_for(frame: &FrameTarget, v: &Vec3, projective: bool) -> (usize, f64) {
+    let at_pixel = frame
+        .image
+        .as_ref()
+        .filter(|_| projective)
+        .and_then(|g| g.pixel(v).map(|px| g.point_of[px]))
+        .filter(|&j| j != u32::MAX);
+    match at_pixel {
+        Some(j) => (j as usize, (frame.points[j as usize] - v).norm()),
+        None => frame.index.nearest(v),
     }
 }
 
@@ -1622,6 +1647,35 @@ mod tests {
     /// The minimiser of one vertex's quadratic term.
     fn pulled_to(q: &Quad) -> Vec3 {
         q.a.try_inverse().unwrap() * q.b
+    }
+
+    #[test]
+    fn a_vertex_pairs_with_the_point_at_its_pixel() {
+        let (mut frame, g) = scene();
+        let k = g.intrinsics;
+        // A vertex on the ray of pixel (15, 20), 1 m from the camera, in front of the
+        // square of points 2 m away: the nearest point is the one at column 17 (the same
+        // x, -112.5 mm), the projective one the point read at column 15.
+        let v = k.ray(15.0, 20.0) * 1000.0;
+        let column = |j: usize| k.project(&frame.points[j]).unwrap().0;
+        let (j, d) = data_point_for(&frame, &v, true);
+        assert_eq!(
+            j,
+            data_point_for(&frame, &v, false).0,
+            "no image: the nearest"
+        );
+        assert!((column(j) - 17.0).abs() < 1e-6, "{}", column(j));
+        frame.image = Some(g);
+        let (j2, d2) = data_point_for(&frame, &v, true);
+        assert!((column(j2) - 15.0).abs() < 1e-6, "{}", column(j2));
+        assert!((d2 - (frame.points[j2] - v).norm()).abs() < 1e-9 && d2 > d);
+        // Without the option, or over a pixel without the person's point: the nearest.
+        assert_eq!(data_point_for(&frame, &v, false).0, j);
+        let off = k.ray(5.0, 5.0) * 1000.0;
+        assert_eq!(
+            data_point_for(&frame, &off, true).0,
+            frame.index.nearest(&off).0
+        );
     }
 
     #[test]
