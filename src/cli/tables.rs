@@ -116,16 +116,13 @@ pub fn print_demo_truth(rows: &[DemoRow]) {
         .iter()
         .filter_map(|r| r.truth_metrics.as_ref().map(|t| &t.baseline))
         .collect();
-    print_truth_row("mean", &mean_errors(&fits));
-    print_truth_row("|mean|", &mean_abs_errors(&fits));
+    let (fit_mean, fit_abs) = (mean_errors(&fits), mean_abs_errors(&fits));
+    let base_abs = mean_abs_errors(&bases);
+    print_truth_row("mean", &fit_mean);
+    print_truth_row("|mean|", &fit_abs);
     print_truth_row("baseline", &mean_errors(&bases));
-    print_truth_row("|baseline|", &mean_abs_errors(&bases));
-    print_measurement_errors(
-        &mean_errors(&fits),
-        &mean_abs_errors(&fits),
-        &mean_abs_errors(&bases),
-        None,
-    );
+    print_truth_row("|baseline|", &base_abs);
+    print_measurement_errors(&fit_mean, &fit_abs, &base_abs, None);
 }
 
 /// The 13 measurements' errors against the true body (ISO 7250-1, docs/measurements.md):
@@ -157,7 +154,7 @@ pub fn print_measurement_errors(
             e[k].0, e[k].1, b[k].1, base[k].1, fl
         );
     }
-    let mean = |m: &[(&str, f64); 13]| m.iter().map(|x| x.1).sum::<f64>() / 13.0;
+    let mean = |m: &[(&str, f64)]| m.iter().map(|x| x.1).sum::<f64>() / m.len() as f64;
     let fl = floor.map_or("-".to_string(), |f| format!("{:.1}", mean(&f)));
     println!(
         "{:<26} {:>9.1} {:>9} {:>10.1} {:>8}",

@@ -503,7 +503,7 @@ mod tests {
         assert!(
             (g - polygon(r(80.0))).abs() < 0.2,
             "{g} mm, expected {}",
-            polygon(50.0)
+            polygon(r(80.0))
         );
         assert!(line.iter().all(|q| (q.z - 80.0).abs() < 1e-6));
         // One level a third of the way up would read the tube there.
