@@ -517,9 +517,10 @@ fn the_soles_stand_on_the_floor() {
     let m = broad();
     let (f, b, k) = frames("M2");
     let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
+    // The lowest sole vertex's height above each frame's plane, and the larger off it.
     let lowest = |o: &ReconstructOptions| {
         let r = reconstruct(m, &sf, &sb, o).unwrap();
-        let mut worst: f64 = 0.0;
+        let (mut worst, mut heights): (f64, Vec<f64>) = (0.0, Vec::new());
         for (fr, s) in [(0, &sf), (1, &sb)] {
             let (n, d) = s.floor.unwrap();
             let pos = posed_frame(m, &r.joint, fr);
@@ -528,20 +529,28 @@ fn the_soles_stand_on_the_floor() {
                 .map(|i| n.dot(&pos[i]) - d)
                 .fold(f64::INFINITY, f64::min);
             worst = worst.max(low.abs());
+            heights.push(low);
         }
-        worst
+        (worst, heights)
     };
-    let on = lowest(&ReconstructOptions::default());
+    let (on, heights) = lowest(&ReconstructOptions::default());
     let mut o = ReconstructOptions::default();
     o.fit.floor_weight = 0.0;
-    let off = lowest(&o);
-    eprintln!("lowest sole vertex off the floor: {on:.1} mm with the floor term, {off:.1} without");
-    // Measured on M2: 12.7 mm with the floor term (a soft one, 0.3 per sole vertex), 47.9
-    // without.
+    let (off, _) = lowest(&o);
+    eprintln!(
+        "lowest sole vertex off the floor: {on:.1} mm with the floor term ({heights:.1?}), \
+         {off:.1} without"
+    );
+    // Measured on M2: the lowest sole 5.4 / 6.5 mm above the plane with the floor term (a
+    // soft one, 0.3 per sole vertex, its band moved until the lowest touches), 24.1 / 26.6
+    // without. (Each sole vertex pulled onto the plane read 2.1 here, but put the band's
+    // mean on it: over the validation set the lowest sole 5 mm under the floor on average.)
     assert!(
-        on < 20.0 && on < 0.5 * off,
+        on < 10.0 && on < 0.5 * off,
         "{on:.1} mm with, {off:.1} mm without"
     );
+    // Only the lowest point touches: no sole sinks into the floor.
+    assert!(heights.iter().all(|&h| h > -1.0), "{heights:?}");
 }
 
 /// Fit the broad model from its mean to the mean's own surface, sampled at the centroids

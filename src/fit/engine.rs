@@ -67,6 +67,13 @@ pub const FREE_SPACE_REACH_PX: usize = 10;
 /// in the noise of the person's own surface is left to the data pairs.
 pub const FREE_SPACE_MARGIN_MM: f64 = 20.0;
 
+/// How far (pixels) beyond the centre of the silhouette's pixel the free-space term puts a
+/// vertex over the background: the pixel's outer edge. The outermost person pixel's centre
+/// lies on average half a pixel inside the true outline; pulled to the centre, the head's
+/// top and the body's sides came in by that much (docs/true-body.md, "The floor and the
+/// free space's half pixel").
+pub const FREE_SPACE_EDGE_PX: f64 = 0.5;
+
 /// How far (pixels) from a silhouette pixel of the person the outline term looks for the
 /// model's outline.
 pub const OUTLINE_GATE_PX: f64 = 4.0;
@@ -422,8 +429,9 @@ pub struct FitOptions {
     /// clear of the body in the last iterations of a reconstruction's joint fit).
     pub hands: [bool; 2],
     /// Weight (per mm², as one data pair) of each floor-contact pair: the model's lowest
-    /// foot vertices (within [`FLOOR_BAND_MM`] of the lowest) are pulled onto the frame's
-    /// floor plane, from above or below, when the frame has one. 0: no floor term.
+    /// foot vertices (within [`FLOOR_BAND_MM`] of the lowest) are pulled together until the
+    /// lowest is on the frame's floor plane, from above or below, when the frame has one. 0:
+    /// no floor term.
     pub floor_weight: f64,
     /// Share of point-to-point in each pair's residual (the rest is point-to-plane, along
     /// the normal `data_normals` chooses). More point-to-point makes
@@ -455,8 +463,9 @@ pub struct FitOptions {
     /// visible trunk, head or leg vertex over a pixel where the sensor read a surface more
     /// than [`FREE_SPACE_MARGIN_MM`] behind it cannot be there. In front of the person's
     /// own surface it is pulled back along its ray; over the background (the wall, the
-    /// floor) it is pulled sideways, at its depth, to the ray of the nearest pixel that is
-    /// the person's or has no reading, within [`FREE_SPACE_REACH_PX`]. 0: off.
+    /// floor) it is pulled sideways, at its depth, to the ray through the outer edge
+    /// ([`FREE_SPACE_EDGE_PX`]) of the nearest pixel that is the person's or has no reading,
+    /// within [`FREE_SPACE_REACH_PX`]. 0: off.
     pub free_space_weight: f64,
     /// Weight (per silhouette pixel) of the outline term, in stages that fit the shape, for
     /// frames with a depth image: each pixel of the person's silhouette (a person pixel
@@ -871,7 +880,10 @@ fn data_to_model_pairs(
 /// The person stands on the floor (`n·p = d`): the soles touch it. Depth frames see little
 /// of the feet near the floor (the segmentation cuts the floor band), so without this the
 /// fit leaves the body's lower end free and stature drifts. The lowest feet vertices (within
-/// [`FLOOR_BAND_MM`]) get a pair on the floor, into `targets` (ordered by vertex).
+/// [`FLOOR_BAND_MM`]) get a pair each, into `targets` (ordered by vertex): the band moved
+/// along the floor's normal until its lowest vertex is on the floor, so the sole keeps its
+/// shape and only its lowest point touches. (Each vertex pulled onto the floor put the band's
+/// mean there and the lowest sole 4-7 mm under it: statures 5 mm too tall.)
 fn add_floor_pairs(
     model: &SScape,
     pos: &[Vec3],
@@ -886,8 +898,8 @@ fn add_floor_pairs(
         .map(|&i| (i, n.dot(&pos[i as usize]) - d))
         .collect();
     let low = feet.iter().map(|f| f.1).fold(f64::INFINITY, f64::min);
-    for &(i, h) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
-        let on_floor = pos[i as usize] - n * h;
+    for &(i, _) in feet.iter().filter(|f| f.1 < low + FLOOR_BAND_MM) {
+        let on_floor = pos[i as usize] - n * low;
         quad_of(targets, i).add(opts.floor_weight, &on_floor, &n, opts.point_to_point);
     }
 }
@@ -908,8 +920,9 @@ fn quad_of(targets: &mut Vec<(u32, Quad)>, i: u32) -> &mut Quad {
 /// reads a surface more than [`FREE_SPACE_MARGIN_MM`] behind it), the vertex is pulled out
 /// of that ray. Over the person's own surface (a front-facing vertex), back along its ray
 /// to the margin in front of that surface; over the background (the wall, the floor),
-/// sideways at its depth to the ray of the nearest pixel that is the person's or has no
-/// reading (the silhouette), when one is within [`FREE_SPACE_REACH_PX`]. Each pull weighs
+/// sideways at its depth to the ray through the outer edge ([`FREE_SPACE_EDGE_PX`], towards
+/// the vertex) of the nearest pixel that is the person's or has no reading (the
+/// silhouette), when one is within [`FREE_SPACE_REACH_PX`]. Each pull weighs
 /// `weight / (1 + (d / 100 mm)²)` at a distance `d` (a vertex far out is more likely
 /// fitted to something else). Into `targets`, ordered by vertex.
 #[allow(clippy::too_many_arguments)]
@@ -942,6 +955,7 @@ fn add_free_space_pairs(
                     (held as usize % k.width) as f64,
                     (held as usize / k.width) as f64,
                 );
+                let (u, v) = pixel_edge_towards((u, v), k.project(&p));
                 let t = k.ray(u, v) * p.z;
                 let d = t - p;
                 if d.norm() < 1e-9 {
@@ -965,6 +979,21 @@ fn add_free_space_pairs(
         let w = weight / (1.0 + (d / 100.0).powi(2));
         quad_of(targets, i).add(w, &target, &dir, 0.03);
     }
+}
+
+/// The point [`FREE_SPACE_EDGE_PX`] from pixel centre `c` towards `to` (both in pixels),
+/// or `to` itself if nearer; `c` when `to` is none.
+fn pixel_edge_towards(c: (f64, f64), to: Option<(f64, f64)>) -> (f64, f64) {
+    let Some((tu, tv)) = to else {
+        return c;
+    };
+    let (du, dv) = (tu - c.0, tv - c.1);
+    let l = (du * du + dv * dv).sqrt();
+    if l < 1e-9 {
+        return c;
+    }
+    let s = (FREE_SPACE_EDGE_PX / l).min(1.0);
+    (c.0 + du * s, c.1 + dv * s)
 }
 
 /// An outline vertex in the image: `(vertex, u, v, normal's u, normal's v)` (pixels; the
@@ -1650,6 +1679,48 @@ mod tests {
     }
 
     #[test]
+    fn the_soles_move_together_until_the_lowest_touches_the_floor() {
+        // The mean body 3 mm above a floor (z = 0): every foot vertex within the band of
+        // the lowest is pulled down by the same 3 mm, so the lowest meets the floor and the
+        // others keep their heights above it (the sole keeps its shape).
+        let m = crate::model::file::read_model(std::path::Path::new("builtin:broad")).unwrap();
+        let mut pos = m.posed(&[], &m.zero_pose());
+        let low = (0..pos.len())
+            .filter(|&i| m.regions[i] == Region::Feet)
+            .map(|i| pos[i].z)
+            .fold(f64::INFINITY, f64::min);
+        for p in &mut pos {
+            p.z += 3.0 - low;
+        }
+        let usable: Vec<u32> = (0..pos.len() as u32).collect();
+        let opts = FitOptions {
+            floor_weight: 0.3,
+            point_to_point: 0.0,
+            ..FitOptions::default()
+        };
+        let mut targets = Vec::new();
+        let up = Vec3::new(0.0, 0.0, 1.0);
+        add_floor_pairs(&m, &pos, &usable, (up, 0.0), &opts, &mut targets);
+        let band = usable
+            .iter()
+            .filter(|&&i| m.regions[i as usize] == Region::Feet && pos[i as usize].z < 13.0)
+            .count();
+        assert!(
+            band > 10 && targets.len() == band,
+            "{} of {band}",
+            targets.len()
+        );
+        let mut lowest = f64::INFINITY;
+        for (i, q) in &targets {
+            // A pair along the floor's normal (z) fixes only its target's height: b.z / a_zz.
+            let h = q.b.z / q.a[(2, 2)];
+            assert!((h - (pos[*i as usize].z - 3.0)).abs() < 1e-9, "{h}");
+            lowest = lowest.min(h);
+        }
+        assert!(lowest.abs() < 1e-9, "{lowest}");
+    }
+
+    #[test]
     fn a_vertex_pairs_with_the_point_at_its_pixel() {
         let (mut frame, g) = scene();
         let k = g.intrinsics;
@@ -1712,7 +1783,8 @@ mod tests {
     fn a_vertex_over_the_wall_is_pulled_to_the_silhouette_and_one_in_front_back() {
         let (frame, g) = scene();
         let k = g.intrinsics;
-        // Vertex 0 over wall pixel (12, 20), 2 m away: pulled sideways to column 15's ray.
+        // Vertex 0 over wall pixel (12, 20), 2 m away: pulled sideways to the ray through
+        // the outer edge of its nearest square pixel (column 15), half a pixel towards it.
         // Vertex 1 over the square, 100 mm in front of it: pulled back to 20 mm in front.
         // Vertex 2 over the square, 10 mm in front (within the margin): left alone.
         // Vertex 3 over the wall but 3.05 m away (behind the wall's reading): left alone.
@@ -1728,8 +1800,15 @@ mod tests {
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
         assert_eq!(ids, [0, 1]);
         let t0 = pulled_to(&targets[0].1);
-        let (u, _) = k.project(&t0).unwrap();
-        assert!((u - 15.0).abs() < 1e-6, "pulled to column {u}");
+        let (u, v) = k.project(&t0).unwrap();
+        let h = g.nearest_held[20 * 40 + 12] as usize;
+        let (hu, hv) = ((h % 40) as f64, (h / 40) as f64);
+        assert_eq!(hu, 15.0);
+        let edge = ((u - hu).powi(2) + (v - hv).powi(2)).sqrt();
+        assert!(
+            (edge - FREE_SPACE_EDGE_PX).abs() < 1e-6 && u < hu,
+            "pulled to ({u}, {v}), the pixel ({hu}, {hv})"
+        );
         assert!((t0.z - 2000.0).abs() < 1e-6);
         let t1 = pulled_to(&targets[1].1);
         assert!((t1.z - 1980.0).abs() < 1e-6, "{t1:?}");
