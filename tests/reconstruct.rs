@@ -517,7 +517,8 @@ fn the_soles_stand_on_the_floor() {
     let m = broad();
     let (f, b, k) = frames("M2");
     let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
-    // The lowest sole vertex's height above each frame's plane, and the larger off it.
+    // The lowest sole vertex's height above each frame's plane, and the larger of the
+    // two distances from it.
     let lowest = |o: &ReconstructOptions| {
         let r = reconstruct(m, &sf, &sb, o).unwrap();
         let (mut worst, mut heights): (f64, Vec<f64>) = (0.0, Vec::new());
