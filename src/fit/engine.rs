@@ -78,6 +78,16 @@ pub const FREE_SPACE_EDGE_PX: f64 = 0.5;
 /// model's outline.
 pub const OUTLINE_GATE_PX: f64 = 4.0;
 
+/// How far (pixels) beyond the centre of a silhouette pixel the outline term puts a trunk,
+/// head or leg vertex it pulls out, along the vertex's normal in the image: the pixel's outer
+/// edge, where the true outline lies on average (the outermost person pixel's centre lies
+/// half a pixel to 1.15 px inside it). At the centre, the trunks whose sides the frames
+/// show (arms held away) came out 6-10 mm too narrow at the chest and waist. An arm's or a
+/// hand's target stays at the centre: the Kinect v1 arms already lie about 2 mm outside
+/// the truth where they face the camera, and moved out too the v1 bodies came out 2% too
+/// large (docs/true-body.md, "The outline's outer half pixel").
+pub const OUTLINE_EDGE_PX: f64 = 0.5;
+
 /// The vertices the silhouette terms move, chosen once per fit.
 struct Silhouette {
     /// Free space: the trunk, head and legs (vertices whose dominant joint is not a
@@ -94,6 +104,9 @@ struct Silhouette {
     /// silhouette like the rest: its place across the image is what the frame shows best
     /// (docs/true-body.md, "The hands' outline").
     held: Vec<bool>,
+    /// Per vertex: how far (pixels) beyond the silhouette pixel's centre its outline target
+    /// lies ([`OUTLINE_EDGE_PX`] for the trunk, head and legs, 0 for the arms and hands).
+    outline_edge_px: Vec<f64>,
 }
 
 /// What the pairs of one fit use besides the model and the frame, built once per fit.
@@ -211,10 +224,20 @@ impl Silhouette {
         for &i in held_hands {
             held[i as usize] = true;
         }
+        let outline_edge_px = (0..model.n_vertices())
+            .map(|i| {
+                if crate::measure::Part::of_vertex(model, i).is_arm() {
+                    0.0
+                } else {
+                    OUTLINE_EDGE_PX
+                }
+            })
+            .collect();
         Silhouette {
             trunk,
             outline,
             held,
+            outline_edge_px,
         }
     }
 }
@@ -785,6 +808,7 @@ fn correspondences(
         if opts.outline_weight > 0.0 {
             add_outline_pairs(
                 &sil.held,
+                &sil.outline_edge_px,
                 frame,
                 grid,
                 pos,
@@ -1004,14 +1028,16 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// that is not) lies inside the model's outline. The model's outline vertices in `cand`
 /// (normal within 17 degrees of across the ray) are projected into the image; a silhouette
 /// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside by half a pixel
-/// or more (along the vertex's normal in the image) pulls that vertex out to the pixel's
-/// ray at the vertex's depth, unless the vertex is `held` (a hand the fit does not match:
+/// or more (along the vertex's normal in the image) pulls that vertex out to the ray
+/// `edge_px[vertex]` pixels beyond the pixel's centre along that normal, at the vertex's
+/// depth, unless the vertex is `held` (a hand the fit does not match:
 /// it takes its own pixels without being moved) or the pixel's point lies more than 150 mm
 /// from it in depth (another part of the body in front or behind). Each pixel weighs
 /// `weight`. Into `targets`, ordered by vertex.
 #[allow(clippy::too_many_arguments)]
 fn add_outline_pairs(
     held: &[bool],
+    edge_px: &[f64],
     frame: &FrameTarget,
     grid: &PixelGrid,
     pos: &[Vec3],
@@ -1079,7 +1105,8 @@ fn add_outline_pairs(
         if (frame.points[j].z - p.z).abs() > 150.0 {
             continue;
         }
-        let t = k.ray(bu, bv) * p.z;
+        let s = edge_px[i as usize];
+        let t = k.ray(bu + mu * s, bv + mv * s) * p.z;
         let d = t - p;
         if d.norm() < 1e-9 {
             continue;
@@ -1840,7 +1867,18 @@ mod tests {
         held[9] = true;
         let cand: Vec<u32> = (0..pos.len() as u32).collect();
         let mut targets = Vec::new();
-        add_outline_pairs(&held, &frame, &g, &pos, &normals, &cand, 0.07, &mut targets);
+        let centre = vec![0.0; pos.len()];
+        add_outline_pairs(
+            &held,
+            &centre,
+            &frame,
+            &g,
+            &pos,
+            &normals,
+            &cand,
+            0.07,
+            &mut targets,
+        );
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
         assert_eq!(ids, (0..8).collect::<Vec<u32>>());
         // Each of the middle six takes the one pixel beside it, the end ones the corner's
@@ -1862,7 +1900,17 @@ mod tests {
         // The same hand matched by the fit (not held) is moved to the top row's pixels.
         let mut targets = Vec::new();
         let free = vec![false; pos.len()];
-        add_outline_pairs(&free, &frame, &g, &pos, &normals, &cand, 0.07, &mut targets);
+        add_outline_pairs(
+            &free,
+            &centre,
+            &frame,
+            &g,
+            &pos,
+            &normals,
+            &cand,
+            0.07,
+            &mut targets,
+        );
         let hand = targets
             .iter()
             .find(|t| t.0 == 9)
@@ -1873,6 +1921,32 @@ mod tests {
             (14.0..16.0).contains(&v) && (17.0..24.0).contains(&u),
             "to ({u}, {v})"
         );
+        // With the targets at the pixels' outer edge, the middle six go half a pixel
+        // beyond column 15 (to 14.5), along their normal; the vertex at the silhouette
+        // stays where it is.
+        let mut targets = Vec::new();
+        let edge = vec![OUTLINE_EDGE_PX; pos.len()];
+        add_outline_pairs(
+            &held,
+            &edge,
+            &frame,
+            &g,
+            &pos,
+            &normals,
+            &cand,
+            0.07,
+            &mut targets,
+        );
+        let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
+        assert_eq!(ids, (0..8).collect::<Vec<u32>>());
+        for (i, q) in targets.iter().filter(|t| (1..=6).contains(&t.0)) {
+            let (u, v) = k.project(&pulled_to(q)).unwrap();
+            assert!(
+                (u - (15.0 - OUTLINE_EDGE_PX)).abs() < 1e-6,
+                "vertex {i} pulled to column {u}"
+            );
+            assert!((v - (16 + i) as f64).abs() < 1e-6, "vertex {i} to row {v}");
+        }
     }
 
     #[test]
