@@ -85,8 +85,25 @@ pub const OUTLINE_GATE_PX: f64 = 4.0;
 /// show (arms held away) came out 6-10 mm too narrow at the chest and waist. An arm's or a
 /// hand's target stays at the centre: the Kinect v1 arms already lie about 2 mm outside
 /// the truth where they face the camera, and moved out too the v1 bodies came out 2% too
-/// large (docs/true-body.md, "The outline's outer half pixel").
+/// large. So does a body vertex's where an arm's or a hand's outline lies within
+/// [`OUTLINE_GATE_PX`] of the pixel, which may then be the arm's: with the hands on the
+/// hips the waist's silhouette is mostly the forearms' (docs/true-body.md, "The outline's
+/// outer half pixel").
 pub const OUTLINE_EDGE_PX: f64 = 0.5;
+
+/// What the outline term does with a model vertex's outline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum OutlineKind {
+    /// The trunk, head and legs: pulled out to [`OUTLINE_EDGE_PX`] beyond the pixel's
+    /// centre, or to the centre with an arm's outline near.
+    Body,
+    /// An arm or a matched hand: pulled out to the pixel's centre.
+    Limb,
+    /// A hand the fit does not match ([`PairAids::held_hands`]): takes the pixels its
+    /// outline is nearest (so they do not pull the forearm or the hip out) without being
+    /// moved.
+    Held,
+}
 
 /// The vertices the silhouette terms move, chosen once per fit.
 struct Silhouette {
@@ -98,15 +115,11 @@ struct Silhouette {
     /// The outline: the usable vertices and the hands. A hand's outline takes the hand's
     /// silhouette pixels (so they do not pull the forearm or the hip out).
     outline: Vec<u32>,
-    /// Per vertex: its outline takes pixels but is not moved: the vertices of a hand the
-    /// fit does not match ([`PairAids::held_hands`]). A matched hand (in a reconstruction,
-    /// each hand clear of the body in the joint fit's last iterations) is moved to its own
-    /// silhouette like the rest: its place across the image is what the frame shows best
-    /// (docs/true-body.md, "The hands' outline").
-    held: Vec<bool>,
-    /// Per vertex: how far (pixels) beyond the silhouette pixel's centre its outline target
-    /// lies ([`OUTLINE_EDGE_PX`] for the trunk, head and legs, 0 for the arms and hands).
-    outline_edge_px: Vec<f64>,
+    /// Per vertex, what its outline does. Held: the vertices of a hand the fit does not
+    /// match. A matched hand (in a reconstruction, each hand clear of the body in the joint
+    /// fit's last iterations) is moved to its own silhouette like an arm: its place across
+    /// the image is what the frame shows best (docs/true-body.md, "The hands' outline").
+    kinds: Vec<OutlineKind>,
 }
 
 /// What the pairs of one fit use besides the model and the frame, built once per fit.
@@ -220,24 +233,22 @@ impl Silhouette {
             .copied()
             .filter(|&i| !crate::measure::Part::of_vertex(model, i as usize).is_arm())
             .collect();
-        let mut held = vec![false; model.n_vertices()];
-        for &i in held_hands {
-            held[i as usize] = true;
-        }
-        let outline_edge_px = (0..model.n_vertices())
+        let mut kinds: Vec<OutlineKind> = (0..model.n_vertices())
             .map(|i| {
                 if crate::measure::Part::of_vertex(model, i).is_arm() {
-                    0.0
+                    OutlineKind::Limb
                 } else {
-                    OUTLINE_EDGE_PX
+                    OutlineKind::Body
                 }
             })
             .collect();
+        for &i in held_hands {
+            kinds[i as usize] = OutlineKind::Held;
+        }
         Silhouette {
             trunk,
             outline,
-            held,
-            outline_edge_px,
+            kinds,
         }
     }
 }
@@ -807,8 +818,7 @@ fn correspondences(
         }
         if opts.outline_weight > 0.0 {
             add_outline_pairs(
-                &sil.held,
-                &sil.outline_edge_px,
+                &sil.kinds,
                 frame,
                 grid,
                 pos,
@@ -1028,16 +1038,17 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// that is not) lies inside the model's outline. The model's outline vertices in `cand`
 /// (normal within 17 degrees of across the ray) are projected into the image; a silhouette
 /// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside by half a pixel
-/// or more (along the vertex's normal in the image) pulls that vertex out to the ray
-/// `edge_px[vertex]` pixels beyond the pixel's centre along that normal, at the vertex's
-/// depth, unless the vertex is `held` (a hand the fit does not match:
-/// it takes its own pixels without being moved) or the pixel's point lies more than 150 mm
-/// from it in depth (another part of the body in front or behind). Each pixel weighs
-/// `weight`. Into `targets`, ordered by vertex.
+/// or more (along the vertex's normal in the image) pulls that vertex out, at its depth,
+/// to the ray through the pixel's centre (an arm or a matched hand) or [`OUTLINE_EDGE_PX`]
+/// beyond it along that normal (the trunk, head and legs, unless an arm's or a hand's
+/// outline lies within [`OUTLINE_GATE_PX`] of the pixel too), unless the vertex is held (a
+/// hand the fit does not match: it takes its own pixels without being moved) or the
+/// pixel's point lies more than 150 mm from it in depth (another part of the body in front
+/// or behind). `kinds`: per vertex. Each pixel weighs `weight`. Into `targets`, ordered by
+/// vertex.
 #[allow(clippy::too_many_arguments)]
 fn add_outline_pairs(
-    held: &[bool],
-    edge_px: &[f64],
+    kinds: &[OutlineKind],
     frame: &FrameTarget,
     grid: &PixelGrid,
     pos: &[Vec3],
@@ -1076,6 +1087,8 @@ fn add_outline_pairs(
         let (bu, bv) = ((b as usize % k.width) as f64, (b as usize / k.width) as f64);
         let (cu, cv) = ((bu / cell) as isize, (bv / cell) as isize);
         let mut best: Option<(f64, OutlinePoint)> = None;
+        // The squared distance (px²) of the nearest arm's or hand's outline vertex.
+        let mut limb_d2 = f64::INFINITY;
         for dv in -1..=1 {
             for du in -1..=1 {
                 let (x, y) = (cu + du, cv + dv);
@@ -1084,6 +1097,9 @@ fn add_outline_pairs(
                 }
                 for c in &buckets[y as usize * gw + x as usize] {
                     let d2 = (c.1 - bu).powi(2) + (c.2 - bv).powi(2);
+                    if kinds[c.0 as usize] != OutlineKind::Body {
+                        limb_d2 = limb_d2.min(d2);
+                    }
                     if best.is_none_or(|b| d2 < b.0) {
                         best = Some((d2, *c));
                     }
@@ -1093,7 +1109,7 @@ fn add_outline_pairs(
         let Some((d2, (i, u, v, mu, mv))) = best else {
             continue;
         };
-        if d2 > gate_px * gate_px || held[i as usize] {
+        if d2 > gate_px * gate_px || kinds[i as usize] == OutlineKind::Held {
             continue;
         }
         let e = (bu - u) * mu + (bv - v) * mv;
@@ -1105,7 +1121,11 @@ fn add_outline_pairs(
         if (frame.points[j].z - p.z).abs() > 150.0 {
             continue;
         }
-        let s = edge_px[i as usize];
+        let s = if kinds[i as usize] == OutlineKind::Body && limb_d2 > gate_px * gate_px {
+            OUTLINE_EDGE_PX
+        } else {
+            0.0
+        };
         let t = k.ray(bu + mu * s, bv + mv * s) * p.z;
         let d = t - p;
         if d.norm() < 1e-9 {
@@ -1863,22 +1883,16 @@ mod tests {
         normals.push(Vec3::new(1.0, 0.0, 0.0));
         pos.push(k.ray(20.0, 16.5) * 2000.0);
         normals.push(Vec3::new(0.0, -1.0, 0.0));
-        let mut held = vec![false; pos.len()];
-        held[9] = true;
-        let cand: Vec<u32> = (0..pos.len() as u32).collect();
-        let mut targets = Vec::new();
-        let centre = vec![0.0; pos.len()];
-        add_outline_pairs(
-            &held,
-            &centre,
-            &frame,
-            &g,
-            &pos,
-            &normals,
-            &cand,
-            0.07,
-            &mut targets,
-        );
+        // Every vertex an arm's (pulled to the pixels' centres) but the hand's, held.
+        let mut kinds = vec![OutlineKind::Limb; pos.len()];
+        kinds[9] = OutlineKind::Held;
+        let outline = |kinds: &[OutlineKind], pos: &[Vec3], normals: &[Vec3]| {
+            let cand: Vec<u32> = (0..pos.len() as u32).collect();
+            let mut targets = Vec::new();
+            add_outline_pairs(kinds, &frame, &g, pos, normals, &cand, 0.07, &mut targets);
+            targets
+        };
+        let targets = outline(&kinds, &pos, &normals);
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
         assert_eq!(ids, (0..8).collect::<Vec<u32>>());
         // Each of the middle six takes the one pixel beside it, the end ones the corner's
@@ -1898,19 +1912,8 @@ mod tests {
             }
         }
         // The same hand matched by the fit (not held) is moved to the top row's pixels.
-        let mut targets = Vec::new();
-        let free = vec![false; pos.len()];
-        add_outline_pairs(
-            &free,
-            &centre,
-            &frame,
-            &g,
-            &pos,
-            &normals,
-            &cand,
-            0.07,
-            &mut targets,
-        );
+        kinds[9] = OutlineKind::Limb;
+        let targets = outline(&kinds, &pos, &normals);
         let hand = targets
             .iter()
             .find(|t| t.0 == 9)
@@ -1921,22 +1924,15 @@ mod tests {
             (14.0..16.0).contains(&v) && (17.0..24.0).contains(&u),
             "to ({u}, {v})"
         );
-        // With the targets at the pixels' outer edge, the middle six go half a pixel
-        // beyond column 15 (to 14.5), along their normal; the vertex at the silhouette
-        // stays where it is.
-        let mut targets = Vec::new();
-        let edge = vec![OUTLINE_EDGE_PX; pos.len()];
-        add_outline_pairs(
-            &held,
-            &edge,
-            &frame,
-            &g,
-            &pos,
-            &normals,
-            &cand,
-            0.07,
-            &mut targets,
-        );
+        // The left side's vertices the body's (the hand held again): the middle six go to
+        // the pixels' outer edge, half a pixel beyond column 15 along their normal; the
+        // vertex at the silhouette stays where it is.
+        let body = |kinds: &mut Vec<OutlineKind>| {
+            kinds[..9].fill(OutlineKind::Body);
+            kinds[9] = OutlineKind::Held;
+        };
+        body(&mut kinds);
+        let targets = outline(&kinds, &pos, &normals);
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
         assert_eq!(ids, (0..8).collect::<Vec<u32>>());
         for (i, q) in targets.iter().filter(|t| (1..=6).contains(&t.0)) {
@@ -1947,6 +1943,29 @@ mod tests {
             );
             assert!((v - (16 + i) as f64).abs() < 1e-6, "vertex {i} to row {v}");
         }
+        // An arm's outline vertex inside the square at column 18.5 of row 20 (nearest no
+        // pixel): a pixel within the gate (4 px) of it may be the arm's, and pulls the
+        // body's vertex to its centre only.
+        let (mut pos, mut normals) = (pos, normals);
+        pos.push(k.ray(18.5, 20.0) * 2000.0);
+        normals.push(Vec3::new(1.0, 0.0, 0.0));
+        kinds.push(OutlineKind::Limb);
+        let targets = outline(&kinds, &pos, &normals);
+        let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
+        assert_eq!(ids, (0..8).collect::<Vec<u32>>());
+        let mut near = 0;
+        for (i, q) in targets.iter().filter(|t| (1..=6).contains(&t.0)) {
+            let (u, _) = k.project(&pulled_to(q)).unwrap();
+            let d = ((18.5f64 - 15.0).powi(2) + (20.0 - (16 + i) as f64).powi(2)).sqrt();
+            let want = if d <= OUTLINE_GATE_PX {
+                near += 1;
+                15.0
+            } else {
+                15.0 - OUTLINE_EDGE_PX
+            };
+            assert!((u - want).abs() < 1e-6, "vertex {i} pulled to column {u}");
+        }
+        assert_eq!(near, 3, "rows 19-21 lie within the gate of the arm");
     }
 
     #[test]
