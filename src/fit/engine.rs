@@ -228,11 +228,6 @@ impl Silhouette {
     /// matches); `outline`: the same with every hand; `held_hands`: those of `outline` not
     /// usable.
     fn new(model: &SScape, usable: &[u32], outline: Vec<u32>, held_hands: &[u32]) -> Silhouette {
-        let trunk = usable
-            .iter()
-            .copied()
-            .filter(|&i| !crate::measure::Part::of_vertex(model, i as usize).is_arm())
-            .collect();
         let mut kinds: Vec<OutlineKind> = (0..model.n_vertices())
             .map(|i| {
                 if crate::measure::Part::of_vertex(model, i).is_arm() {
@@ -245,6 +240,12 @@ impl Silhouette {
         for &i in held_hands {
             kinds[i as usize] = OutlineKind::Held;
         }
+        // The free space's vertices: the usable ones outside the arms and hands.
+        let trunk = usable
+            .iter()
+            .copied()
+            .filter(|&i| kinds[i as usize] == OutlineKind::Body)
+            .collect();
         Silhouette {
             trunk,
             outline,
@@ -1927,11 +1928,8 @@ mod tests {
         // The left side's vertices the body's (the hand held again): the middle six go to
         // the pixels' outer edge, half a pixel beyond column 15 along their normal; the
         // vertex at the silhouette stays where it is.
-        let body = |kinds: &mut Vec<OutlineKind>| {
-            kinds[..9].fill(OutlineKind::Body);
-            kinds[9] = OutlineKind::Held;
-        };
-        body(&mut kinds);
+        kinds[..9].fill(OutlineKind::Body);
+        kinds[9] = OutlineKind::Held;
         let targets = outline(&kinds, &pos, &normals);
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
         assert_eq!(ids, (0..8).collect::<Vec<u32>>());
@@ -1946,7 +1944,6 @@ mod tests {
         // An arm's outline vertex inside the square at column 18.5 of row 20 (nearest no
         // pixel): a pixel within the gate (4 px) of it may be the arm's, and pulls the
         // body's vertex to its centre only.
-        let (mut pos, mut normals) = (pos, normals);
         pos.push(k.ray(18.5, 20.0) * 2000.0);
         normals.push(Vec3::new(1.0, 0.0, 0.0));
         kinds.push(OutlineKind::Limb);
