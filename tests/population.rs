@@ -95,6 +95,39 @@ fn landmarks_are_named_caesar_points_placed_symmetrically() {
 }
 
 #[test]
+fn the_left_and_right_legs_differ_as_people_s_do() {
+    // The soles' heights of rest bodies (both feet flat, z up): the lowest point of each
+    // foot (the vertices within 150 mm of the floor, split at the body's middle). People's
+    // legs differ in length by 5.2 +- 4.1 mm (Knutson 2005). Measured (60 broad bodies,
+    // seed 21): 5.4 mm on average, 16.5 at most; with each side's local modifiers drawn
+    // independently (before 2026-12-22) 27 mm, up to 100.
+    let g = gen();
+    let s = sample(Population::Broad, 60, 21, &g.assets, &g.rig).unwrap();
+    let rest = g.template_bodies(&s, false).unwrap();
+    let gaps: Vec<f64> = rest
+        .iter()
+        .map(|m| {
+            let low = m.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+            let mid = m.iter().map(|p| p.x).sum::<f64>() / m.len() as f64;
+            let foot = |left: bool| {
+                m.iter()
+                    .filter(|p| p.z < low + 150.0 && (p.x > mid) == left)
+                    .map(|p| p.z)
+                    .fold(f64::INFINITY, f64::min)
+            };
+            (foot(true) - foot(false)).abs()
+        })
+        .collect();
+    let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
+    let worst = gaps.iter().copied().fold(0.0, f64::max);
+    eprintln!("soles' height difference: {mean:.1} mm on average, {worst:.1} at most");
+    assert!(
+        (2.0..=9.0).contains(&mean) && worst < 25.0,
+        "{mean} / {worst}"
+    );
+}
+
+#[test]
 fn fixture_models_generalize_as_required() {
     let g = gen();
     // The fixture models are posture-normalized (learned in the rest posture): held-out
@@ -116,7 +149,8 @@ fn fixture_models_generalize_as_required() {
         cb[10], cb[50], cb[100], cn[10], cn[50]
     );
     assert!(cb[50] <= 5.0, "broad at 50 components: {} mm", cb[50]);
-    // All 100 of the broad space (2,000 bodies): 1.44 mm measured, 3.56 at 50.
+    // All 100 of the broad space (2,000 bodies): 1.13 mm measured, 3.00 at 50 (1.44 and
+    // 3.56 before the sides were drawn alike, 2026-12-22).
     assert!(cb[100] <= 2.0, "broad at 100 components: {} mm", cb[100]);
     assert!(
         cb[10] >= 5.0,

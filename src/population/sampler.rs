@@ -119,6 +119,54 @@ pub fn sample(
     sample_with(pop, &pop.spread(), n, seed, a, rig)
 }
 
+/// How far a sided local modifier's left and right amplitudes part, as a fraction of its
+/// s.d.: the two sides share one draw and differ by this much of a second. Drawn
+/// independently (as before 2026-12-22) a broad body's legs differed in length by 35 mm
+/// (s.d.; up to 100 mm) and the generated people stood on one leg; people's legs differ
+/// by about 5 mm on average (Knutson 2005: anatomical leg-length inequality 5.2 ± 4.1 mm).
+/// At 0.13 the broad population's soles differ in height by 5-6 mm on average in the rest
+/// posture (`tests/population.rs`, `the_left_and_right_legs_differ_as_people_s_do`).
+pub const SIDE_ASYMMETRY: f64 = 0.13;
+
+/// For each local modifier, the index of its other side's modifier ("l-x" and "r-x"), and
+/// whether it is the left one; None for an unsided modifier.
+fn side_partners(a: &Assets) -> Vec<Option<(usize, bool)>> {
+    let index: std::collections::HashMap<&str, usize> = a
+        .locals
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
+    a.locals
+        .iter()
+        .map(|l| {
+            let (other, left) = if let Some(rest) = l.name.strip_prefix("l-") {
+                (format!("r-{rest}"), true)
+            } else if let Some(rest) = l.name.strip_prefix("r-") {
+                (format!("l-{rest}"), false)
+            } else {
+                return None;
+            };
+            index.get(other.as_str()).map(|&j| (j, left))
+        })
+        .collect()
+}
+
+/// Modifier `i`'s amplitude in s.d. units from the subject's unit normal `draws`: a sided
+/// modifier shares its left partner's draw and parts from the other side by
+/// [`SIDE_ASYMMETRY`] of the right one's (unit variance either way).
+fn sided_draw(draws: &[f64], sides: &[Option<(usize, bool)>], i: usize) -> f64 {
+    match sides[i] {
+        None => draws[i],
+        Some((j, left)) => {
+            let (l, r) = if left { (i, j) } else { (j, i) };
+            let k = SIDE_ASYMMETRY;
+            let part = if left { k } else { -k };
+            (1.0 - k * k).sqrt() * draws[l] + part * draws[r]
+        }
+    }
+}
+
 /// As [`sample`], with another spread (e.g. no local modifiers and no posture variation).
 pub fn sample_with(
     pop: Population,
@@ -129,6 +177,7 @@ pub fn sample_with(
     rig: &ReducedRig,
 ) -> Result<Vec<Subject>> {
     let mut rng = Rng::new(seed ^ if pop == Population::Broad { 0xb0 } else { 0x1a });
+    let sides = side_partners(a);
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let male = k % 2 == 0;
@@ -155,8 +204,14 @@ pub fn sample_with(
             proportions: clamp01(0.5 + sp.proportions_sd * rng.normal()),
             race,
         };
+        let draws: Vec<f64> = (0..a.locals.len()).map(|_| rng.normal()).collect();
         let locals: Vec<(usize, f64)> = (0..a.locals.len())
-            .map(|i| (i, (sp.local_sd * rng.normal()).clamp(-1.0, 1.0)))
+            .map(|i| {
+                (
+                    i,
+                    (sp.local_sd * sided_draw(&draws, &sides, i)).clamp(-1.0, 1.0),
+                )
+            })
             .collect();
         let mut angles = vec![0.0; 25];
         for (j, x) in angles.iter_mut().enumerate() {
