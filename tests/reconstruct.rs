@@ -1035,3 +1035,61 @@ fn a_hand_held_out_takes_its_own_points_and_the_forearm_keeps_its_length() {
     assert!(with.iter().all(|g| g.abs() < 3.0), "{msg}");
     assert!(left[0] < 0.6 * without[0] && left[1] > 5.0, "{msg}");
 }
+
+#[test]
+fn a_frame_whose_leg_lies_over_the_other_starts_again_from_the_other_frame_s_posture() {
+    // A back frame's own fit with its left leg brought in over the right leg's points (as a
+    // validation subject's, feet apart and turned 153 degrees, came out: hip adduction +0.65
+    // rad where the truth's was -0.14) is fitted again from the front frame's posture; a
+    // frame its fit explains is left as it is.
+    use bodyfit::fit::reconstruct::{
+        fit_frame, from_the_other_posture, initial_pose, posed_frame, target, unexplained_mm2,
+        Side, FIT_COMPONENTS,
+    };
+    let m = broad();
+    let (f, b, k) = frames("F1");
+    let o = ReconstructOptions {
+        components: FIT_COMPONENTS,
+        ..ReconstructOptions::default()
+    };
+    let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
+    let (tf, tb) = (
+        target(&sf, true, o.smooth_neighbours).unwrap(),
+        target(&sb, true, o.smooth_neighbours).unwrap(),
+    );
+    let ff = fit_frame(m, &tf, initial_pose(m, &sf, Side::Front), None, &o).unwrap();
+    let fb = fit_frame(m, &tb, initial_pose(m, &sb, Side::Back), None, &o).unwrap();
+    let root = m.skeleton.root;
+    let hip = (0..m.n_joints())
+        .find(|&j| m.skeleton.joints[j].name == "left_hip_y")
+        .map(|j| bodyfit::model::Pose::angle_index(root, j))
+        .unwrap();
+    let unexplained = |st: &bodyfit::fit::engine::FitState, t| {
+        unexplained_mm2(&posed_frame(m, st, 0), &m.faces, t).unwrap()
+    };
+    let mut crossed = fb.state.clone();
+    crossed.poses[0].angles[hip] += 0.8;
+    let own = bodyfit::fit::reconstruct::FrameFit {
+        state: crossed,
+        ..fb
+    };
+    let before = unexplained(&own.state, &tb);
+    let again = from_the_other_posture(m, &tb, &own, &ff.state, &o)
+        .unwrap()
+        .expect("the crossed leg is fitted again");
+    let after = unexplained(&again.state, &tb);
+    let (a, front) = (
+        again.state.poses[0].angles[hip],
+        ff.state.poses[0].angles[hip],
+    );
+    eprintln!("unexplained {before:.0} -> {after:.0} mm², left hip {a:.2} rad (front {front:.2})");
+    // Measured: unexplained 1126 -> 544 mm², the left hip 0.05 rad, the front's 0.05.
+    assert!(
+        after < 0.8 * before && (a - front).abs() < 0.15,
+        "{before} -> {after}, {a} vs {front}"
+    );
+    let good = fit_frame(m, &tb, initial_pose(m, &sb, Side::Back), None, &o).unwrap();
+    assert!(from_the_other_posture(m, &tb, &good, &ff.state, &o)
+        .unwrap()
+        .is_none());
+}

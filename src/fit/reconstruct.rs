@@ -415,6 +415,37 @@ pub fn fit_frame(
     })
 }
 
+/// The frame fitted again ([`fit_frame`], one start) from `other`'s posture (its joint
+/// angles on `own`'s rigid placement), or None to keep `own`: kept when `own` leaves more
+/// than [`ALTERNATIVE_START_ABOVE_MM2`] of the frame unexplained and the new fit at most
+/// [`ALTERNATIVE_START_GAIN`] of that ([`unexplained_mm2`]). A frame's own starts can put a
+/// leg over the other leg's points (seen from a side, the feet apart: the true leg's points
+/// left unexplained) where the other frame's fit has the legs right.
+pub fn from_the_other_posture(
+    model: &SScape,
+    t: &FrameTarget,
+    own: &FrameFit,
+    other: &FitState,
+    opts: &ReconstructOptions,
+) -> Result<Option<FrameFit>> {
+    let first = unexplained_mm2(&posed_frame(model, &own.state, 0), &model.faces, t)?;
+    if first <= ALTERNATIVE_START_ABOVE_MM2 {
+        return Ok(None);
+    }
+    let mut start = own.state.poses[0].clone();
+    start.angles.clone_from(&other.poses[0].angles);
+    let one = ReconstructOptions {
+        posture_starts: Vec::new(),
+        ..opts.clone()
+    };
+    let alt = fit_frame(model, t, start, None, &one)?;
+    let score = unexplained_mm2(&posed_frame(model, &alt.state, 0), &model.faces, t)?;
+    Ok((score < ALTERNATIVE_START_GAIN * first).then_some(FrameFit {
+        turned: own.turned,
+        ..alt
+    }))
+}
+
 /// The rigid and pose stages of [`fit_frame`] from one start, `pose_iterations` of the pose
 /// stage.
 fn fit_frame_pose(
@@ -517,6 +548,17 @@ pub fn reconstruct_with_landmarks(
         || fit_frame(model, &tb, init_b, turned_b, &opts_b),
     );
     let (ff, fb) = (ff?, fb?);
+    // A frame its own fit leaves poorly explained starts once more from the other frame's
+    // posture (one person turning on the spot holds one).
+    let (ff, fb) = if tf.landmarks.len() < 4 && tb.landmarks.len() < 4 {
+        let (a, b) = rayon::join(
+            || from_the_other_posture(model, &tf, &ff, &fb.state, &opts_f),
+            || from_the_other_posture(model, &tb, &fb, &ff.state, &opts_b),
+        );
+        (a?.unwrap_or(ff), b?.unwrap_or(fb))
+    } else {
+        (ff, fb)
+    };
     let mut warnings = turned_warnings(ff.turned, fb.turned);
     let (mut sf, f1, f2) = (ff.state, ff.pose_report, ff.shape_report);
     let (mut sb, b1, b2) = (fb.state, fb.pose_report, fb.shape_report);
