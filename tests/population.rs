@@ -100,7 +100,7 @@ fn the_left_and_right_legs_differ_as_people_s_do() {
     // foot (the vertices within 150 mm of the floor, split at the body's middle). People's
     // legs differ in length by 5.2 +- 4.1 mm (Knutson 2005). Measured (60 broad bodies,
     // seed 21): 5.4 mm on average, 16.5 at most; with each side's local modifiers drawn
-    // independently (before 2026-12-22) 27 mm, up to 100.
+    // independently (before 2026-12-21, night) 27 mm, up to 100.
     let g = gen();
     let s = sample(Population::Broad, 60, 21, &g.assets, &g.rig).unwrap();
     let rest = g.template_bodies(&s, false).unwrap();
@@ -150,7 +150,7 @@ fn fixture_models_generalize_as_required() {
     );
     assert!(cb[50] <= 5.0, "broad at 50 components: {} mm", cb[50]);
     // All 100 of the broad space (2,000 bodies): 1.13 mm measured, 3.00 at 50 (1.44 and
-    // 3.56 before the sides were drawn alike, 2026-12-22).
+    // 3.56 before the sides were drawn alike, 2026-12-21, night).
     assert!(cb[100] <= 2.0, "broad at 100 components: {} mm", cb[100]);
     assert!(
         cb[10] >= 5.0,

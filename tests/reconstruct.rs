@@ -134,7 +134,7 @@ fn hand_placed_landmarks_keep_the_fit_as_close_to_the_true_body() {
     // No fixture more than 0.3 mm further with the landmarks, none further on average: the
     // automatic start does as well as 14 landmarks placed with 10 mm of noise. Measured
     // (fits in the broad space's 100 components, the paper's 20 kept; the fixtures of
-    // 2026-12-22): F1 8.17 vs 8.39 mm, F2 10.09 vs 9.85, F3 10.12 vs 10.25, M1 8.80 vs
+    // 2026-12-21, night): F1 8.17 vs 8.39 mm, F2 10.09 vs 9.85, F3 10.12 vs 10.25, M1 8.80 vs
     // 8.80, M2 10.45 vs 10.56, M3 12.96 vs 13.12: 0.06 mm closer on average (0.69 on the
     // fixtures before, whose legs differed in length by up to 60 mm).
     let mut gain = 0.0;

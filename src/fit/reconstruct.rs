@@ -440,10 +440,12 @@ pub fn from_the_other_posture(
     };
     let alt = fit_frame(model, t, start, None, &one)?;
     let score = unexplained_mm2(&posed_frame(model, &alt.state, 0), &model.faces, t)?;
-    Ok((score < ALTERNATIVE_START_GAIN * first).then_some(FrameFit {
-        turned: own.turned,
-        ..alt
-    }))
+    Ok(
+        (score < ALTERNATIVE_START_GAIN * first).then_some(FrameFit {
+            turned: own.turned,
+            ..alt
+        }),
+    )
 }
 
 /// The rigid and pose stages of [`fit_frame`] from one start, `pose_iterations` of the pose

@@ -4,7 +4,8 @@
 //! 1628 ± 64 mm); the height parameter of each body is solved so that its stature hits the
 //! sampled value. Ages are uniform in years and mapped with [`age_parameter`]. Weight,
 //! muscle and proportions are normal around MakeHuman's averages (s.d. below), race weights
-//! are random mixtures, every local modifier of the body groups gets a normal amplitude, and
+//! are random mixtures, every local modifier of the body groups gets a normal amplitude (the
+//! left and right ones of a sided modifier nearly alike: [`SIDE_ASYMMETRY`]), and
 //! joint angles vary a little about the A-pose, as real scan subjects stand.
 
 use crate::error::Result;
@@ -121,9 +122,9 @@ pub fn sample(
 
 /// How far a sided local modifier's left and right amplitudes part, as a fraction of its
 /// s.d.: the two sides share one draw and differ by this much of a second. Drawn
-/// independently (as before 2026-12-22) a broad body's legs differed in length by 35 mm
-/// (s.d.; up to 100 mm) and the generated people stood on one leg; people's legs differ
-/// by about 5 mm on average (Knutson 2005: anatomical leg-length inequality 5.2 ± 4.1 mm).
+/// independently, a broad body's legs differ in length by 35 mm (s.d.; up to 100 mm) and
+/// the generated people stand on one leg; people's legs differ by about 5 mm on average
+/// (Knutson 2005: anatomical leg-length inequality 5.2 ± 4.1 mm).
 /// At 0.13 the broad population's soles differ in height by 5-6 mm on average in the rest
 /// posture (`tests/population.rs`, `the_left_and_right_legs_differ_as_people_s_do`).
 pub const SIDE_ASYMMETRY: f64 = 0.13;
