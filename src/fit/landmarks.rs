@@ -7,12 +7,21 @@ use crate::model::{Pose, SScape};
 use crate::sensor::lnd::Landmarks;
 use nalgebra::Rotation3;
 
-/// The model's landmarks among `lms` with a position: `(model vertex, position mm)`. Names
-/// the model does not know are skipped.
+/// The model's landmarks among `lms` with a position: `(model vertex, position mm)`, in
+/// vertex order, so that a fit does not depend on the order the landmarks come in (the
+/// sums over them round differently). Names the model does not know are skipped.
 pub fn landmark_pairs(model: &SScape, lms: &Landmarks) -> Vec<(u32, Vec3)> {
-    lms.iter()
+    let mut pairs: Vec<(u32, Vec3)> = lms
+        .iter()
         .filter_map(|(n, p)| Some((model.landmark(n)?, (*p)?)))
-        .collect()
+        .collect();
+    pairs.sort_by(|(v, p), (w, q)| {
+        v.cmp(w)
+            .then(p.x.total_cmp(&q.x))
+            .then(p.y.total_cmp(&q.y))
+            .then(p.z.total_cmp(&q.z))
+    });
+    pairs
 }
 
 /// The rigid pose (rotation about the root joint, translation; rest angles) that best

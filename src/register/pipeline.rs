@@ -297,9 +297,12 @@ pub struct Registration {
     pub report: RegisterReport,
 }
 
-/// Landmarks present on both sides, matched by name: `(template vertex, scan point)`.
+/// Landmarks present on both sides, matched by name: `(name, template vertex, scan point)`,
+/// in name order, so that a registration does not depend on the order its landmarks come
+/// in (a CAESAR `.lnd` file lists them by number, a JSON object by name, a Python dict as
+/// it was built: the sums over them round differently).
 pub fn match_landmarks(template: &Template, scan: &Scan) -> Result<Vec<(String, u32, Vec3)>> {
-    let pairs: Vec<(String, u32, Vec3)> = scan
+    let mut pairs: Vec<(String, u32, Vec3)> = scan
         .landmarks
         .iter()
         .filter_map(|(n, p)| {
@@ -308,6 +311,7 @@ pub fn match_landmarks(template: &Template, scan: &Scan) -> Result<Vec<(String, 
             Some((n.clone(), v, p))
         })
         .collect();
+    pairs.sort_by(|a, b| a.0.cmp(&b.0));
     if pairs.is_empty() {
         return Err(Error::Invalid(format!(
             "no landmark names in common between the scan ({} landmarks) and the template ({}); \
