@@ -299,9 +299,8 @@ fn bad_registration_input_is_a_clear_error() {
 #[test]
 fn the_landmarks_order_does_not_change_the_registration() {
     // A CAESAR file lists its landmarks by number, a JSON object by name, a Python dict as it
-    // was built: the same landmarks in reverse order give the same registration, bit for bit
-    // (before the landmarks were taken in name order, the Python binding's F1 registration
-    // differed from the command line's by 0.0076 mm).
+    // was built: the same landmarks in reverse order give the same registration, bit for
+    // bit.
     let model = read_model(&fixtures().join("models/narrow.npz")).unwrap();
     let t = Template::from_model(&model);
     let (scan, _) = load_scan("S03");

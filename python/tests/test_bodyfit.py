@@ -181,7 +181,9 @@ def test_register_gives_the_cli_registration(tmp_path):
     assert np.abs(r["vertices"] - reg).max() < 1e-3
     affines = np.load(out / "affines.npy")
     assert affines.shape == r["affines"].shape == (6500, 3, 4)
-    assert np.abs(affines - r["affines"]).max() <= 1e-9
+    # The command line reads the JSON file's numbers with serde_json's fast parser, which can
+    # round a last bit otherwise than Python's; the fits carry that on (F1: 2.6e-7 measured).
+    assert np.abs(affines - r["affines"]).max() <= 1e-6
     assert r["report"]["landmarks_used"] == json.loads((out / "report.json").read_text())["landmarks_used"]
     with pytest.raises(bodyfit.BodyfitError, match="no landmark names in common"):
         bodyfit.register(pts[:, :3], pts[:, 3:6], {"Nowhere": [0, 0, 0]})
