@@ -291,8 +291,8 @@ fn demo_reconstructs_and_evaluates_every_recorded_subject() {
         serde_json::from_slice(&std::fs::read(one.join("fit/report.json")).unwrap()).unwrap();
     assert!(rep["points"]["front"]["kept"].as_u64().unwrap() > 5000);
     assert!(rep["timings_s"]["fits"]["joint"].as_f64().unwrap() > 0.0);
-    // The frame's measured surface noise (Kinect v1 at 2.5 m: about 5 mm) and the data σ
-    // the fits ran with (the default 10 mm, raised only for noisier frames).
+    // The frame's measured noise (Kinect v1 at 2.5 m: about 5 mm) and the data σ the fits
+    // ran with (the default 10 mm; raised for noisier frames only with a noise reference).
     let noise = rep["surface_noise_mm"]["front"].as_f64().unwrap();
     assert!((3.0..8.0).contains(&noise), "{noise}");
     for f in ["front", "back", "joint"] {

@@ -504,3 +504,33 @@ fn devices_and_pipes_are_read_only_up_to_the_limit() {
         "{e}"
     );
 }
+
+#[test]
+fn a_frame_s_noise_counts_the_depth_lattice() {
+    use bodyfit::fit::reconstruct::{frame_noise_mm, target};
+    use bodyfit::fit::segment::segment_frame;
+    let (_, _, scene) = person_scene();
+    let noise = |prof: KinectProfile, d_mm: f64| {
+        let r = render(&scene, &prof, &camera_at(d_mm), true, 3);
+        let s = segment_frame(Path::new("frame.png"), &r.depth, &prof.intrinsics).unwrap();
+        let t = target(&s, true, 8).unwrap();
+        let n = (frame_noise_mm(&t, &s), t.surface_noise_mm());
+        eprintln!(
+            "{:?} at {d_mm} mm: noise {:.2}, spread {:.2} mm",
+            prof.version, n.0, n.1
+        );
+        n
+    };
+    // A Kinect v1 at 3.3 m reads depths 31 mm apart: s.d. 9 mm from the lattice alone, where
+    // the smoothed surface's spread about its local planes reads almost nothing (each
+    // neighbourhood lies within one step). At 2.5 m the two agree (5.1 mm from the lattice).
+    let (far, far_spread) = noise(KinectProfile::v1(), 3300.0);
+    let step = 1000.0 * v1_depth_step(3.3) / 12f64.sqrt();
+    assert!((far - step).abs() < 0.15 * step, "{far} vs {step}");
+    assert!(far_spread < 0.5 * far, "{far_spread} vs {far}");
+    let (near, _) = noise(KinectProfile::v1(), 2500.0);
+    assert!((3.5..6.5).contains(&near), "{near}");
+    // A Kinect v2's depths are not on a lattice: its noise is its spread.
+    let (v2, v2_spread) = noise(KinectProfile::v2(), 3300.0);
+    assert!(v2 == v2_spread && v2 < 3.5, "{v2} vs {v2_spread}");
+}

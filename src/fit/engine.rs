@@ -409,6 +409,36 @@ impl FrameTarget {
     }
 }
 
+/// The noise a depth lattice adds (mm): a sensor that reads depths only on a lattice (a
+/// Kinect v1: raw disparity in integer units, depths 18 mm apart at 2.5 m, 26 mm at 3 m)
+/// errs uniformly within a step, s.d. step / sqrt(12). The step is the median gap between
+/// consecutive lattice depths: the distinct depths (`z`, mm, to 0.01 mm) of `points` that at
+/// least 3 of them and 1 in 2,000 share (a flying pixel's depth between two surfaces is its
+/// own). 0 for depths that are not quantised (an EXR frame's, a cloud's); a 16-bit PNG's mm
+/// steps read 0.29. A neighbourhood's plane spread ([`FrameTarget::surface_noise_mm`])
+/// misses the lattice wherever the neighbourhood lies within one step: on Kinect v1 frames
+/// beyond 3 m it reads 0.
+pub fn depth_lattice_noise_mm(points: &[Vec3]) -> f64 {
+    let mut z: Vec<i64> = points
+        .iter()
+        .filter(|p| p.z.is_finite())
+        .map(|p| (p.z * 100.0).round() as i64)
+        .collect();
+    z.sort_unstable();
+    let least = (z.len() / 2000).max(3);
+    let levels: Vec<i64> = z
+        .chunk_by(|a, b| a == b)
+        .filter(|run| run.len() >= least)
+        .map(|run| run[0])
+        .collect();
+    let mut gaps: Vec<i64> = levels.windows(2).map(|w| w[1] - w[0]).collect();
+    if gaps.is_empty() {
+        return 0.0;
+    }
+    gaps.sort_unstable();
+    gaps[gaps.len() / 2] as f64 / 100.0 / 12f64.sqrt()
+}
+
 /// Settings of a fit.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct FitOptions {
@@ -2010,5 +2040,32 @@ mod tests {
         // The matched vertex as the forearm's end beside the held hand: no pairs at all.
         let acc = pairs(&[1], &[true, false]);
         assert!(acc[0].is_none() && acc[1].is_none());
+    }
+
+    #[test]
+    fn the_depth_lattice_s_noise_is_its_step_over_root_12() {
+        use crate::sensor::kinect::{v1_depth_step, v1_reading};
+        // A tilted surface 2.9-3.1 m away read by a Kinect v1 (depths on its lattice, in mm
+        // as a 16-bit PNG stores them), and read with 2 mm of noise off any lattice.
+        let mut rng = crate::rng::Rng::new(3);
+        let (mut lattice, mut exact) = (Vec::new(), Vec::new());
+        for i in 0..200 {
+            for j in 0..100 {
+                let z = 2900.0 + i as f64 + 0.3 * j as f64;
+                let read = (1000.0 * v1_reading(z / 1000.0, 0.5 * rng.normal())).round();
+                lattice.push(Vec3::new(2.0 * j as f64, 2.0 * i as f64, read));
+                exact.push(Vec3::new(
+                    2.0 * j as f64,
+                    2.0 * i as f64,
+                    z + 2.0 * rng.normal(),
+                ));
+            }
+        }
+        let want = 1000.0 * v1_depth_step(3.0) / 12f64.sqrt();
+        let got = depth_lattice_noise_mm(&lattice);
+        assert!((got - want).abs() < 0.05 * want, "{got} vs {want}");
+        // Depths that are not quantised: no lattice.
+        assert_eq!(depth_lattice_noise_mm(&exact), 0.0);
+        assert_eq!(depth_lattice_noise_mm(&[]), 0.0);
     }
 }

@@ -69,13 +69,12 @@ pub struct ReconstructOptions {
     /// Weight of a landmark residual (per mm²; a model-to-data pair weighs about 1) in the
     /// rigid and pose stages, when landmarks are given; a tenth of it in the shape stages.
     pub landmark_weight: f64,
-    /// Noise-adaptive priors: a frame whose surface noise ([`FrameTarget::surface_noise_mm`])
-    /// exceeds this (mm) is fitted with `fit.data_sigma_mm` times (noise / this)², so noisier
-    /// data (a Kinect v1 further away) leans more on the shape and pose priors; the joint fit
-    /// uses the two frames' mean noise. 0 turns it off. The default, 5.5 mm, is just above
-    /// the noise of Kinect v1 frames at 2.5 m, where the other settings were chosen, so
-    /// those are fitted as before; the square is empirical (BENCHMARKS.md, "Reconstruction
-    /// defaults").
+    /// Noise-adaptive priors: a frame whose noise ([`frame_noise_mm`]) exceeds this (mm) is
+    /// fitted with `fit.data_sigma_mm` times (noise / this)², so noisier data lean more on
+    /// the shape and pose priors; the joint fit uses the two frames' mean noise. 0 (the
+    /// default) turns it off: on honest Kinect v1 frames (depths on the lattice, 7-10 mm of
+    /// noise at 3-3.5 m) raising the priors made the bodies worse against the truth
+    /// (BENCHMARKS.md, "Reconstruction defaults").
     pub noise_reference_mm: f64,
     /// Each frame's points are smoothed over this many nearest neighbours before the fits
     /// ([`smooth_points`]: moved onto their local plane; below 3 off). Nearest-point pairs
@@ -111,7 +110,7 @@ impl Default for ReconstructOptions {
             joint_shape_sd_factor: 1.2,
             joint_max_data_points: 8000,
             landmark_weight: 1.0,
-            noise_reference_mm: 5.5,
+            noise_reference_mm: 0.0,
             smooth_neighbours: 8,
             // The A-pose start reaches arms-down and arms-forward postures; hands on hips
             // needs its own (BENCHMARKS.md, "Reconstruction defaults").
@@ -158,7 +157,7 @@ pub struct Reconstruction {
     /// The joint fit: `poses[0]` front, `poses[1]` back.
     pub joint: FitState,
     pub reports: Vec<(String, FitReport)>,
-    /// Surface noise of the front and back data (mm, [`FrameTarget::surface_noise_mm`]).
+    /// Noise of the front and back data (mm, [`frame_noise_mm`]).
     pub surface_noise_mm: [f64; 2],
     /// Data noise σ the front, back and joint fits ran with (mm, see
     /// [`ReconstructOptions::noise_reference_mm`]).
@@ -524,7 +523,7 @@ pub fn reconstruct_with_landmarks(
     let init_f = initial_pose_with(model, front, Side::Front, &tf.landmarks)?;
     let init_b = initial_pose_with(model, back, Side::Back, &tb.landmarks)?;
     let landmark_warnings = swapped_landmarks(&tf, &tb, front, back, &init_f, &init_b);
-    let noise = [tf.surface_noise_mm(), tb.surface_noise_mm()];
+    let noise = [frame_noise_mm(&tf, front), frame_noise_mm(&tb, back)];
     let sigmas = data_sigmas(noise, opts);
     let with_sigma = |s: f64| ReconstructOptions {
         fit: FitOptions {
@@ -625,6 +624,14 @@ fn swapped_landmarks(
         }
     }
     warnings
+}
+
+/// A frame's noise (mm): the larger of its surface's spread about local planes
+/// ([`FrameTarget::surface_noise_mm`], on `t`'s smoothed points) and its depth lattice's
+/// noise ([`super::engine::depth_lattice_noise_mm`], on `s`'s points as read).
+pub fn frame_noise_mm(t: &FrameTarget, s: &Segmented) -> f64 {
+    t.surface_noise_mm()
+        .max(super::engine::depth_lattice_noise_mm(&s.points))
 }
 
 /// The data σ of the front, back and joint fits: the option's σ, raised with the square of
