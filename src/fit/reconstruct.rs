@@ -4,7 +4,7 @@
 
 use super::engine::{fit, fit_space, FitOptions, FitReport, FitState, FrameTarget, Free};
 pub use super::landmarks::{landmark_pairs, pose_from_landmarks};
-use super::segment::{estimate_normals, smooth_points, Segmented};
+use super::segment::{estimate_normals, smooth_points, smooth_points_along_rays, Segmented};
 use crate::error::{Error, Result};
 use crate::geometry::Vec3;
 use crate::model::{Pose, Region, SScape};
@@ -77,11 +77,13 @@ pub struct ReconstructOptions {
     /// (BENCHMARKS.md, "Reconstruction defaults").
     pub noise_reference_mm: f64,
     /// Each frame's points are smoothed over this many nearest neighbours before the fits
-    /// ([`smooth_points`]: moved onto their local plane; below 3 off). Nearest-point pairs
-    /// on a noisy cloud stick to the noise, so the shape prior wins over a thick shell of
-    /// evidence; smoothed, the shell is thinner (about half with 8). Surface noise (and with it
-    /// the noise-adaptive priors) is measured on the smoothed points (the neighbour count's
-    /// measurements: BENCHMARKS.md, "Reconstruction defaults").
+    /// ([`smooth_points_along_rays`]: each moved along its ray onto its local plane; below 3
+    /// off). Nearest-point pairs on a noisy cloud stick to the noise, so the shape prior wins
+    /// over a thick shell of evidence; smoothed, the shell is thinner. A Kinect v1's depths
+    /// beyond 3 m lie 26-35 mm apart and 8 neighbours (about 15 mm across) mostly lie on one
+    /// step: 16 (the neighbour count's and the rays' measurements: BENCHMARKS.md,
+    /// "Reconstruction defaults"). The frame's surface spread ([`frame_noise_mm`]) is
+    /// measured on the smoothed points.
     pub smooth_neighbours: usize,
     /// Postures the pose stage of each independent fit starts from when a frame has no
     /// landmarks (see [`fit_frame`]); one or none: the starting pose as it is.
@@ -111,7 +113,7 @@ impl Default for ReconstructOptions {
             joint_max_data_points: 8000,
             landmark_weight: 1.0,
             noise_reference_mm: 0.0,
-            smooth_neighbours: 8,
+            smooth_neighbours: 16,
             // The A-pose start reaches arms-down and arms-forward postures; hands on hips
             // needs its own (BENCHMARKS.md, "Reconstruction defaults").
             posture_starts: vec![
@@ -247,11 +249,14 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
 }
 
 /// A fit target from a segmented frame, its points smoothed over `smooth` neighbours first
-/// ([`smooth_points`], which gives their normals too); below 3 the points as segmented, with
+/// (a sensor's view, `sensor_view`: [`smooth_points_along_rays`]; else [`smooth_points`];
+/// either gives their normals too); below 3 the points as segmented, with
 /// the input's normals or, without them, normals from 3D neighbourhoods
 /// ([`estimate_normals`]: pixel differences are too noisy at Kinect depths).
 pub fn target(s: &Segmented, sensor_view: bool, smooth: usize) -> Result<FrameTarget> {
-    let (points, normals) = if smooth >= 3 {
+    let (points, normals) = if smooth >= 3 && sensor_view {
+        smooth_points_along_rays(&s.points, smooth)?
+    } else if smooth >= 3 {
         smooth_points(&s.points, smooth)?
     } else {
         let normals = match &s.normals {

@@ -673,6 +673,41 @@ pub fn smooth_points(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)
         .unzip())
 }
 
+/// Depth noise removed as a depth sensor makes it: each point (mm, in the sensor's camera
+/// frame) moved along its own ray from the sensor (the origin) to the plane fitted to its
+/// `k` nearest neighbours, with that plane's normal (unit, towards the sensor). A depth
+/// sensor errs along the pixel's ray, its pixel's direction being right; moved along the
+/// plane's normal instead ([`smooth_points`]), a point where the surface turns away from the
+/// sensor (the body's sides) also moves across its ray, towards its neighbours' centroid, and
+/// with more neighbours the fitted body came out narrower (BENCHMARKS.md, "Reconstruction
+/// defaults"). A point whose plane lies within 15 degrees of its ray (beyond the sensor's
+/// grazing limit) stays where it is; no point moves more than [`RAY_SMOOTH_MAX_MM`]. `k` < 3
+/// returns the points unchanged with 16-neighbour normals.
+pub fn smooth_points_along_rays(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+    if k < 3 {
+        return Ok((points.to_vec(), estimate_normals(points)?));
+    }
+    let grazing = 75f64.to_radians().cos();
+    let planes = local_planes(points, k)?;
+    Ok(points
+        .iter()
+        .zip(planes)
+        .map(|(p, (c, n))| {
+            let ray = p.normalize();
+            let along = n.dot(&ray);
+            if !along.is_finite() || along.abs() < grazing {
+                return (*p, n);
+            }
+            let t = (n.dot(&(c - p)) / along).clamp(-RAY_SMOOTH_MAX_MM, RAY_SMOOTH_MAX_MM);
+            (p + ray * t, n)
+        })
+        .unzip())
+}
+
+/// The farthest [`smooth_points_along_rays`] moves a point (mm): more than a Kinect v1's
+/// depth step at 3.5 m (35 mm), against a plane fitted near a fold.
+pub const RAY_SMOOTH_MAX_MM: f64 = 40.0;
+
 /// The plane fitted to each point's `k` nearest neighbours: their centroid and the unit
 /// normal (smallest principal axis) oriented towards the origin.
 fn local_planes(points: &[Vec3], k: usize) -> Result<Vec<(Vec3, Vec3)>> {
