@@ -248,16 +248,23 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     p
 }
 
+/// Neighbours a point cloud's points (a frame given as a PLY or OBJ, without a depth image)
+/// are smoothed over, along their planes' normals ([`smooth_points`]), at most: a cloud's
+/// spacing is unknown (a mesh's vertices 15 mm apart, where 16 neighbours span 60 mm), and
+/// the rays and the 16 were measured on depth frames.
+pub const CLOUD_SMOOTH_NEIGHBOURS: usize = 8;
+
 /// A fit target from a segmented frame, its points smoothed over `smooth` neighbours first
-/// (a sensor's view, `sensor_view`: [`smooth_points_along_rays`]; else [`smooth_points`];
-/// either gives their normals too); below 3 the points as segmented, with
+/// (a depth frame's sensor view: [`smooth_points_along_rays`]; else [`smooth_points`] over
+/// at most [`CLOUD_SMOOTH_NEIGHBOURS`]; either gives their normals too); below 3 the points
+/// as segmented, with
 /// the input's normals or, without them, normals from 3D neighbourhoods
 /// ([`estimate_normals`]: pixel differences are too noisy at Kinect depths).
 pub fn target(s: &Segmented, sensor_view: bool, smooth: usize) -> Result<FrameTarget> {
-    let (points, normals) = if smooth >= 3 && sensor_view {
+    let (points, normals) = if smooth >= 3 && sensor_view && s.intrinsics.is_some() {
         smooth_points_along_rays(&s.points, smooth)?
     } else if smooth >= 3 {
-        smooth_points(&s.points, smooth)?
+        smooth_points(&s.points, smooth.min(CLOUD_SMOOTH_NEIGHBOURS))?
     } else {
         let normals = match &s.normals {
             Some(n) => n.clone(),
