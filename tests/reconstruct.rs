@@ -490,47 +490,51 @@ fn smoothing_thins_the_noise_and_keeps_the_surface() {
                 points.push(c + n * (r + sigma * rng.normal()));
             }
         }
+        let (m0, r0) = offsets(&points);
+        // The surface does not sink (curvature costs about r^2/(4R), a tenth of a mm here
+        // over 8 neighbours); a clean sphere moves by less than `clean_rms`; a noisy one's
+        // rms ratio goes to `ratios`.
+        let judge = |what: &str, smooth: &[Vec3], clean_rms: f64, ratios: &mut Vec<f64>| {
+            let (m1, r1) = offsets(smooth);
+            eprintln!(
+                "noise {sigma} mm, {what}: offset from the sphere mean {m0:.2} -> {m1:.2} mm, rms {r0:.2} -> {r1:.2} mm"
+            );
+            assert!(
+                (m1 - m0).abs() < 0.5,
+                "noise {sigma}, {what}: mean {m0:.2} -> {m1:.2} mm"
+            );
+            if sigma == 0.0 {
+                assert!(
+                    r1 < clean_rms,
+                    "{what}: a clean sphere moved by {r1:.2} mm rms"
+                );
+            } else {
+                ratios.push(r1 / r0);
+            }
+        };
         let (smooth, normals) = smooth_points(&points, 8).unwrap();
-        let ((m0, r0), (m1, r1)) = (offsets(&points), offsets(&smooth));
-        eprintln!(
-            "noise {sigma} mm: offset from the sphere mean {m0:.2} -> {m1:.2} mm, rms {r0:.2} -> {r1:.2} mm"
-        );
-        // The surface does not sink: curvature costs about r^2/(4R), a tenth of a mm here.
-        assert!(
-            (m1 - m0).abs() < 0.5,
-            "noise {sigma}: mean {m0:.2} -> {m1:.2} mm"
-        );
+        judge("8 neighbours", &smooth, 0.2, &mut ratios);
         // Normals are unit and face the sensor.
         assert!(normals
             .iter()
             .zip(&smooth)
             .all(|(n, p)| (n.norm() - 1.0).abs() < 1e-9 && n.dot(p) < 0.0));
-        if sigma == 0.0 {
-            assert!(r1 < 0.2, "a clean sphere moved by {r1:.2} mm rms");
-        } else {
-            ratios.push(r1 / r0);
-        }
         if sigma == 8.0 {
             assert_eq!(smooth_points(&points, 0).unwrap().0, points);
         }
         // Along the rays, over 16 neighbours (the reconstruction's): every point stays on
         // its own ray (its pixel), the surface does not sink, the noise thins.
         let (along, _) = smooth_points_along_rays(&points, 16).unwrap();
-        let (m2, r2) = offsets(&along);
-        eprintln!("  along the rays, 16 neighbours: mean {m2:.2} mm, rms {r2:.2} mm");
-        assert!(
-            (m2 - m0).abs() < 0.5,
-            "noise {sigma}: mean {m0:.2} -> {m2:.2} mm"
+        judge(
+            "along the rays, 16 neighbours",
+            &along,
+            0.35,
+            &mut ray_ratios,
         );
         assert!(along
             .iter()
             .zip(&points)
             .all(|(a, p)| a.normalize().cross(&p.normalize()).norm() < 1e-9));
-        if sigma == 0.0 {
-            assert!(r2 < 0.35, "a clean sphere moved by {r2:.2} mm rms");
-        } else {
-            ray_ratios.push(r2 / r0);
-        }
     }
     // Measured: 0.36x and 0.59x; a clean sphere sinks by 0.26 mm (r^2/(4R) over the wider
     // neighbourhood).

@@ -662,15 +662,7 @@ pub fn estimate_normals(points: &[Vec3]) -> Result<Vec<Vec3>> {
 /// (0.1 mm on a 150 mm sphere; `tests/reconstruct.rs`). `k` < 3 returns the points
 /// unchanged with 16-neighbour normals.
 pub fn smooth_points(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
-    if k < 3 {
-        return Ok((points.to_vec(), estimate_normals(points)?));
-    }
-    let planes = local_planes(points, k)?;
-    Ok(points
-        .iter()
-        .zip(planes)
-        .map(|(p, (c, n))| (p - n * n.dot(&(p - c)), n))
-        .unzip())
+    smooth_onto_planes(points, k, |p, c, n| p - n * n.dot(&(p - c)))
 }
 
 /// Depth noise removed as a depth sensor makes it: each point (mm, in the sensor's camera
@@ -684,23 +676,33 @@ pub fn smooth_points(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)
 /// grazing limit) stays where it is; no point moves more than [`RAY_SMOOTH_MAX_MM`]. `k` < 3
 /// returns the points unchanged with 16-neighbour normals.
 pub fn smooth_points_along_rays(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
+    let grazing = 75f64.to_radians().cos();
+    smooth_onto_planes(points, k, |p, c, n| {
+        let ray = p.normalize();
+        let along = n.dot(&ray);
+        if !along.is_finite() || along.abs() < grazing {
+            return *p;
+        }
+        p + ray * (n.dot(&(c - p)) / along).clamp(-RAY_SMOOTH_MAX_MM, RAY_SMOOTH_MAX_MM)
+    })
+}
+
+/// Each point moved by `onto(point, plane centroid, plane normal)` onto the plane fitted to
+/// its `k` nearest neighbours ([`local_planes`]), with that normal; `k` < 3 the points
+/// unchanged with 16-neighbour normals.
+fn smooth_onto_planes(
+    points: &[Vec3],
+    k: usize,
+    onto: impl Fn(&Vec3, Vec3, Vec3) -> Vec3,
+) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
     if k < 3 {
         return Ok((points.to_vec(), estimate_normals(points)?));
     }
-    let grazing = 75f64.to_radians().cos();
     let planes = local_planes(points, k)?;
     Ok(points
         .iter()
         .zip(planes)
-        .map(|(p, (c, n))| {
-            let ray = p.normalize();
-            let along = n.dot(&ray);
-            if !along.is_finite() || along.abs() < grazing {
-                return (*p, n);
-            }
-            let t = (n.dot(&(c - p)) / along).clamp(-RAY_SMOOTH_MAX_MM, RAY_SMOOTH_MAX_MM);
-            (p + ray * t, n)
-        })
+        .map(|(p, (c, n))| (onto(p, c, n), n))
         .unzip())
 }
 
