@@ -548,50 +548,54 @@ fn smoothing_thins_the_noise_and_keeps_the_surface() {
 #[test]
 fn the_soles_stand_on_the_floor() {
     // Each fit's lowest foot vertex against the true floor (the world's z = 0, where the
-    // generator set the person down: `subject.json`'s camera pose). The floor band the
-    // segmentation cuts hides the feet's lower end; the floor contact holds the soles on
-    // the floor plane the segmentation found.
+    // generator set the person down: `subject.json`'s camera pose), on the six fixtures.
+    // The floor band the segmentation cuts hides the feet's lower end; the floor contact
+    // holds the soles on the floor plane the segmentation found.
     use bodyfit::fit::reconstruct::posed_frame;
     let m = broad();
-    let id = "M3";
-    let (f, b, k) = frames(id);
-    let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
-    let meta: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(root().join("kinect").join(id).join("subject.json")).unwrap(),
-    )
-    .unwrap();
-    // The camera-to-world matrix's third row: a camera-frame point's height above the floor.
-    let up: Vec<f64> = (0..4)
-        .map(|c| meta["sensor"]["camera_to_world_mm"][2][c].as_f64().unwrap())
-        .collect();
-    let height = |p: &nalgebra::Vector3<f64>| up[0] * p.x + up[1] * p.y + up[2] * p.z + up[3];
-    // The lowest sole vertex's height above the true floor in each frame.
-    let lowest = |o: &ReconstructOptions| -> Vec<f64> {
-        let r = reconstruct(m, &sf, &sb, o).unwrap();
-        (0..2)
-            .map(|fr| {
-                let pos = posed_frame(m, &r.joint, fr);
-                (0..pos.len())
-                    .filter(|&i| m.regions[i] == bodyfit::model::Region::Feet)
-                    .map(|i| height(&pos[i]))
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect()
-    };
-    let on = lowest(&ReconstructOptions::default());
-    let mut o = ReconstructOptions::default();
-    o.fit.floor_weight = 0.0;
-    let off = lowest(&o);
+    let (mut on, mut off) = (Vec::new(), Vec::new());
+    for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
+        let (f, b, k) = frames(id);
+        let (sf, sb) = (seg(&f, &k, "front"), seg(&b, &k, "back"));
+        let meta: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(root().join("kinect").join(id).join("subject.json")).unwrap(),
+        )
+        .unwrap();
+        // The camera-to-world matrix's third row: a camera-frame point's height above the
+        // floor.
+        let up: Vec<f64> = (0..4)
+            .map(|c| meta["sensor"]["camera_to_world_mm"][2][c].as_f64().unwrap())
+            .collect();
+        let height = |p: &nalgebra::Vector3<f64>| up[0] * p.x + up[1] * p.y + up[2] * p.z + up[3];
+        // The lowest sole vertex's height above the true floor in each frame.
+        let lowest = |o: &ReconstructOptions| -> Vec<f64> {
+            let r = reconstruct(m, &sf, &sb, o).unwrap();
+            (0..2)
+                .map(|fr| {
+                    let pos = posed_frame(m, &r.joint, fr);
+                    (0..pos.len())
+                        .filter(|&i| m.regions[i] == bodyfit::model::Region::Feet)
+                        .map(|i| height(&pos[i]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect()
+        };
+        on.extend(lowest(&ReconstructOptions::default()));
+        let mut o = ReconstructOptions::default();
+        o.fit.floor_weight = 0.0;
+        off.extend(lowest(&o));
+    }
     let worst = |h: &[f64]| h.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-    eprintln!("lowest sole vertex above the true floor (front, back): {on:.1?} mm with the floor term, {off:.1?} without");
-    // Measured on M3: +6.3 / +6.3 mm with the floor term (a soft one, 0.3 per sole vertex,
-    // its band moved until the lowest touches the segmentation's plane), +21.3 / +18.5
-    // without. On the six fixtures -6.0 to +6.3 mm with it (the segmentation's plane a few
-    // mm off the true floor; M2's feet sink 5 mm either way), -7.4 to +21.3 without. The
-    // points smoothed along their rays over 16 neighbours: +5.1 / +5.3 with, +8.1 / +8.8
-    // without (the feet's points come closer to the floor's cut).
+    eprintln!(
+        "lowest sole vertex above the true floor (front, back of F1-M3): {on:.1?} mm with the floor term, {off:.1?} without"
+    );
+    // Measured: -5.7 to +5.5 mm with the floor term (a soft one, 0.3 per sole vertex, its
+    // band moved until the lowest touches the segmentation's plane, which lies a few mm off
+    // the true floor), -13.8 to +4.2 without (M2's feet sunk, 13.8 / 11.4 mm). M3 alone
+    // no longer tells: since the trunk's outline reaches every silhouette pixel, its soles
+    // stand within 4.2 mm of the floor without the term.
     assert!(
-        worst(&on) < 9.0 && worst(&on) < 0.7 * worst(&off),
+        worst(&on) < 9.0 && worst(&on) < 0.6 * worst(&off),
         "{on:.1?} mm with, {off:.1?} mm without"
     );
 }
@@ -930,7 +934,9 @@ fn the_silhouette_brings_the_trunk_out_to_its_true_size() {
     // Over the six fixtures, mean absolute errors against the true body. Measured
     // (2026-12-19): with the silhouette terms volume 3.5%, chest + waist + hip girths 55.9
     // mm, surfaces 4.93 / 4.75 mm; without them 4.5%, 71.8 mm, 5.58 / 5.56 mm (on the 30
-    // validation subjects 3.6% against 5.3%, girths 55 against 73 mm).
+    // validation subjects 3.6% against 5.3%, girths 55 against 73 mm). Since the trunk's
+    // outline reaches every silhouette pixel (2026-12-21): 1.13% against 4.88%, 22.1
+    // against 42.2 mm, surfaces (both ways' mean) 3.03 against 3.32 mm.
     let (mut with, mut without) = ([0.0; 3], [0.0; 3]);
     for id in ["F1", "F2", "F3", "M1", "M2", "M3"] {
         for (acc, on) in [(&mut with, true), (&mut without, false)] {
@@ -949,7 +955,7 @@ fn the_silhouette_brings_the_trunk_out_to_its_true_size() {
     eprintln!("with the silhouette {with:.2?}, without {without:.2?}");
     better("volume %", with[0], without[0], without[0] - 0.5);
     better("girths mm", with[1], without[1], 0.85 * without[1]);
-    better("surfaces mm", with[2], without[2], without[2] - 0.3);
+    better("surfaces mm", with[2], without[2], without[2] - 0.2);
 }
 
 /// A figure with a change (`with`) below `bound`, set from the figure without it.

@@ -79,23 +79,40 @@ pub const FREE_SPACE_EDGE_PX: f64 = 0.5;
 pub const OUTLINE_GATE_PX: f64 = 4.0;
 
 /// How far (pixels) beyond the centre of a silhouette pixel the outline term puts a trunk,
-/// head or leg vertex it pulls out, along the vertex's normal in the image: the pixel's outer
-/// edge, where the true outline lies on average (the outermost person pixel's centre lies
-/// half a pixel to 1.15 px inside it). At the centre, the trunks whose sides the frames
-/// show (arms held away) came out 6-10 mm too narrow at the chest and waist. An arm's or a
-/// hand's target stays at the centre: the Kinect v1 arms already lie about 2 mm outside
-/// the truth where they face the camera, and moved out too the v1 bodies came out 2% too
-/// large. So does a body vertex's where an arm's or a hand's outline lies within
-/// [`OUTLINE_GATE_PX`] of the pixel, which may then be the arm's: with the hands on the
-/// hips the waist's silhouette is mostly the forearms' (docs/true-body.md, "The outline's
-/// outer half pixel").
-pub const OUTLINE_EDGE_PX: f64 = 0.5;
+/// head or leg vertex it pulls out, along the vertex's normal in the image: where the true
+/// outline lies on average. On Kinect v1 frames the trunk's true outline lies 0.95 px
+/// beyond the centre of its outermost person pixel (the pixels beyond read nothing at the
+/// sensor's grazing limit, or the jittered rays missed), on v2 frames 0.65-0.82 px; half a
+/// pixel would hold if the outline were only quantised (docs/true-body.md, "The outline's
+/// 0.8 pixel"). At the centre, the trunks whose sides the frames show (arms held away) came
+/// out 6-10 mm too narrow at the chest and waist. An arm's or a hand's target stays at the
+/// centre: the Kinect v1 arms already lie about 2 mm outside the truth where they face the
+/// camera, and moved out too the v1 bodies came out 2% too large. So does a body vertex's
+/// where an arm's or a hand's outline lies within [`OUTLINE_GATE_PX`] of the pixel, which
+/// may then be the arm's: with the hands on the hips the waist's silhouette is mostly the
+/// forearms' (docs/true-body.md, "The outline's outer half pixel").
+pub const OUTLINE_EDGE_PX: f64 = 0.8;
+
+/// How far (pixels) inside a silhouette pixel's centre the model's outline must lie before
+/// the outline term pulls it out, for the trunk clear of the arms: none, the pixel's centre
+/// read the person (its ray met the body), so an outline inside it is wrong. The rest wait
+/// for half a pixel ([`OUTLINE_SLACK_PX`]).
+pub const OUTLINE_TRUNK_SLACK_PX: f64 = 0.0;
+
+/// [`OUTLINE_TRUNK_SLACK_PX`] for the head, the legs, the arms and the hands, and for the
+/// trunk where an arm's outline is near: half a pixel.
+/// The legs' and arms' surfaces facing a Kinect v1 already lie about 1 mm outside the truth,
+/// and pulled out from the pixel's centre the legs grew further and the bodies came out
+/// 1.5% too large (docs/true-body.md, "The outline's 0.8 pixel").
+pub const OUTLINE_SLACK_PX: f64 = 0.5;
 
 /// What the outline term does with a model vertex's outline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum OutlineKind {
-    /// The trunk, head and legs: pulled out to [`OUTLINE_EDGE_PX`] beyond the pixel's
-    /// centre, or to the centre with an arm's outline near.
+    /// The trunk: pulled out to [`OUTLINE_EDGE_PX`] beyond the pixel's centre (or to the
+    /// centre with an arm's outline near) once inside it by [`OUTLINE_TRUNK_SLACK_PX`].
+    Trunk,
+    /// The head and the legs: as the trunk, once inside by [`OUTLINE_SLACK_PX`].
     Body,
     /// An arm or a matched hand: pulled out to the pixel's centre.
     Limb,
@@ -103,6 +120,13 @@ enum OutlineKind {
     /// outline is nearest (so they do not pull the forearm or the hip out) without being
     /// moved.
     Held,
+}
+
+impl OutlineKind {
+    /// The trunk, the head or a leg (pulled out beyond the pixel's centre).
+    fn is_body(self) -> bool {
+        matches!(self, OutlineKind::Trunk | OutlineKind::Body)
+    }
 }
 
 /// The vertices the silhouette terms move, chosen once per fit.
@@ -229,12 +253,12 @@ impl Silhouette {
     /// usable.
     fn new(model: &SScape, usable: &[u32], outline: Vec<u32>, held_hands: &[u32]) -> Silhouette {
         let mut kinds: Vec<OutlineKind> = (0..model.n_vertices())
-            .map(|i| {
-                if crate::measure::Part::of_vertex(model, i).is_arm() {
-                    OutlineKind::Limb
-                } else {
-                    OutlineKind::Body
+            .map(|i| match crate::measure::Part::of_vertex(model, i) {
+                p if p.is_arm() => OutlineKind::Limb,
+                crate::measure::Part::Trunk if model.regions[i] != Region::Head => {
+                    OutlineKind::Trunk
                 }
+                _ => OutlineKind::Body,
             })
             .collect();
         for &i in held_hands {
@@ -244,7 +268,7 @@ impl Silhouette {
         let trunk = usable
             .iter()
             .copied()
-            .filter(|&i| kinds[i as usize] == OutlineKind::Body)
+            .filter(|&i| kinds[i as usize].is_body())
             .collect();
         Silhouette {
             trunk,
@@ -1068,8 +1092,9 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// The outline term: each pixel of the person's silhouette (a person pixel beside one
 /// that is not) lies inside the model's outline. The model's outline vertices in `cand`
 /// (normal within 17 degrees of across the ray) are projected into the image; a silhouette
-/// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside by half a pixel
-/// or more (along the vertex's normal in the image) pulls that vertex out, at its depth,
+/// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside (along the
+/// vertex's normal in the image; a trunk vertex clear of the arms at all, the rest by
+/// [`OUTLINE_SLACK_PX`] or more: [`OUTLINE_TRUNK_SLACK_PX`]) pulls that vertex out, at its depth,
 /// to the ray through the pixel's centre (an arm or a matched hand) or [`OUTLINE_EDGE_PX`]
 /// beyond it along that normal (the trunk, head and legs, unless an arm's or a hand's
 /// outline lies within [`OUTLINE_GATE_PX`] of the pixel too), unless the vertex is held (a
@@ -1128,7 +1153,7 @@ fn add_outline_pairs(
                 }
                 for c in &buckets[y as usize * gw + x as usize] {
                     let d2 = (c.1 - bu).powi(2) + (c.2 - bv).powi(2);
-                    if kinds[c.0 as usize] != OutlineKind::Body {
+                    if !kinds[c.0 as usize].is_body() {
                         limb_d2 = limb_d2.min(d2);
                     }
                     if best.is_none_or(|b| d2 < b.0) {
@@ -1144,7 +1169,18 @@ fn add_outline_pairs(
             continue;
         }
         let e = (bu - u) * mu + (bv - v) * mv;
-        if e < 0.5 {
+        let clear = limb_d2 > gate_px * gate_px;
+        let s = if kinds[i as usize].is_body() && clear {
+            OUTLINE_EDGE_PX
+        } else {
+            0.0
+        };
+        let slack = if kinds[i as usize] == OutlineKind::Trunk && clear {
+            OUTLINE_TRUNK_SLACK_PX
+        } else {
+            OUTLINE_SLACK_PX
+        };
+        if e < slack {
             continue;
         }
         let p = pos[i as usize];
@@ -1152,11 +1188,6 @@ fn add_outline_pairs(
         if (frame.points[j].z - p.z).abs() > 150.0 {
             continue;
         }
-        let s = if kinds[i as usize] == OutlineKind::Body && limb_d2 > gate_px * gate_px {
-            OUTLINE_EDGE_PX
-        } else {
-            0.0
-        };
         let t = k.ray(bu + mu * s, bv + mv * s) * p.z;
         let d = t - p;
         if d.norm() < 1e-9 {
@@ -1993,6 +2024,44 @@ mod tests {
             assert!((u - want).abs() < 1e-6, "vertex {i} pulled to column {u}");
         }
         assert_eq!(near, 3, "rows 19-21 lie within the gate of the arm");
+    }
+
+    #[test]
+    fn the_trunk_s_outline_must_reach_every_silhouette_pixel_s_centre() {
+        let (frame, g) = scene();
+        let k = g.intrinsics;
+        // Outline vertices a third of a pixel inside the left side's silhouette pixels
+        // (column 15): the centres of those pixels read the person, so a trunk's outline
+        // there is pulled out to OUTLINE_EDGE_PX beyond them; a leg's is left inside half
+        // a pixel's slack.
+        let pos: Vec<Vec3> = (16..24).map(|v| k.ray(15.3, v as f64) * 2000.0).collect();
+        let normals = vec![Vec3::new(-1.0, 0.0, 0.0); pos.len()];
+        let cand: Vec<u32> = (0..pos.len() as u32).collect();
+        let pulled = |kind: OutlineKind| {
+            let kinds = vec![kind; pos.len()];
+            let mut targets = Vec::new();
+            add_outline_pairs(
+                &kinds,
+                &frame,
+                &g,
+                &pos,
+                &normals,
+                &cand,
+                0.07,
+                &mut targets,
+            );
+            targets
+        };
+        let trunk = pulled(OutlineKind::Trunk);
+        assert_eq!(trunk.len(), pos.len());
+        // The end ones take a corner pixel of the top or bottom row too.
+        for (i, q) in &trunk {
+            let (u, _) = k.project(&pulled_to(q)).unwrap();
+            let err = (u - (15.0 - OUTLINE_EDGE_PX)).abs();
+            let tol = if (1..=6).contains(i) { 1e-6 } else { 0.5 };
+            assert!(err < tol, "vertex {i} pulled to column {u}");
+        }
+        assert!(pulled(OutlineKind::Body).is_empty());
     }
 
     #[test]
