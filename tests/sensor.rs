@@ -104,6 +104,37 @@ fn v1_depths_on_a_flat_wall_take_only_lattice_values() {
     );
 }
 
+#[test]
+fn an_exact_sensor_reads_true_depths_and_still_misses_what_it_cannot_see() {
+    // A wall at 3 m: every depth 3 m, where a v1 reads steps 26 mm apart.
+    let exact = KinectProfile::v1().exact();
+    let r = render(&wall_scene(), &exact, &camera_at(3000.0), true, 7);
+    let v = central(&r.depth);
+    assert!(!v.is_empty());
+    let worst = v.iter().map(|d| (d - 3.0).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-5, "depths up to {worst} m off the wall");
+    // A person: each pixel the exact frame reads holds the noiseless frame's depth there;
+    // the pixels beyond the grazing limit and in the projector's shadow stay unread.
+    let (_, _, scene) = person_scene();
+    let cam = camera_at(2500.0);
+    let truth = render(&scene, &KinectProfile::v1(), &cam, false, 1);
+    let read = render(&scene, &exact, &cam, true, 1);
+    let (mut n_truth, mut n_read) = (0, 0);
+    for i in 0..truth.label.len() {
+        n_truth += usize::from(truth.label[i] == 1);
+        if read.label[i] == 1 {
+            n_read += 1;
+            assert_eq!(truth.label[i], 1, "pixel {i}: the person where nothing is");
+            let d = (read.depth.depth[i] - truth.depth.depth[i]).abs();
+            assert!(d < 1e-6, "pixel {i}: {d} m off the true depth");
+        }
+    }
+    assert!(
+        n_read < n_truth && n_read as f64 > 0.8 * n_truth as f64,
+        "{n_read} of the noiseless frame's {n_truth} person pixels read"
+    );
+}
+
 fn person_scene() -> (Vec<Vec3>, Vec<[u32; 3]>, Scene) {
     let m = synthetic_model(0, 1);
     let pts = m.posed(&[], &m.zero_pose());

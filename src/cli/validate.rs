@@ -35,6 +35,11 @@ pub struct Args {
     /// feet-apart) instead of the five in turn: the same people, sensors and distances.
     #[arg(long, value_parser = parse_posture)]
     pub posture: Option<Posture>,
+    /// Record with the sensor made exact: true depths, no lateral noise, no flying pixels
+    /// or dropouts, its range, grazing limit and shadows kept (what the sensor's noise
+    /// costs: the same subjects otherwise).
+    #[arg(long)]
+    pub exact_sensor: bool,
     #[command(flatten)]
     pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
@@ -53,6 +58,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             landmarks: a.landmarks,
             fit_components: a.fit_components,
             posture: a.posture,
+            exact_sensor: a.exact_sensor,
             out: a.out.clone(),
         },
         &super::progress::CliProgress::new(),

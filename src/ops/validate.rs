@@ -38,6 +38,11 @@ pub struct ValidateOptions {
     /// people. Absent in older reports: None.
     #[serde(default)]
     pub posture: Option<Posture>,
+    /// Record with the sensor made exact ([`crate::sensor::kinect::KinectProfile::exact`]):
+    /// the same subjects without the sensor's noise, the floor it leaves the fit. Absent in
+    /// older reports: false.
+    #[serde(default)]
+    pub exact_sensor: bool,
     pub out: PathBuf,
 }
 
@@ -272,6 +277,7 @@ pub fn run_validate(
                 distance_mm,
                 back_turn_deg,
                 look_at_height_mm: 0.5 * s.target_stature_mm,
+                exact_sensor: opts.exact_sensor,
                 ..Default::default()
             };
             let sensor_seed = rng.next_u64();

@@ -36,6 +36,10 @@ pub struct CaptureSettings {
     /// How far the person turns between the front and the back frame (degrees; about 180,
     /// with 0.05 rad of noise on top).
     pub back_turn_deg: f64,
+    /// The sensor made exact ([`KinectProfile::exact`]): the frames without the device's
+    /// noise, its unseen parts kept.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub exact_sensor: bool,
 }
 
 impl Default for CaptureSettings {
@@ -48,6 +52,7 @@ impl Default for CaptureSettings {
             wall_behind_mm: 1200.0,
             pose_change_rad: 0.06,
             back_turn_deg: 180.0,
+            exact_sensor: false,
         }
     }
 }
@@ -238,7 +243,10 @@ pub fn record_subject(
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let body = s.body(&g.assets, &g.rig)?;
     let mut rng = Rng::new(seed);
-    let prof = KinectProfile::of(set.kinect);
+    let prof = match KinectProfile::of(set.kinect) {
+        p if set.exact_sensor => p.exact(),
+        p => p,
+    };
     let cam = set.camera();
     let frame_angles = |rng: &mut Rng| {
         let mut a = s.angles.clone();

@@ -47,6 +47,9 @@ pub struct KinectProfile {
     /// Probability of an isolated dropout per valid pixel, and dropout blobs per frame.
     pub dropout_prob: f64,
     pub dropout_blobs: usize,
+    /// Depths exact (no axial noise, no lattice): see [`KinectProfile::exact`].
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub exact_depth: bool,
 }
 
 impl KinectProfile {
@@ -63,6 +66,7 @@ impl KinectProfile {
             flying_prob: 0.3,
             dropout_prob: 0.002,
             dropout_blobs: 3,
+            exact_depth: false,
         }
     }
 
@@ -82,6 +86,22 @@ impl KinectProfile {
             flying_prob: 0.5,
             dropout_prob: 0.002,
             dropout_blobs: 3,
+            exact_depth: false,
+        }
+    }
+
+    /// The same sensor made exact: every depth the true one (no axial noise, no lattice),
+    /// every ray through its pixel's centre (no lateral noise), no flying pixels and no
+    /// dropouts; what the device cannot see stays unseen (its range, its grazing limit, the
+    /// v1 projector's shadows). For measuring what the sensor's noise costs a fit.
+    pub fn exact(self) -> KinectProfile {
+        KinectProfile {
+            lateral_px: 0.0,
+            flying_prob: 0.0,
+            dropout_prob: 0.0,
+            dropout_blobs: 0,
+            exact_depth: true,
+            ..self
         }
     }
 
@@ -185,6 +205,7 @@ pub fn render(
                         }
                     }
                     let z = match prof.version {
+                        _ if prof.exact_depth => z_m,
                         KinectVersion::V1 => v1_reading(z_m, 0.5 * rng.normal()),
                         KinectVersion::V2 => {
                             let theta = cos_t.clamp(-1.0, 1.0).acos();
