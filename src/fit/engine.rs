@@ -1092,10 +1092,10 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// The outline term: each pixel of the person's silhouette (a person pixel beside one
 /// that is not) lies inside the model's outline. The model's outline vertices in `cand`
 /// (normal within 17 degrees of across the ray) are projected into the image; a silhouette
-/// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside (along the
-/// vertex's normal in the image; a trunk vertex clear of the arms at all, the rest by
-/// [`OUTLINE_SLACK_PX`] or more: [`OUTLINE_TRUNK_SLACK_PX`]) pulls that vertex out, at its depth,
-/// to the ray through the pixel's centre (an arm or a matched hand) or [`OUTLINE_EDGE_PX`]
+/// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside, along the
+/// vertex's normal in the image, by [`OUTLINE_TRUNK_SLACK_PX`] or more (a trunk vertex with
+/// no arm's or hand's outline near) or [`OUTLINE_SLACK_PX`] (the rest) pulls that vertex
+/// out, at its depth, to the ray through the pixel's centre (an arm or a matched hand) or [`OUTLINE_EDGE_PX`]
 /// beyond it along that normal (the trunk, head and legs, unless an arm's or a hand's
 /// outline lies within [`OUTLINE_GATE_PX`] of the pixel too), unless the vertex is held (a
 /// hand the fit does not match: it takes its own pixels without being moved) or the
