@@ -11,15 +11,14 @@ dominant skinning joints), each section's leftmost and rightmost point, and the 
 person pixel of the frame's mask within 6 px inside the true one. Printed by sensor and by
 what the pixel beyond it holds (no reading, or a background reading); rows where an arm's
 pixels lie beside the trunk's are left out (docs/true-body.md, "The outline's 0.8 pixel").
-Needs numpy only.
+Needs numpy and Pillow (target/pyenv has both once scripts/test.sh has run).
 """
 import argparse
 import json
 import pathlib
-import struct
-import zlib
 
 import numpy as np
+from PIL import Image
 
 
 def read_ply_vertices(path):
@@ -38,49 +37,6 @@ def read_ply_vertices(path):
                 break
         v = np.frombuffer(f.read(n * 4 * len(props)), dtype="<f4").reshape(n, len(props))
     return v[:, :3].astype(float)
-
-
-def read_png(path):
-    """A grey PNG (8 or 16 bit) as an integer array."""
-    b = open(path, "rb").read()
-    i, idat = 8, b""
-    while i < len(b):
-        n = struct.unpack(">I", b[i : i + 4])[0]
-        kind, chunk = b[i + 4 : i + 8], b[i + 8 : i + 8 + n]
-        if kind == b"IHDR":
-            w, h, depth, colour = struct.unpack(">IIBB", chunk[:10])
-        if kind == b"IDAT":
-            idat += chunk
-        i += 12 + n
-    if colour != 0:
-        raise SystemExit(f"{path}: not a grey PNG")
-    raw = zlib.decompress(idat)
-    bpp = max(1, depth // 8)
-    stride = w * bpp
-    img = np.zeros((h, stride), np.int64)
-    prev = np.zeros(stride, np.int64)
-    for y in range(h):
-        f = raw[y * (stride + 1)]
-        r = np.frombuffer(raw[y * (stride + 1) + 1 : (y + 1) * (stride + 1)], np.uint8).astype(np.int64)
-        if f == 2:
-            r = (r + prev) & 255
-        elif f in (1, 3, 4):
-            r = r.copy()
-            for x in range(stride):
-                a = r[x - bpp] if x >= bpp else 0
-                c = prev[x - bpp] if x >= bpp else 0
-                if f == 1:
-                    p = a
-                elif f == 3:
-                    p = (a + prev[x]) >> 1
-                else:
-                    e = a + prev[x] - c
-                    pa, pb, pc = abs(e - a), abs(e - prev[x]), abs(e - c)
-                    p = a if pa <= pb and pa <= pc else (prev[x] if pb <= pc else c)
-                r[x] = (r[x] + p) & 255
-        img[y] = r
-        prev = r
-    return img[:, 0::2] << 8 | img[:, 1::2] if depth == 16 else img
 
 
 def section_u(pos, faces, k, v):
@@ -120,8 +76,8 @@ def main():
             intr = json.loads((sub / "data" / "intrinsics.json").read_text())["intrinsic_matrix"]
             k = (intr[0], intr[4], intr[6], intr[7])
             for frame in ["front", "back"]:
-                mask = read_png(sub / "data" / f"{frame}_mask.png") > 0
-                depth = read_png(sub / "data" / f"{frame}.png")
+                mask = np.array(Image.open(sub / "data" / f"{frame}_mask.png")) > 0
+                depth = np.array(Image.open(sub / "data" / f"{frame}.png"))
                 truth = read_ply_vertices(sub / "data" / f"truth_{frame}.ply")
                 fit = read_ply_vertices(sub / "fit" / f"fit_{frame}.ply")
                 vrow = lambda p: (k[1] * p[:, 1] / p[:, 2] + k[3]).mean()
