@@ -113,7 +113,7 @@ enum OutlineKind {
     /// centre with an arm's outline near) once inside it by [`OUTLINE_TRUNK_SLACK_PX`].
     Trunk,
     /// The head and the legs: as the trunk, once inside by [`OUTLINE_SLACK_PX`].
-    Body,
+    HeadOrLeg,
     /// An arm or a matched hand: pulled out to the pixel's centre.
     Limb,
     /// A hand the fit does not match ([`PairAids::held_hands`]): takes the pixels its
@@ -125,7 +125,7 @@ enum OutlineKind {
 impl OutlineKind {
     /// The trunk, the head or a leg (pulled out beyond the pixel's centre).
     fn is_body(self) -> bool {
-        matches!(self, OutlineKind::Trunk | OutlineKind::Body)
+        matches!(self, OutlineKind::Trunk | OutlineKind::HeadOrLeg)
     }
 }
 
@@ -258,7 +258,7 @@ impl Silhouette {
                 crate::measure::Part::Trunk if model.regions[i] != Region::Head => {
                     OutlineKind::Trunk
                 }
-                _ => OutlineKind::Body,
+                _ => OutlineKind::HeadOrLeg,
             })
             .collect();
         for &i in held_hands {
@@ -1095,13 +1095,13 @@ type OutlinePoint = (u32, f64, f64, f64, f64);
 /// pixel whose nearest one (within [`OUTLINE_GATE_PX`]) leaves it outside, along the
 /// vertex's normal in the image, by [`OUTLINE_TRUNK_SLACK_PX`] or more (a trunk vertex with
 /// no arm's or hand's outline near) or [`OUTLINE_SLACK_PX`] (the rest) pulls that vertex
-/// out, at its depth, to the ray through the pixel's centre (an arm or a matched hand) or [`OUTLINE_EDGE_PX`]
-/// beyond it along that normal (the trunk, head and legs, unless an arm's or a hand's
-/// outline lies within [`OUTLINE_GATE_PX`] of the pixel too), unless the vertex is held (a
-/// hand the fit does not match: it takes its own pixels without being moved) or the
-/// pixel's point lies more than 150 mm from it in depth (another part of the body in front
-/// or behind). `kinds`: per vertex. Each pixel weighs `weight`. Into `targets`, ordered by
-/// vertex.
+/// out, at its depth, to the ray through the pixel's centre (an arm or a matched hand) or
+/// [`OUTLINE_EDGE_PX`] beyond it along that normal (the trunk, head and legs, unless an
+/// arm's or a hand's outline lies within [`OUTLINE_GATE_PX`] of the pixel too), unless the
+/// vertex is held (a hand the fit does not match: it takes its own pixels without being
+/// moved) or the pixel's point lies more than 150 mm from it in depth (another part of the
+/// body in front or behind). `kinds`: per vertex. Each pixel weighs `weight`. Into
+/// `targets`, ordered by vertex.
 #[allow(clippy::too_many_arguments)]
 fn add_outline_pairs(
     kinds: &[OutlineKind],
@@ -1989,7 +1989,7 @@ mod tests {
         // The left side's vertices the body's (the hand held again): the middle six go to
         // the pixels' outer edge, half a pixel beyond column 15 along their normal; the
         // vertex at the silhouette stays where it is.
-        kinds[..9].fill(OutlineKind::Body);
+        kinds[..9].fill(OutlineKind::HeadOrLeg);
         kinds[9] = OutlineKind::Held;
         let targets = outline(&kinds, &pos, &normals);
         let ids: Vec<u32> = targets.iter().map(|t| t.0).collect();
@@ -2061,7 +2061,7 @@ mod tests {
             let tol = if (1..=6).contains(i) { 1e-6 } else { 0.5 };
             assert!(err < tol, "vertex {i} pulled to column {u}");
         }
-        assert!(pulled(OutlineKind::Body).is_empty());
+        assert!(pulled(OutlineKind::HeadOrLeg).is_empty());
     }
 
     #[test]

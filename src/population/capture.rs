@@ -243,10 +243,10 @@ pub fn record_subject(
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let body = s.body(&g.assets, &g.rig)?;
     let mut rng = Rng::new(seed);
-    let prof = match KinectProfile::of(set.kinect) {
-        p if set.exact_sensor => p.exact(),
-        p => p,
-    };
+    let mut prof = KinectProfile::of(set.kinect);
+    if set.exact_sensor {
+        prof = prof.exact();
+    }
     let cam = set.camera();
     let frame_angles = |rng: &mut Rng| {
         let mut a = s.angles.clone();
