@@ -470,6 +470,7 @@ fn the_template_measures_a_body_as_its_full_resolution_mesh_does() {
                 .map(|p| top.parts[index.nearest(p).0])
                 .collect(),
             regions: Vec::new(),
+            omphalion: top.omphalion.map(|v| g.template.vertex_ids[v as usize]),
         };
         let a = measure(&top, &coarse).unwrap().measurements;
         let b = measure(&full_top, &body.positions).unwrap().measurements;

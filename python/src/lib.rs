@@ -415,6 +415,7 @@ fn reconstruct<'py>(
     }
     out.set_item("poses", poses)?;
     out.set_item("measurements", to_py(py, &body.measures.measurements)?)?;
+    out.set_item("ansur", to_py(py, &body.ansur)?)?;
     out.set_item("warnings", PyList::new(py, body.warnings(&sf, &sb))?)?;
     let report = PyReport {
         body: body.report(&sf, &sb),
@@ -499,7 +500,8 @@ fn register<'py>(
     Ok(out)
 }
 
-/// ISO 7250-1 measurements (mm) of a body in a model's topology and standard posture.
+/// ISO 7250-1 measurements (mm) of a body in a model's topology and standard posture, with
+/// `ansur`: the same body by ANSUR II's definitions (mm; volume_l in L, mass_kg in kg, bmi).
 #[pyfunction]
 #[pyo3(signature = (vertices, model=None))]
 fn measure<'py>(
@@ -516,10 +518,17 @@ fn measure<'py>(
             m.n_vertices()
         )));
     }
-    let r = py
-        .detach(|| bodyfit::measure::measure(&bodyfit::measure::Topology::of(&m), &v))
+    let (r, ansur) = py
+        .detach(|| {
+            let top = bodyfit::measure::Topology::of(&m);
+            let r = bodyfit::measure::measure(&top, &v)?;
+            let a = bodyfit::measure::measure_ansur(&top, &v, &r)?;
+            Ok::<_, bodyfit::Error>((r, a))
+        })
         .map_err(err)?;
-    to_py(py, &r.measurements)
+    let out = to_py(py, &r.measurements)?;
+    out.set_item("ansur", to_py(py, &ansur)?)?;
+    Ok(out)
 }
 
 #[pymodule]

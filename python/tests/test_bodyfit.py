@@ -110,10 +110,16 @@ def test_reconstruct_gives_the_cli_body(cli_f1, py_f1):
     for side in ["front", "back"]:
         v, _ = model.pose(params["shape"], dict(params["poses"][side], scale=params["scale"]))
         assert np.abs(r[f"fit_{side}"] - v).max() <= 1e-9, side
-    m = json.loads((cli_f1 / "measurements.json").read_text())["measurements"]
-    assert r["measurements"].keys() == m.keys()
-    for k in m:
-        assert abs(r["measurements"][k] - m[k]) <= 1e-9, k
+    file = json.loads((cli_f1 / "measurements.json").read_text())
+    for key in ["measurements", "ansur"]:
+        m = file[key]
+        assert r[key].keys() == m.keys()
+        for k in m:
+            assert abs(r[key][k] - m[k]) <= 1e-9, (key, k)
+    # Mass from the volume at 1.02 kg/L, BMI from the mass and the stature.
+    a = r["ansur"]
+    assert abs(a["mass_kg"] - 1.02 * a["volume_l"]) <= 1e-9
+    assert abs(a["bmi"] - a["mass_kg"] / (a["stature"] / 1000) ** 2) <= 1e-9
     rep = json.loads((cli_f1 / "report.json").read_text())
     assert r["report"]["points"] == rep["points"]
     assert r["warnings"] == rep["warnings"] == []

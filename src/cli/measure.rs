@@ -24,7 +24,9 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
         a.model.as_deref(),
         std::path::Path::new(bodyfit::model::file::DEFAULT_MODEL),
     )?;
-    let m = bodyfit::measure::measure(&bodyfit::measure::Topology::of(&body_model), &body)?;
+    let top = bodyfit::measure::Topology::of(&body_model);
+    let m = bodyfit::measure::measure(&top, &body)?;
+    let ansur = bodyfit::measure::measure_ansur(&top, &body, &m)?;
     if let Some(p) = &a.picture {
         bodyfit::render::pictures::measurement_picture(
             &body_model,
@@ -48,8 +50,29 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             s.height_mm, s.width_mm, s.depth_mm
         );
     }
+    println!(
+        "ansur ({}):",
+        if top.omphalion.is_some() {
+            "waist at the navel"
+        } else {
+            "no navel found: waist at the iliac crest"
+        }
+    );
+    for (name, v) in ansur.entries() {
+        println!("  {name:<24} {v:>8.1} mm");
+    }
+    println!(
+        "  {:<24} {:>8.1} L\n  {:<24} {:>8.1} kg ({} kg/L)\n  {:<24} {:>8.1} kg/m2",
+        "volume",
+        ansur.volume_l,
+        "mass",
+        ansur.mass_kg,
+        bodyfit::measure::BODY_DENSITY_KG_PER_L,
+        "bmi",
+        ansur.bmi
+    );
     if let Some(j) = &a.json {
-        bodyfit::ops::measure::write_measurements(j, &m)?;
+        bodyfit::ops::measure::write_measurements(j, &m, &ansur)?;
         println!("wrote {}", j.display());
     }
     Ok(())

@@ -1,6 +1,7 @@
 //! The `bodyfit` command line: one file per command, each its clap `Args` and a `run` that
 //! maps the arguments to a library operation's options, calls it and prints the result.
 
+pub mod ansur;
 pub mod bench;
 pub mod body;
 pub mod bootstrap;
@@ -99,6 +100,10 @@ pub enum Command {
     Bootstrap(bootstrap::Args),
     /// The paper's experiments on the open population, with REPORT.md (findings 1-5).
     Experiment(experiment::Args),
+    /// Bodies (a generated population or a shape space's draws) measured by ANSUR II's
+    /// definitions against the survey's 6,068 real adults: means, spreads, mass, BMI and
+    /// correlations, per sex.
+    Ansur(ansur::Args),
     /// Release-mode benchmarks of the hot paths (median, min, max over repetitions).
     Bench(bench::Args),
 }
@@ -118,6 +123,7 @@ pub fn run(cli: Cli) -> bodyfit::Result<()> {
         Command::Evaluate(a) => evaluate::run(a),
         Command::Demo(a) => demo::run(a),
         Command::Measure(a) => measure::run(a),
+        Command::Ansur(a) => ansur::run(a),
         Command::Validate(a) => validate::run(a),
         Command::Record(a) => record::run(a),
         Command::View(a) => view::run(a),

@@ -113,27 +113,7 @@ impl Phenotype {
 pub fn full_body(a: &Assets, ph: &Phenotype, locals: &[(usize, f64)]) -> Result<Vec<Vec3>> {
     ph.validate()?;
     let mut v = a.base.clone();
-    let cache: Vec<(Param, Vec<f64>)> = [
-        Param::Gender,
-        Param::Age,
-        Param::Muscle,
-        Param::Weight,
-        Param::Height,
-        Param::Proportions,
-        Param::Race,
-    ]
-    .iter()
-    .map(|&p| (p, ph.weights(p)))
-    .collect();
-    let w = |p: Param, k: usize| {
-        cache
-            .iter()
-            .find(|c| c.0 == p)
-            .map(|c| c.1[k])
-            .unwrap_or(0.0)
-    };
-    for m in &a.macros {
-        let c: f64 = m.factors.iter().map(|&(p, k)| w(p, k)).product();
+    for (m, c) in a.macros.iter().zip(macro_coefficients(a, ph)) {
         if c != 0.0 {
             add(&mut v, &m.target.deltas, c);
         }
@@ -153,6 +133,34 @@ pub fn full_body(a: &Assets, ph: &Phenotype, locals: &[(usize, f64)]) -> Result<
         }
     }
     Ok(v)
+}
+
+/// Each macro target's coefficient for `ph`: the product, over the parts of the target's
+/// name, of the phenotype's interpolation weights (in the order of `a.macros`).
+pub fn macro_coefficients(a: &Assets, ph: &Phenotype) -> Vec<f64> {
+    let cache: Vec<(Param, Vec<f64>)> = [
+        Param::Gender,
+        Param::Age,
+        Param::Muscle,
+        Param::Weight,
+        Param::Height,
+        Param::Proportions,
+        Param::Race,
+    ]
+    .iter()
+    .map(|&p| (p, ph.weights(p)))
+    .collect();
+    let w = |p: Param, k: usize| {
+        cache
+            .iter()
+            .find(|c| c.0 == p)
+            .map(|c| c.1[k])
+            .unwrap_or(0.0)
+    };
+    a.macros
+        .iter()
+        .map(|m| m.factors.iter().map(|&(p, k)| w(p, k)).product())
+        .collect()
 }
 
 fn add(v: &mut [Vec3], deltas: &[(u32, [f32; 3])], c: f64) {

@@ -15,6 +15,9 @@ use crate::geometry::section::{
 use crate::geometry::Vec3;
 use crate::model::{Region, SScape};
 
+pub mod ansur;
+pub use ansur::{find_omphalion, measure_ansur, AnsurMeasurements, BODY_DENSITY_KG_PER_L};
+
 /// Which part of the body a template vertex moves with (from its dominant skinning joint).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Part {
@@ -149,6 +152,9 @@ pub struct Topology<'a> {
     /// Each vertex's region (head, hands, feet or the rest of the body); empty where the
     /// topology is not a model's (the truth metrics' per-region offsets are then left out).
     pub regions: Vec<Region>,
+    /// The navel's vertex (ANSUR's waist level), found on the model's mean by
+    /// [`find_omphalion`]; None: the waist at the navel is read at the iliac crest.
+    pub omphalion: Option<u32>,
 }
 
 impl<'a> Topology<'a> {
@@ -158,12 +164,20 @@ impl<'a> Topology<'a> {
         let parts = (0..model.n_vertices())
             .map(|i| Part::of_vertex(model, i))
             .collect();
-        Topology {
+        let mut top = Topology {
             faces: &model.faces,
             landmarks: &model.landmarks,
             parts,
             regions: model.regions.clone(),
-        }
+            omphalion: None,
+        };
+        let mean: Vec<Vec3> = model
+            .mean
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect();
+        top.omphalion = find_omphalion(&top, &mean);
+        top
     }
 
     fn landmark(&self, p: &[Vec3], name: &str) -> Result<Vec3> {
@@ -308,6 +322,11 @@ fn hull_contains(hull: &[[f64; 2]], q: [f64; 2]) -> bool {
 /// Levels tried between two heights for the waist's smallest and the hips' largest girth.
 const SEARCH_LEVELS: usize = 24;
 
+/// [`SEARCH_LEVELS`] heights from `a` to `b`, both included.
+fn levels(a: f64, b: f64) -> impl Iterator<Item = f64> {
+    (0..SEARCH_LEVELS).map(move |k| a + (b - a) * k as f64 / (SEARCH_LEVELS - 1) as f64)
+}
+
 /// The neck's levels, as fractions of the way from its base to the ears: its girth falls
 /// steeply over the shoulders' slope below a quarter of the way and rises at the chin
 /// above six tenths; its smallest lies between (0.33-0.5 on 60 generated bodies).
@@ -341,9 +360,6 @@ pub fn measure(top: &Topology, p: &[Vec3]) -> Result<BodyMeasures> {
     let crest = pair("Iliocristale")?;
     let rib = pair("10th Rib")?;
     let (crest_z, rib_z) = (0.5 * (crest.0.z + crest.1.z), 0.5 * (rib.0.z + rib.1.z));
-    let levels = |a: f64, b: f64| {
-        (0..SEARCH_LEVELS).map(move |k| a + (b - a) * k as f64 / (SEARCH_LEVELS - 1) as f64)
-    };
     let (waist, waist_line) = levels(crest_z.min(rib_z), crest_z.max(rib_z))
         .map(|z| torso_at(top, p, z, floor))
         .min_by(|a, b| a.0.girth_mm.total_cmp(&b.0.girth_mm))
@@ -495,6 +511,7 @@ mod tests {
             landmarks: &[],
             parts: vec![Part::Trunk; p.len()],
             regions: Vec::new(),
+            omphalion: None,
         };
         let (base, ears) = (Vec3::zeros(), Vec3::new(0.0, 0.0, 200.0));
         let (g, line) = neck_girth(&top, &p, &base, &ears);
@@ -526,6 +543,7 @@ mod tests {
             landmarks: &[],
             parts: vec![Part::Trunk; p.len()],
             regions: Vec::new(),
+            omphalion: None,
         };
         let plane = SectionPlane::horizontal(50.0);
         let axis = Vec3::new(0.0, 0.0, 50.0);

@@ -3,6 +3,7 @@
 //! next to its report type. The command line (`src/cli/`) and the Python package
 //! (`python/`) call them and print or convert the results, so both give the same numbers.
 
+pub mod ansur;
 pub mod bootstrap;
 pub mod demo;
 pub mod evaluate;

@@ -61,6 +61,8 @@ pub struct Body {
     pub standard: Vec<Vec3>,
     /// ISO 7250-1 measurements of the standard-posture body (docs/measurements.md).
     pub measures: BodyMeasures,
+    /// The same body by ANSUR II's definitions, with its volume, mass and BMI.
+    pub ansur: crate::measure::AnsurMeasurements,
 }
 
 impl Body {
@@ -189,7 +191,9 @@ pub fn reconstruct_body(
     };
     let fit = reconstruct_with_landmarks(model, front, back, landmarks, &ro)?;
     let standard = standard_posture(model, &fit.joint);
-    let measures = crate::measure::measure(&crate::measure::Topology::of(model), &standard)?;
+    let top = crate::measure::Topology::of(model);
+    let measures = crate::measure::measure(&top, &standard)?;
+    let ansur = crate::measure::measure_ansur(&top, &standard, &measures)?;
     Ok(Body {
         components,
         fit_components: fit_space(components, opts.fit_components, model),
@@ -197,6 +201,7 @@ pub fn reconstruct_body(
         fit_back: posed_frame(model, &fit.joint, 1),
         standard,
         measures,
+        ansur,
         fit,
     })
 }
@@ -528,7 +533,11 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
         pose_layout: "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order".into(),
     };
     write_json_atomic(&dir.join(files::PARAMS), &params)?;
-    crate::ops::measure::write_measurements(&dir.join(files::MEASUREMENTS), &body.measures)?;
+    crate::ops::measure::write_measurements(
+        &dir.join(files::MEASUREMENTS),
+        &body.measures,
+        &body.ansur,
+    )?;
     // The input notes (landmark names the model does not know) join the frames' warnings.
     front.seg.warnings.extend(notes);
     let report = ReconstructReport {

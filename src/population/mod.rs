@@ -2,6 +2,8 @@
 //! seeded population samplers, exactly registered template-topology bodies, and the
 //! recorder (`capture`) that films them with the virtual sensors (fixtures, validation).
 
+pub mod ansur;
+pub mod calibrate;
 pub mod capture;
 pub mod dataset;
 pub mod posture;

@@ -12,6 +12,8 @@ use crate::error::Result;
 use crate::makehuman::assets::Assets;
 use crate::makehuman::body::{age_parameter, generate, Body, Phenotype, ReducedRig};
 use crate::model::Pose;
+use crate::population::ansur::Sex;
+use crate::population::calibrate::{builtin_solved, SolvedRow};
 use crate::rng::Rng;
 
 /// The two named populations.
@@ -23,6 +25,18 @@ pub enum Population {
     /// About 111 young adults (20-30 years) of average build: the stand-in for the small
     /// MPI set the paper's baseline space was learned from.
     Narrow,
+    /// Real adults: ANSUR II people (every third of the survey) with the MakeHuman
+    /// parameters solved so that each body measures as its person did
+    /// ([`crate::population::calibrate`]), four of every five of them (the fifth is
+    /// [`Population::AnsurHeldOut`]); men and women alternate.
+    Ansur,
+    /// The paper's narrow space from real adults: the [`Population::Ansur`] people aged 20-30
+    /// whose BMI lies in the middle half of their sex's in that age band.
+    #[serde(rename = "ansur-narrow")]
+    AnsurNarrow,
+    /// The ANSUR people no space is learned from (every fifth solved one): for validation.
+    #[serde(rename = "ansur-heldout")]
+    AnsurHeldOut,
 }
 
 impl std::str::FromStr for Population {
@@ -31,7 +45,12 @@ impl std::str::FromStr for Population {
         match s {
             "broad" => Ok(Population::Broad),
             "narrow" => Ok(Population::Narrow),
-            _ => Err(format!("unknown population {s:?} (broad or narrow)")),
+            "ansur" => Ok(Population::Ansur),
+            "ansur-narrow" => Ok(Population::AnsurNarrow),
+            "ansur-heldout" => Ok(Population::AnsurHeldOut),
+            _ => Err(format!(
+                "unknown population {s:?} (broad, narrow, ansur, ansur-narrow or ansur-heldout)"
+            )),
         }
     }
 }
@@ -48,10 +67,18 @@ pub struct Spread {
 }
 
 impl Population {
-    /// Its parameters.
+    /// Whether its people are ANSUR II's (solved, not drawn).
+    pub fn is_ansur(self) -> bool {
+        matches!(
+            self,
+            Population::Ansur | Population::AnsurNarrow | Population::AnsurHeldOut
+        )
+    }
+
+    /// Its parameters (of an ANSUR population only the postures' spread is used).
     pub fn spread(self) -> Spread {
         match self {
-            Population::Broad => Spread {
+            Population::Broad | Population::Ansur | Population::AnsurHeldOut => Spread {
                 years: (18.0, 65.0),
                 build_sd: 0.18,
                 proportions_sd: 0.25,
@@ -59,7 +86,7 @@ impl Population {
                 local_sd: 0.3,
                 angle_sd: 1.0,
             },
-            Population::Narrow => Spread {
+            Population::Narrow | Population::AnsurNarrow => Spread {
                 years: (20.0, 30.0),
                 build_sd: 0.05,
                 proportions_sd: 0.05,
@@ -177,6 +204,9 @@ pub fn sample_with(
     a: &Assets,
     rig: &ReducedRig,
 ) -> Result<Vec<Subject>> {
+    if pop.is_ansur() {
+        return sample_ansur(pop, sp, n, seed, a);
+    }
     let mut rng = Rng::new(seed ^ if pop == Population::Broad { 0xb0 } else { 0x1a });
     let sides = side_partners(a);
     let mut out = Vec::with_capacity(n);
@@ -192,9 +222,8 @@ pub fn sample_with(
             Population::Broad => {
                 [rng.normal(), rng.normal(), rng.normal()].map(|x| (sp.race_spread * x).exp())
             }
-            Population::Narrow => {
-                [0.1, 0.1, 0.8].map(|x: f64| x * (sp.race_spread * rng.normal()).exp())
-            }
+            // The ANSUR populations returned above.
+            _ => [0.1, 0.1, 0.8].map(|x: f64| x * (sp.race_spread * rng.normal()).exp()),
         };
         let ph = Phenotype {
             gender: if male { 0.0 } else { 1.0 },
@@ -238,6 +267,97 @@ pub fn sample_with(
         Ok(())
     })?;
     Ok(out)
+}
+
+/// Every fifth row of the solved table (index % 5 == 4) is held out of the ANSUR spaces.
+pub const HELD_OUT_EVERY: usize = 5;
+
+/// The solved ANSUR rows of an ANSUR population, in table order.
+pub fn ansur_rows(pop: Population) -> Vec<SolvedRow> {
+    let rows = builtin_solved();
+    let held = |k: usize| k % HELD_OUT_EVERY == HELD_OUT_EVERY - 1;
+    let train: Vec<SolvedRow> = rows
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| held(*k) == (pop == Population::AnsurHeldOut))
+        .map(|(_, r)| r.clone())
+        .collect();
+    if pop != Population::AnsurNarrow {
+        return train;
+    }
+    let bmi = |r: &SolvedRow| r.mass_kg / (r.stature_mm / 1000.0).powi(2);
+    let young: Vec<&SolvedRow> = train
+        .iter()
+        .filter(|r| (20.0..=30.0).contains(&r.age_years))
+        .collect();
+    let quartiles = |sex: Sex| {
+        let mut b: Vec<f64> = young
+            .iter()
+            .filter(|r| r.sex == sex)
+            .map(|r| bmi(r))
+            .collect();
+        b.sort_by(f64::total_cmp);
+        let at = |q: f64| b.get((q * (b.len().max(1) - 1) as f64) as usize).copied();
+        (at(0.25).unwrap_or(0.0), at(0.75).unwrap_or(0.0))
+    };
+    let (m, f) = (quartiles(Sex::Male), quartiles(Sex::Female));
+    young
+        .into_iter()
+        .filter(|r| {
+            let (lo, hi) = if r.sex == Sex::Male { m } else { f };
+            (lo..=hi).contains(&bmi(r))
+        })
+        .cloned()
+        .collect()
+}
+
+/// `n` subjects of an ANSUR population: men and women alternate, each drawn without
+/// replacement from its sex's people (seeded shuffle); postures as the broad population's.
+fn sample_ansur(
+    pop: Population,
+    sp: &Spread,
+    n: usize,
+    seed: u64,
+    a: &Assets,
+) -> Result<Vec<Subject>> {
+    let rows = ansur_rows(pop);
+    let mut rng = Rng::new(seed ^ 0xa5);
+    let mut by_sex = |sex: Sex| {
+        let mut v: Vec<&SolvedRow> = rows.iter().filter(|r| r.sex == sex).collect();
+        for i in (1..v.len()).rev() {
+            let j = rng.below(i + 1);
+            v.swap(i, j);
+        }
+        v
+    };
+    let (men, women) = (by_sex(Sex::Male), by_sex(Sex::Female));
+    if n.div_ceil(2) > men.len() || n / 2 > women.len() {
+        return Err(crate::error::Error::invalid(format!(
+            "--n {n}: the {pop:?} population has {} men and {} women, and men and women \
+             alternate: at most {} people",
+            men.len(),
+            women.len(),
+            2 * men.len().min(women.len()) + usize::from(men.len() > women.len())
+        )));
+    }
+    (0..n)
+        .map(|k| {
+            let r = if k % 2 == 0 { men[k / 2] } else { women[k / 2] };
+            let (phenotype, locals) = r.parameters(a)?;
+            let angles = (0..25)
+                .map(|j| sp.angle_sd * ANGLE_SD[j] * rng.normal())
+                .collect();
+            Ok(Subject {
+                id: format!("a{}", r.id),
+                sex: r.sex.name().to_string(),
+                age_years: r.age_years,
+                target_stature_mm: r.stature_mm,
+                phenotype,
+                locals,
+                angles,
+            })
+        })
+        .collect()
 }
 
 /// The height parameter giving `stature` mm (stature is linear in it; clamped to [0, 1]).
