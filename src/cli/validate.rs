@@ -40,6 +40,14 @@ pub struct Args {
     /// costs: the same subjects otherwise).
     #[arg(long)]
     pub exact_sensor: bool,
+    /// Where the subjects come from: broad (generated), or ansur-heldout (real adults of
+    /// ANSUR II that no ANSUR space was learned from); ansur and ansur-narrow also work.
+    #[arg(long, default_value = "broad")]
+    pub population: bodyfit::population::sampler::Population,
+    /// Displace each true body along its normals by a smooth random field of this scale
+    /// (mm): bodies no MakeHuman space spans (10: a few mm to a few cm).
+    #[arg(long, default_value_t = 0.0)]
+    pub displace_mm: f64,
     #[command(flatten)]
     pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
@@ -59,6 +67,8 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             fit_components: a.fit_components,
             posture: a.posture,
             exact_sensor: a.exact_sensor,
+            population: a.population,
+            displacement_mm: a.displace_mm,
             out: a.out.clone(),
         },
         &super::progress::CliProgress::new(),

@@ -43,7 +43,20 @@ pub struct ValidateOptions {
     /// older reports: false.
     #[serde(default)]
     pub exact_sensor: bool,
+    /// Where the subjects come from: the broad generated population (default), or real
+    /// adults no space was learned from (`ansur-heldout`). Absent in older reports: broad.
+    #[serde(default = "default_population")]
+    pub population: Population,
+    /// Each true body displaced along its normals by a smooth random field of this scale
+    /// (mm; 0: none): bodies outside what any MakeHuman space spans
+    /// ([`crate::population::capture::displace_smoothly`]). Absent in older reports: 0.
+    #[serde(default)]
+    pub displacement_mm: f64,
     pub out: PathBuf,
+}
+
+fn default_population() -> Population {
+    Population::Broad
 }
 
 fn default_fit_components() -> usize {
@@ -246,7 +259,13 @@ pub fn run_validate(
     if opts.n == 0 {
         return Err(Error::invalid("validate --n must be at least 1"));
     }
-    let subjects = sample(Population::Broad, opts.n, opts.seed, &g.assets, &g.rig)?;
+    if !(opts.displacement_mm.is_finite() && (0.0..=100.0).contains(&opts.displacement_mm)) {
+        return Err(Error::invalid(format!(
+            "validate --displace-mm {}: a displacement scale of 0-100 mm",
+            opts.displacement_mm
+        )));
+    }
+    let subjects = sample(opts.population, opts.n, opts.seed, &g.assets, &g.rig)?;
     // The model once, for every subject's floor (the reconstructions read it themselves).
     let model = crate::model::read_model(&opts.model)?;
     let top = crate::measure::Topology::of(&model);
@@ -278,6 +297,7 @@ pub fn run_validate(
                 back_turn_deg,
                 look_at_height_mm: 0.5 * s.target_stature_mm,
                 exact_sensor: opts.exact_sensor,
+                displacement_mm: opts.displacement_mm,
                 ..Default::default()
             };
             let sensor_seed = rng.next_u64();

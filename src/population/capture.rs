@@ -40,6 +40,39 @@ pub struct CaptureSettings {
     /// noise, its unseen parts kept.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub exact_sensor: bool,
+    /// A body beyond the MakeHuman sampler: the true surface displaced along its normals by
+    /// a smooth random field of this scale (mm; 0: none), [`displace_smoothly`].
+    #[serde(skip_serializing_if = "is_zero")]
+    pub displacement_mm: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// Displace a body along its vertex normals by a smooth random field: the sum of 16
+/// Gaussian bumps centred on random body vertices, each of width (s.d.) 60-160 mm and
+/// height `scale_mm` x N(0, 1); the joints stay. Every MakeHuman body is a linear
+/// combination of the same few hundred targets, so a space learned from them holds any
+/// other; a field like this one is not in their span (a few mm to a few cm at 10 mm).
+pub fn displace_smoothly(body: &mut Body, faces: &[[u32; 3]], scale_mm: f64, seed: u64) {
+    let mut rng = Rng::new(seed ^ 0xd15);
+    let n = body.positions.len();
+    let bumps: Vec<(Vec3, f64, f64)> = (0..16)
+        .map(|_| {
+            let c = body.positions[rng.below(n)];
+            let sd = rng.range(60.0, 160.0);
+            (c, sd, scale_mm * rng.normal())
+        })
+        .collect();
+    let normals = crate::geometry::mesh::vertex_normals(&body.positions, faces);
+    for (p, nrm) in body.positions.iter_mut().zip(&normals) {
+        let d: f64 = bumps
+            .iter()
+            .map(|(c, sd, h)| h * (-(*p - c).norm_squared() / (2.0 * sd * sd)).exp())
+            .sum();
+        *p += nrm * d;
+    }
 }
 
 impl Default for CaptureSettings {
@@ -53,6 +86,7 @@ impl Default for CaptureSettings {
             pose_change_rad: 0.06,
             back_turn_deg: 180.0,
             exact_sensor: false,
+            displacement_mm: 0.0,
         }
     }
 }
@@ -241,7 +275,10 @@ pub fn record_subject(
     seed: u64,
 ) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let body = s.body(&g.assets, &g.rig)?;
+    let mut body = s.body(&g.assets, &g.rig)?;
+    if set.displacement_mm > 0.0 {
+        displace_smoothly(&mut body, &g.assets.body_faces, set.displacement_mm, seed);
+    }
     let mut rng = Rng::new(seed);
     let mut prof = KinectProfile::of(set.kinect);
     if set.exact_sensor {

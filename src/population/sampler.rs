@@ -205,7 +205,7 @@ pub fn sample_with(
     rig: &ReducedRig,
 ) -> Result<Vec<Subject>> {
     if pop.is_ansur() {
-        return sample_ansur(pop, sp, n, seed, a);
+        return sample_ansur(pop, sp, n, seed, a, rig);
     }
     let mut rng = Rng::new(seed ^ if pop == Population::Broad { 0xb0 } else { 0x1a });
     let sides = side_partners(a);
@@ -311,6 +311,10 @@ pub fn ansur_rows(pop: Population) -> Vec<SolvedRow> {
         .collect()
 }
 
+/// How much the modifiers an ANSUR person's solve left alone vary, as a fraction of the
+/// broad population's spread (0: not at all).
+pub const ANSUR_VARIETY: f64 = 1.0;
+
 /// `n` subjects of an ANSUR population: men and women alternate, each drawn without
 /// replacement from its sex's people (seeded shuffle); postures as the broad population's.
 fn sample_ansur(
@@ -319,6 +323,7 @@ fn sample_ansur(
     n: usize,
     seed: u64,
     a: &Assets,
+    rig: &ReducedRig,
 ) -> Result<Vec<Subject>> {
     let rows = ansur_rows(pop);
     let mut rng = Rng::new(seed ^ 0xa5);
@@ -331,6 +336,7 @@ fn sample_ansur(
         v
     };
     let (men, women) = (by_sex(Sex::Male), by_sex(Sex::Female));
+    let sides = side_partners(a);
     if n.div_ceil(2) > men.len() || n / 2 > women.len() {
         return Err(crate::error::Error::invalid(format!(
             "--n {n}: the {pop:?} population has {} men and {} women, and men and women \
@@ -340,10 +346,20 @@ fn sample_ansur(
             2 * men.len().min(women.len()) + usize::from(men.len() > women.len())
         )));
     }
-    (0..n)
+    let mut out = (0..n)
         .map(|k| {
             let r = if k % 2 == 0 { men[k / 2] } else { women[k / 2] };
-            let (phenotype, locals) = r.parameters(a)?;
+            let (phenotype, mut locals) = r.parameters(a)?;
+            // The modifiers the solve left alone vary as the broad population's do, at
+            // ANSUR_VARIETY of its spread: shape the survey does not measure.
+            let draws: Vec<f64> = (0..a.locals.len()).map(|_| rng.normal()).collect();
+            let solved: Vec<usize> = locals.iter().map(|l| l.0).collect();
+            if ANSUR_VARIETY > 0.0 {
+                for i in (0..a.locals.len()).filter(|i| !solved.contains(i)) {
+                    let x = ANSUR_VARIETY * sp.local_sd * sided_draw(&draws, &sides, i);
+                    locals.push((i, x.clamp(-1.0, 1.0)));
+                }
+            }
             let angles = (0..25)
                 .map(|j| sp.angle_sd * ANGLE_SD[j] * rng.normal())
                 .collect();
@@ -357,7 +373,18 @@ fn sample_ansur(
                 angles,
             })
         })
-        .collect()
+        .collect::<Result<Vec<Subject>>>()?;
+    // The variety moves the stature too (the legs', neck's and head's own modifiers): the
+    // height parameter is solved again for the person's stature, as the broad sampler does.
+    if ANSUR_VARIETY > 0.0 {
+        use rayon::prelude::*;
+        out.par_iter_mut().try_for_each(|s| -> Result<()> {
+            s.phenotype.height =
+                solve_height(a, rig, &s.phenotype, &s.locals, s.target_stature_mm)?;
+            Ok(())
+        })?;
+    }
+    Ok(out)
 }
 
 /// The height parameter giving `stature` mm (stature is linear in it; clamped to [0, 1]).
