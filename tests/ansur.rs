@@ -195,12 +195,12 @@ fn the_ansur_population_measures_like_real_adults() {
                 grp.group
             );
         }
-        // Chest with waist, men / women / both: 0.81 / 0.76 / 0.81 measured on 1,000 and
-        // 0.86 / 0.67 / 0.79 on these 200 (ANSUR 0.89 / 0.84 / 0.87; the broad population's
+        // Chest with waist, men / women / both: 0.86 / 0.83 / 0.86 measured on 1,000 and
+        // 0.89 / 0.71 / 0.82 on these 200 (ANSUR 0.89 / 0.84 / 0.87; the broad population's
         // 0.47 / 0.34 / 0.53).
         let cw = &grp.correlations[0];
         let bound = if grp.group.starts_with("both") {
-            0.72
+            0.75
         } else {
             0.6
         };

@@ -132,6 +132,14 @@ pub const SOLVED_MODIFIERS: [&str; 29] = [
     "lowerleg-fat-decr-incr",
 ];
 
+/// Whether MakeHuman local modifier `local` is the solved modifier `name` (its unsided
+/// name, or either side's: "l-NAME", "r-NAME").
+fn is_modifier(local: &str, name: &str) -> bool {
+    local == name
+        || local.strip_prefix("l-") == Some(name)
+        || local.strip_prefix("r-") == Some(name)
+}
+
 /// The ANSUR columns the solve matches (besides `mass_kg`). Left out: the chest's and the
 /// hips' breadths (the survey's subjects stand with the feet together and the arms hanging,
 /// the MakeHuman rest posture with both abducted, which widens the hips' section; and the
@@ -239,11 +247,7 @@ impl<'a> Solver<'a> {
                     .locals
                     .iter()
                     .enumerate()
-                    .filter(|(_, l)| {
-                        l.name == *name
-                            || l.name.strip_prefix("l-") == Some(name)
-                            || l.name.strip_prefix("r-") == Some(name)
-                    })
+                    .filter(|(_, l)| is_modifier(&l.name, name))
                     .map(|(i, _)| i)
                     .collect();
                 if s.is_empty() {
@@ -498,11 +502,7 @@ impl SolvedRow {
         let value = |name: &str| {
             s.locals
                 .iter()
-                .find(|(n, _)| {
-                    n == name
-                        || n.strip_prefix("l-") == Some(name)
-                        || n.strip_prefix("r-") == Some(name)
-                })
+                .find(|(n, _)| is_modifier(n, name))
                 .map_or(0.0, |l| l.1)
         };
         let ph = &s.phenotype;
@@ -532,10 +532,7 @@ impl SolvedRow {
         for (name, &v) in SOLVED_MODIFIERS.iter().zip(&self.modifiers) {
             let mut found = false;
             for (i, l) in a.locals.iter().enumerate() {
-                if l.name == *name
-                    || l.name.strip_prefix("l-") == Some(name)
-                    || l.name.strip_prefix("r-") == Some(name)
-                {
+                if is_modifier(&l.name, name) {
                     locals.push((i, v));
                     found = true;
                 }

@@ -6,7 +6,9 @@
 //! muscle and proportions are normal around MakeHuman's averages (s.d. below), race weights
 //! are random mixtures, every local modifier of the body groups gets a normal amplitude (the
 //! left and right ones of a sided modifier nearly alike: [`SIDE_ASYMMETRY`]), and
-//! joint angles vary a little about the A-pose, as real scan subjects stand.
+//! joint angles vary a little about the A-pose, as real scan subjects stand. The ANSUR
+//! populations are the survey's people with their solved parameters instead
+//! ([`crate::population::calibrate`]).
 
 use crate::error::Result;
 use crate::makehuman::assets::Assets;
@@ -16,7 +18,7 @@ use crate::population::ansur::Sex;
 use crate::population::calibrate::{builtin_solved, SolvedRow};
 use crate::rng::Rng;
 
-/// The two named populations.
+/// The named populations: generated (broad, narrow) or real adults' (ANSUR).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Population {
@@ -312,8 +314,11 @@ pub fn ansur_rows(pop: Population) -> Vec<SolvedRow> {
 }
 
 /// How much the modifiers an ANSUR person's solve left alone vary, as a fraction of the
-/// broad population's spread (0: not at all).
-pub const ANSUR_VARIETY: f64 = 1.0;
+/// broad population's spread (0: not at all). Without them a space learned from the ANSUR
+/// people spans only their 29 solved modifiers (on the broad validation set its floor is
+/// 3.5 mm, 0.8 with them); at the full spread the measurements the survey took spread too
+/// (forearm length s.d. x1.7, neck girth x1.4-1.6 against the survey; at half x1.25, x1.2).
+pub const ANSUR_VARIETY: f64 = 0.5;
 
 /// `n` subjects of an ANSUR population: men and women alternate, each drawn without
 /// replacement from its sex's people (seeded shuffle); postures as the broad population's.
