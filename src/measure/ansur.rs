@@ -3,7 +3,7 @@
 //! body's volume, mass and BMI. Same body, frame and units as [`super::measure`] (mm, z up,
 //! standard posture). Definitions, one by one, in `docs/measurements.md`.
 
-use super::{levels, limb_girth, torso_at, BodyMeasures, Part, Topology};
+use super::{limb_girth, torso_at, BodyMeasures, Part, Topology};
 use crate::error::Result;
 use crate::geometry::section::{enclosed_volume, SectionPlane};
 use crate::geometry::Vec3;
@@ -165,12 +165,8 @@ pub fn measure_ansur(top: &Topology, p: &[Vec3], base: &BodyMeasures) -> Result<
         None => mean_z("Iliocristale")?,
     };
     let (waist, _) = torso_at(top, p, navel_z, floor);
-    // Hips: the greatest breadth over the buttock girth's search range (crotch to crest).
     let crotch = lm("Crotch")?;
     let crest_z = mean_z("Iliocristale")?;
-    let hipbreadth = levels(crotch.z + 10.0, crest_z.max(crotch.z + 20.0))
-        .map(|z| torso_at(top, p, z, floor).0.width_mm)
-        .fold(0.0, f64::max);
     // The thigh at the gluteal furrow: the highest level at which each thigh is a curve of
     // its own, 10 mm below the crotch.
     let thigh_plane = SectionPlane::horizontal(crotch.z - 10.0);
@@ -225,7 +221,8 @@ pub fn measure_ansur(top: &Topology, p: &[Vec3], base: &BodyMeasures) -> Result<
         buttockcircumference: s.hip.girth_mm,
         buttockdepth: s.hip.depth_mm,
         buttockheight: s.hip.height_mm,
-        hipbreadth,
+        // The greatest breadth over the buttock girth's levels (crotch to crest).
+        hipbreadth: base.hip_breadth_mm,
         thighcircumference: thigh_g,
         calfcircumference: calf_g,
         neckcircumference: m.neck_girth_mm,

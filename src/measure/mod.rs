@@ -139,6 +139,10 @@ pub struct TorsoSections {
 pub struct BodyMeasures {
     pub measurements: Measurements,
     pub sections: TorsoSections,
+    /// The largest width over the hip girth's levels (mm): ANSUR's hip breadth
+    /// ([`ansur::measure_ansur`]).
+    #[serde(skip)]
+    pub hip_breadth_mm: f64,
     /// `(measurement name, hull outline in 3D)`.
     #[serde(skip)]
     pub lines: Vec<(String, Vec<Vec3>)>,
@@ -368,8 +372,13 @@ pub fn measure(top: &Topology, p: &[Vec3]) -> Result<BodyMeasures> {
     // Hips: the largest girth (the buttocks' greatest protrusion) between the crotch and the
     // iliac crest.
     let crotch = lm("Crotch")?;
-    let (hip, hip_line) = levels(crotch.z + 10.0, crest_z.max(crotch.z + 20.0))
-        .map(|z| torso_at(top, p, z, floor))
+    let hip_levels: Vec<(TorsoSection, Vec<Vec3>)> =
+        levels(crotch.z + 10.0, crest_z.max(crotch.z + 20.0))
+            .map(|z| torso_at(top, p, z, floor))
+            .collect();
+    let hip_breadth_mm = hip_levels.iter().map(|h| h.0.width_mm).fold(0.0, f64::max);
+    let (hip, hip_line) = hip_levels
+        .into_iter()
         .max_by(|a, b| a.0.girth_mm.total_cmp(&b.0.girth_mm))
         .expect("levels");
     lines.push(("hip_girth_mm".to_string(), hip_line));
@@ -420,6 +429,7 @@ pub fn measure(top: &Topology, p: &[Vec3]) -> Result<BodyMeasures> {
     Ok(BodyMeasures {
         measurements,
         sections: TorsoSections { chest, waist, hip },
+        hip_breadth_mm,
         lines,
     })
 }

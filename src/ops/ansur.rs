@@ -188,7 +188,10 @@ fn measure_all(
 fn person_value(t: &AnsurTable, p: &crate::population::ansur::AnsurPerson, c: &str) -> f64 {
     match c {
         "mass_kg" => p.mass_kg,
-        "bmi" => p.mass_kg / (p.values[t.column("stature").unwrap_or(0)] / 1000.0).powi(2),
+        // A table without statures has no BMI (not the first column's).
+        "bmi" => t
+            .column("stature")
+            .map_or(f64::NAN, |k| p.mass_kg / (p.values[k] / 1000.0).powi(2)),
         _ => t.column(c).map_or(f64::NAN, |k| p.values[k]),
     }
 }
