@@ -51,6 +51,27 @@ pub fn measure<F: FnMut()>(name: &str, reps: usize, mut f: F) -> BenchResult {
 ///
 /// `only`: run only the groups whose name contains it (model, solvers, sensors, registration,
 /// protocol, viewer).
+/// The benchmark groups, in the order they run.
+pub const GROUPS: [&str; 6] = [
+    "model",
+    "solvers",
+    "sensors",
+    "registration",
+    "protocol",
+    "viewer",
+];
+
+/// `only` as [`run`] takes it, checked: an error naming the groups when it matches none.
+pub fn check_only(only: Option<&str>) -> crate::Result<()> {
+    match only {
+        Some(o) if !GROUPS.iter().any(|g| g.contains(o)) => Err(crate::Error::invalid(format!(
+            "bench --only {o:?} matches no group: {}",
+            GROUPS.join(", ")
+        ))),
+        _ => Ok(()),
+    }
+}
+
 pub fn run(quick: bool, only: Option<&str>) -> BenchReport {
     let reps = if quick { 10 } else { 100 };
     let mut results = Vec::new();

@@ -1327,3 +1327,167 @@ fn long_commands_report_progress_on_stderr() {
     assert_eq!(many.len(), 20, "{many:?}");
     assert!(many[19].starts_with("[60/60]"), "{many:?}");
 }
+
+/// `measure` checks what it measures (issue 47 item 6): a mesh in metres with or without a
+/// units line, in centimetres, stored y up, or reconstruct's own posed camera-frame fit
+/// measures as the body does (with a warning where it was converted); a shuffled vertex
+/// order and NaN vertices are refused naming the cause. `normalize` refuses the shuffled
+/// mesh too.
+#[test]
+fn measure_checks_units_frame_and_vertex_order() {
+    use bodyfit::geometry::{Mesh, Vec3};
+    let tmp = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures");
+    let truth = root.join("kinect/F1/truth_rest.ply");
+    let m = bodyfit::io::read_mesh(&truth).unwrap();
+    let stature = |out: &str| -> f64 {
+        let line = out.lines().find(|l| l.starts_with("stature")).unwrap();
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    let want = stature(&ok(&["measure", s(&truth)]));
+    let write = |name: &str, f: &dyn Fn(Vec3) -> Vec3, units: &str| {
+        let p = tmp.path().join(name);
+        let mesh = Mesh::new(m.positions.iter().map(|&v| f(v)).collect(), m.faces.clone());
+        bodyfit::io::write_mesh(&p, &mesh, units).unwrap();
+        p
+    };
+    let cases = [
+        write("stated_m.ply", &|v| v / 1000.0, "m"),
+        write("unstated_m.obj", &|v| v / 1000.0, ""),
+        write("cm.obj", &|v| v / 10.0, ""),
+        write("yup.ply", &|v| Vec3::new(v.x, v.z, -v.y), "mm"),
+    ];
+    for (k, p) in cases.iter().enumerate() {
+        let o = bodyfit(&["measure", s(p)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (out, err) = (
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr),
+        );
+        let got = stature(&out);
+        // Turned back into the model's frame, the y-up body stands as the mean does (the
+        // truth leans by under a degree): within 5 mm.
+        assert!((got - want).abs() < 5.0, "{}: {got} vs {want}", p.display());
+        assert_eq!(k > 0, err.contains("warning:"), "{}: {err}", p.display());
+    }
+    let fit = tmp.path().join("fit");
+    let f1 = root.join("kinect/F1");
+    ok(&[
+        "reconstruct",
+        "--front",
+        s(&f1.join("front.png")),
+        "--back",
+        s(&f1.join("back.png")),
+        "--out",
+        s(&fit),
+    ]);
+    let of_fit = stature(&ok(&["measure", s(&fit)]));
+    let posed = bodyfit(&["measure", s(&fit.join("fit_front.ply"))]);
+    let err = String::from_utf8_lossy(&posed.stderr);
+    assert!(err.contains("turned") && err.contains("camera"), "{err}");
+    let got = stature(&String::from_utf8_lossy(&posed.stdout));
+    assert!((got - of_fit).abs() < 15.0, "posed fit {got} vs {of_fit}");
+    // The fit's own model is the only one its coefficients mean a body in.
+    let e = fails(&["measure", s(&fit), "--model", "builtin:narrow"]);
+    assert!(e.contains("another model"), "{e}");
+    ok(&["measure", s(&fit), "--model", "builtin:broad"]);
+    let e = fails(&[
+        "evaluate",
+        "--fit",
+        s(&fit),
+        "--scan",
+        s(&f1.join("laser/scan.ply")),
+        "--components",
+        "500",
+        "--out",
+        s(&tmp.path().join("ev")),
+    ]);
+    assert!(
+        e.contains("--components 500") && e.contains("at most"),
+        "{e}"
+    );
+    // Shuffled and NaN.
+    let mut shuffled = m.positions.clone();
+    let mut rng = bodyfit::rng::Rng::new(3);
+    for i in (1..shuffled.len()).rev() {
+        shuffled.swap(i, rng.below(i + 1));
+    }
+    let p = tmp.path().join("shuffled.ply");
+    bodyfit::io::write_mesh(&p, &Mesh::new(shuffled, m.faces.clone()), "mm").unwrap();
+    let e = fails(&["measure", s(&p)]);
+    assert!(e.contains("vertex order"), "{e}");
+    let e = fails(&["normalize", s(&p), "--out", s(&tmp.path().join("norm"))]);
+    assert!(e.contains("vertex order"), "{e}");
+    let mut nan = m.positions.clone();
+    nan[3] = Vec3::new(f64::NAN, 0.0, 0.0);
+    let text: String = nan
+        .iter()
+        .map(|v| format!("v {} {} {}\n", v.x, v.y, v.z))
+        .chain(
+            m.faces
+                .iter()
+                .map(|f| format!("f {} {} {}\n", f[0] + 1, f[1] + 1, f[2] + 1)),
+        )
+        .collect();
+    let p = tmp.path().join("nan.obj");
+    std::fs::write(&p, text).unwrap();
+    let e = fails(&["measure", s(&p)]);
+    assert!(e.contains("nan.obj") && e.contains("finite"), "{e}");
+}
+
+/// The lesser cases of issue 47 item 11: each a clear error (or a warning) naming the
+/// argument, never a silent clamp or an empty success.
+#[test]
+fn out_of_range_arguments_are_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let e = fails(&["bench", "--only", "nothing"]);
+    assert!(e.contains("nothing") && e.contains("protocol"), "{e}");
+    let out = tmp.path().join("p.ply");
+    let e = fails(&[
+        "model",
+        "pose",
+        "builtin:broad",
+        "--angle",
+        "left_elbow=10000",
+        "-o",
+        s(&out),
+    ]);
+    assert!(e.contains("left_elbow=10000") && e.contains("-180"), "{e}");
+    let o = bodyfit(&[
+        "model",
+        "pose",
+        "builtin:broad",
+        "--angle",
+        "left_knee=-170",
+        "-o",
+        s(&out),
+    ]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("range of motion"));
+    let e = fails(&["population", "--n", "0"]);
+    assert!(e.contains("--n 0"), "{e}");
+    let e = fails(&["body", "--age-years=-5", "-o", s(&out)]);
+    assert!(e.contains("--age-years -5"), "{e}");
+    let e = fails(&["body", "--stature-mm", "5000", "-o", s(&out)]);
+    assert!(e.contains("stature 5000 mm is out of reach"), "{e}");
+    // A sensor so far that the person is beyond its range: refused before any frame.
+    let e = fails(&[
+        "record",
+        "--distance-mm",
+        "5000",
+        "--out",
+        s(&tmp.path().join("rec")),
+    ]);
+    assert!(
+        e.contains("range") && e.contains("--distance-mm 5000"),
+        "{e}"
+    );
+    let e = fails(&[
+        "record",
+        "--distance-mm",
+        "1000",
+        "--out",
+        s(&tmp.path().join("rec")),
+    ]);
+    assert!(e.contains("outside the frame") && e.contains("head"), "{e}");
+}

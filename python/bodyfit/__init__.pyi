@@ -113,5 +113,9 @@ def register(
     mm, ``normals`` ``(M, 3)`` (estimated when None; NaN or zero rows repaired), landmarks
     by CAESAR name in mm; ``template`` a model path (default ``builtin:narrow``)."""
 
-def measure(vertices: npt.ArrayLike, model: Optional[str] = None) -> dict[str, float]:
-    """ISO 7250-1 measurements (mm) of a body in the model's topology and standard posture."""
+def measure(vertices: npt.ArrayLike, model: Optional[str] = None) -> dict[str, Any]:
+    """ISO 7250-1 measurements (mm, floats by name) of a body in the model's topology and
+    standard posture, with ``ansur`` (ANSUR II's definitions) and ``warnings`` (list of str,
+    also issued with :mod:`warnings`): vertices in metres or centimetres are scaled to mm and
+    a body turned from the model's frame (z up) is turned into it, each with a warning; a
+    shuffled vertex order or NaN vertices raise :class:`BodyfitError`."""

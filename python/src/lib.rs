@@ -12,7 +12,7 @@ use bodyfit::sensor::camera::Intrinsics;
 use bodyfit::sensor::depth::{DepthFrame, Mask};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::Path;
@@ -59,8 +59,53 @@ fn faces<'py>(py: Python<'py>, f: &[[u32; 3]]) -> Bound<'py, PyArray2<i64>> {
     a.into_pyarray(py)
 }
 
-/// Points of an `(N, 3)` array of any float dtype and memory layout.
+/// `a` as a numpy array (lists and tuples too), with its dtype's kind and item size; a
+/// clear error naming the argument for None and what numpy cannot hold as numbers.
+fn as_array<'py>(
+    name: &str,
+    a: &Bound<'py, PyAny>,
+    expected: &str,
+) -> PyResult<(Bound<'py, PyAny>, String, usize)> {
+    if a.is_none() {
+        return Err(PyTypeError::new_err(format!(
+            "{name}: expected {expected}, got None"
+        )));
+    }
+    let np = a.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (a,)).map_err(|e| {
+        PyTypeError::new_err(format!(
+            "{name}: expected {expected}, not convertible ({e})"
+        ))
+    })?;
+    let dtype = arr.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    let size: usize = dtype.getattr("itemsize")?.extract()?;
+    Ok((arr, kind, size))
+}
+
+/// Points of an `(N, 3)` array (or nested list) of real numbers, any float dtype or an
+/// integer one of 16 bits or more, any memory layout.
 fn points(name: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<Vec3>> {
+    let (a, kind, size) = as_array(name, a, "an (N, 3) array of numbers")?;
+    match kind.as_str() {
+        "f" => {}
+        "i" | "u" if size >= 2 => {}
+        "i" | "u" => {
+            return Err(PyTypeError::new_err(format!(
+                "{name}: 8-bit integers cannot hold coordinates (mm); pass floats"
+            )))
+        }
+        k => {
+            let what = match k {
+                "c" => "complex numbers",
+                "b" => "booleans",
+                _ => "not numbers",
+            };
+            return Err(PyTypeError::new_err(format!(
+                "{name}: expected an (N, 3) array of real numbers, got {what} (dtype kind {k:?})"
+            )));
+        }
+    }
     let a: PyReadonlyArray2<f64> = a
         .call_method1("astype", ("float64",))?
         .extract()
@@ -252,18 +297,18 @@ fn load_model(py: Python<'_>, path: Option<String>) -> PyResult<Model> {
 /// A depth frame from a 2-D numpy array: unsigned 16-bit integers at `depth_scale` units per
 /// metre (as a 16-bit PNG holds them), or floats in metres (as an EXR; NaN, 0 = none).
 fn frame(name: &str, a: &Bound<'_, PyAny>, depth_scale: f64) -> PyResult<DepthFrame> {
-    let shape: Vec<usize> = a.getattr("shape").and_then(|s| s.extract()).map_err(|_| {
-        err(format!(
-            "{name}: expected a 2-D numpy array (height, width)"
-        ))
-    })?;
+    let (a, kind, _) = as_array(name, a, "a 2-D numpy array (height, width)")?;
+    let a = &a;
+    let shape: Vec<usize> = a.getattr("shape")?.extract()?;
     if shape.len() != 2 {
         return Err(err(format!(
             "{name}: expected a 2-D depth array (height, width), got shape {shape:?}"
         )));
     }
     let (h, w) = (shape[0], shape[1]);
-    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if h == 0 || w == 0 {
+        return Err(err(format!("{name}: the frame is empty ({h} x {w})")));
+    }
     let f = match kind.as_str() {
         "u" | "i" => {
             let u: PyReadonlyArray2<u16> = a
@@ -294,7 +339,18 @@ fn frame(name: &str, a: &Bound<'_, PyAny>, depth_scale: f64) -> PyResult<DepthFr
     f.map_err(|e| err(format!("{name}: {e}")))
 }
 
+/// A person mask from a 2-D array: booleans, or numbers where the person is non-zero; a
+/// float mask's NaN is background (as numpy's own `astype(bool)` would make it person).
 fn mask(name: &str, a: &Bound<'_, PyAny>) -> PyResult<Mask> {
+    let (a, kind, _) = as_array(name, a, "a 2-D array (height, width)")?;
+    let a = if kind == "f" || kind == "c" {
+        // NaN != 0 is true: zero the NaN first.
+        a.py()
+            .import("numpy")?
+            .call_method1("nan_to_num", (a, false, 0.0))?
+    } else {
+        a
+    };
     let b: PyReadonlyArray2<bool> = a
         .call_method1("astype", ("bool",))?
         .extract()
@@ -351,11 +407,22 @@ fn reconstruct<'py>(
     K: &Bound<'py, PyAny>,
     depth_scale: f64,
     model: Option<&Bound<'py, PyAny>>,
-    components: usize,
-    fit_components: usize,
+    components: i64,
+    fit_components: i64,
     mask_front: Option<&Bound<'py, PyAny>>,
     mask_back: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let count = |name: &str, v: i64| -> PyResult<usize> {
+        usize::try_from(v).map_err(|_| {
+            PyValueError::new_err(format!(
+                "{name}: {v}; a number of shape components is 0 or more"
+            ))
+        })
+    };
+    let (components, fit_components) = (
+        count("components", components)?,
+        count("fit_components", fit_components)?,
+    );
     let ff = frame("front", front, depth_scale)?;
     let fb = frame("back", back, depth_scale)?;
     if (ff.width, ff.height) != (fb.width, fb.height) {
@@ -518,16 +585,24 @@ fn measure<'py>(
             m.n_vertices()
         )));
     }
-    let (r, ansur) = py
+    let (r, ansur, notes) = py
         .detach(|| {
+            // Units (metres, cm), a turned frame, a shuffled order or NaN: checked as the
+            // CLI's measure checks a mesh file.
+            let c = bodyfit::measure::check::check_body(&m, v, false, "vertices")?;
             let top = bodyfit::measure::Topology::of(&m);
-            let r = bodyfit::measure::measure(&top, &v)?;
-            let a = bodyfit::measure::measure_ansur(&top, &v, &r)?;
-            Ok::<_, bodyfit::Error>((r, a))
+            let r = bodyfit::measure::measure(&top, &c.positions)?;
+            let a = bodyfit::measure::measure_ansur(&top, &c.positions, &r)?;
+            Ok::<_, bodyfit::Error>((r, a, c.notes))
         })
         .map_err(err)?;
+    let warnings = py.import("warnings")?;
+    for n in &notes {
+        warnings.call_method1("warn", (n.as_str(),))?;
+    }
     let out = to_py(py, &r.measurements)?;
     out.set_item("ansur", to_py(py, &ansur)?)?;
+    out.set_item("warnings", PyList::new(py, &notes)?)?;
     Ok(out)
 }
 

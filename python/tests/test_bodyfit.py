@@ -140,6 +140,11 @@ def test_float_metres_and_masks(py_f1):
     r3 = bodyfit.reconstruct(front, back, K, mask_front=mf, mask_back=mb)
     gap = np.linalg.norm(r3["standard"] - py_f1["standard"], axis=1).mean()
     assert gap < 4.0, gap
+    # Float masks with NaN as background (numpy's astype(bool) makes NaN person): the same.
+    nf = np.where(mf, 1.0, np.nan)
+    nb = np.where(mb, 1.0, np.nan)
+    r4 = bodyfit.reconstruct(front, back, K, mask_front=nf, mask_back=nb)
+    assert np.array_equal(r4["standard"], r3["standard"])
 
 
 def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
@@ -174,6 +179,49 @@ def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
         model.pose(np.zeros(101))
     with pytest.raises(bodyfit.BodyfitError, match="the model needs 30"):
         model.pose(None, np.zeros(7))
+
+
+def test_measure_checks_units_frame_order_and_types(py_f1):
+    body = py_f1["standard"]
+    want = bodyfit.measure(body)
+    assert want["warnings"] == []
+    # Metres, a nested list, a body stored y up: the same measurements, each with a warning.
+    with pytest.warns(UserWarning, match="looks like metres"):
+        m = bodyfit.measure(body / 1000.0)
+    assert abs(m["stature_mm"] - want["stature_mm"]) < 1e-6
+    assert bodyfit.measure(body.tolist())["stature_mm"] == want["stature_mm"]
+    yup = body[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0])
+    with pytest.warns(UserWarning, match="turned 90 degrees"):
+        m = bodyfit.measure(yup)
+    assert abs(m["stature_mm"] - want["stature_mm"]) < 10.0
+    assert abs(m["chest_girth_mm"] - want["chest_girth_mm"]) < 10.0
+    # A shuffled vertex order, NaN, the wrong types: errors naming the argument.
+    with pytest.raises(bodyfit.BodyfitError, match="not in the template's vertex order"):
+        bodyfit.measure(np.random.default_rng(1).permutation(body))
+    nan = body.copy()
+    nan[7] = np.nan
+    with pytest.raises(bodyfit.BodyfitError, match="1 of 6500 vertices are not finite"):
+        bodyfit.measure(nan)
+    with pytest.raises(TypeError, match="vertices: expected an \\(N, 3\\) array of numbers, got None"):
+        bodyfit.measure(None)
+    with pytest.raises(TypeError, match="complex"):
+        bodyfit.measure(body.astype(complex))
+    with pytest.raises(TypeError, match="8-bit"):
+        bodyfit.measure(body.astype(np.int8))
+
+
+def test_reconstruct_argument_errors_name_the_argument():
+    front, back, K = frames()
+    with pytest.raises(ValueError, match="components: -1"):
+        bodyfit.reconstruct(front, back, K, components=-1)
+    with pytest.raises(TypeError, match="front: expected a 2-D numpy array"):
+        bodyfit.reconstruct(None, back, K)
+    with pytest.raises(bodyfit.BodyfitError, match="the frame is empty"):
+        bodyfit.reconstruct(np.zeros((0, 0), np.uint16), back, K)
+    bad = K.copy()
+    bad[0, 0] = -bad[0, 0]
+    with pytest.raises(bodyfit.BodyfitError, match="focal lengths must be positive"):
+        bodyfit.reconstruct(front, back, bad)
 
 
 def test_register_gives_the_cli_registration(tmp_path):

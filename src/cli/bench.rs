@@ -17,6 +17,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
+    bodyfit::bench::check_only(a.only.as_deref())?;
     let r = bodyfit::bench::run(a.quick, a.only.as_deref());
     for s in &r.skipped {
         eprintln!("bench: {s}");

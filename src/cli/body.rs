@@ -33,6 +33,13 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
+    // MakeHuman's age anchors run from 1 (baby) to 90 years; age_parameter would clamp.
+    if !(1.0..=90.0).contains(&a.age_years) {
+        return Err(bodyfit::Error::invalid(format!(
+            "--age-years {}: MakeHuman's bodies are 1 to 90 years old",
+            a.age_years
+        )));
+    }
     let ph = bodyfit::makehuman::body::Phenotype {
         gender: a.gender,
         age: bodyfit::makehuman::body::age_parameter(a.age_years),

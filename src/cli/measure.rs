@@ -19,11 +19,15 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
-    let (body_model, body) = bodyfit::ops::measure::body_at(
+    let input = bodyfit::ops::measure::body_at(
         &a.path,
         a.model.as_deref(),
         std::path::Path::new(bodyfit::model::file::DEFAULT_MODEL),
     )?;
+    for n in &input.notes {
+        eprintln!("warning: {n}");
+    }
+    let (body_model, body) = (input.model, input.positions);
     let top = bodyfit::measure::Topology::of(&body_model);
     let m = bodyfit::measure::measure(&top, &body)?;
     let ansur = bodyfit::measure::measure_ansur(&top, &body, &m)?;

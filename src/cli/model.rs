@@ -260,6 +260,18 @@ fn model_pose(
         let deg: f64 = deg.parse().map_err(|_| {
             bodyfit::Error::invalid(format!("--angle {a:?}: {deg:?} is not a number"))
         })?;
+        if !deg.is_finite() || deg.abs() > 180.0 {
+            return Err(bodyfit::Error::invalid(format!(
+                "--angle {a:?}: a joint angle lies within -180..=180 degrees"
+            )));
+        }
+        // No joint of a person bends further than about 150 degrees (the knee and the
+        // elbow); the skinned mesh folds through itself well before.
+        if deg.abs() > 150.0 {
+            eprintln!(
+                "warning: --angle {a}: beyond any joint's range of motion (at most about 150 degrees); the mesh folds through itself"
+            );
+        }
         pose.angles[Pose::angle_index(m.skeleton.root, j)] = deg.to_radians();
     }
     let mesh = m.mesh_from(&m.posed(&shape, &pose));

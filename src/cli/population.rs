@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// broad or narrow.
+    /// broad, narrow (generated), ansur (the solved ANSUR II people, the default space's
+    /// population), ansur-narrow (its 20-30-year-olds of middle build) or ansur-heldout
+    /// (every fifth solved person, in no space's training).
     #[arg(long, default_value = "broad")]
     pub kind: bodyfit::population::sampler::Population,
     #[arg(long, default_value_t = 1000)]

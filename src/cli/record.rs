@@ -31,6 +31,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
     let set = bodyfit::population::capture::CaptureSettings {
         kinect: a.kinect,
         distance_mm: a.distance_mm,
+        require_in_view: true,
         ..Default::default()
     };
     let t0 = std::time::Instant::now();

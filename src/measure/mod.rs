@@ -16,6 +16,7 @@ use crate::geometry::Vec3;
 use crate::model::{Region, SScape};
 
 pub mod ansur;
+pub mod check;
 pub use ansur::{find_omphalion, measure_ansur, AnsurMeasurements, BODY_DENSITY_KG_PER_L};
 
 /// Which part of the body a template vertex moves with (from its dominant skinning joint).

@@ -180,6 +180,12 @@ pub fn run_demo(
             }
         }
     }
+    if rows.is_empty() {
+        return Err(Error::invalid(format!(
+            "demo: no subject of {} was reconstructed and evaluated (each failure is in the notes above)",
+            fixtures.display()
+        )));
+    }
     Ok(rows)
 }
 

@@ -165,9 +165,18 @@ pub fn evaluate(inp: &EvalInputs) -> Result<EvaluateReport> {
     let params = Params::read(&ppath)?;
     let (model_path, model) = evaluation_model(&params, &ppath, inp.model.as_deref())?;
     let fitted_k = params.components;
-    let k = inp.components.unwrap_or(fitted_k).min(fitted_k);
+    let k = inp.components.unwrap_or(fitted_k);
     if k == 0 {
         return Err(Error::invalid("evaluate --components must be at least 1"));
+    }
+    if k > fitted_k {
+        return Err(Error::parse(
+            &ppath,
+            0,
+            format!(
+                "evaluate --components {k}: the fit has {fitted_k} shape components (the comparison takes the first K of them; at most {fitted_k})"
+            ),
+        ));
     }
     // The laser-scan fit runs like the depth fit did (older params.json files: no richer
     // space).

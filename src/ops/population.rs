@@ -37,9 +37,34 @@ pub fn body(
     template: bool,
     out: &Path,
 ) -> Result<BodySummary> {
+    for (name, v) in [
+        ("gender", ph.gender),
+        ("age", ph.age),
+        ("muscle", ph.muscle),
+        ("weight", ph.weight),
+        ("proportions", ph.proportions),
+    ] {
+        if !(0.0..=1.0).contains(&v) {
+            return Err(Error::invalid(format!(
+                "{name} {v}: MakeHuman's parameters run from 0 to 1"
+            )));
+        }
+    }
+    if !(stature_mm.is_finite() && stature_mm > 0.0) {
+        return Err(Error::invalid(format!(
+            "stature {stature_mm} mm: not a stature"
+        )));
+    }
     let height = solve_height(&g.assets, &g.rig, &ph, &[], stature_mm)?;
     let ph = Phenotype { height, ..ph };
     let b = generate(&g.assets, &g.rig, &ph, &[])?;
+    // The height parameter stops at its ends: a stature beyond them is not reached.
+    if (b.stature() - stature_mm).abs() > 5.0 {
+        return Err(Error::invalid(format!(
+            "stature {stature_mm:.0} mm is out of reach for this phenotype: the nearest its height parameter comes is {:.0} mm (height {height:.2})",
+            b.stature()
+        )));
+    }
     let mut mesh = if template {
         Mesh::new(g.template.restrict(&b.positions), g.template.faces.clone())
     } else {
@@ -300,6 +325,9 @@ pub fn population(
     seed: u64,
     out: Option<&Path>,
 ) -> Result<PopulationSample> {
+    if n == 0 {
+        return Err(Error::invalid("population --n 0: at least one subject"));
+    }
     let subjects = sample(kind, n, seed, &g.assets, &g.rig)?;
     let rest = g.template_bodies(&subjects, false)?;
     let statures_mm: Vec<f64> = rest.iter().map(|m| SScape::stature(m)).collect();
@@ -563,7 +591,7 @@ pub fn normalize(
     // WSX: the model's mean mesh gives the common posture.
     let mean_mesh = model.posed(&[], &model.zero_pose());
     for (p, name) in meshes.iter().zip(names) {
-        let m = read_in_topology(p, model.n_vertices(), "model")?;
+        let m = read_checked(p, &model, &mut notes)?;
         let (rest, what) = match method {
             NormalizeMethod::Wsx => (
                 normalize_wsx(&mean_mesh, &model.faces, &m, &WsxOptions::default())?,
@@ -634,6 +662,29 @@ fn output_names(inputs: &[PathBuf]) -> Result<Vec<std::ffi::OsString>> {
 
 /// Read a mesh that must have the `n` vertices of the `what` (template or model) it is
 /// used with; returns its vertex positions (mm).
+/// A mesh in `model`'s topology in mm: its stated units honoured, an unstated metres or
+/// centimetres mesh scaled with a note, a re-ordered or non-finite one refused
+/// ([`crate::measure::check::check_order_and_units`]).
+fn read_checked(
+    p: &Path,
+    model: &crate::model::SScape,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Vec3>> {
+    let mut m = read_mesh(p)?;
+    let stated = crate::io::stated_units(p).is_some();
+    if stated && !m.positions.is_empty() {
+        crate::io::units::scale_to_mm(p, &mut m, crate::io::units::Units::Auto, notes)?;
+    }
+    let (v, n) = crate::measure::check::check_order_and_units(
+        model,
+        m.positions,
+        stated,
+        &p.display().to_string(),
+    )?;
+    notes.extend(n);
+    Ok(v)
+}
+
 fn read_in_topology(p: &Path, n: usize, what: &str) -> Result<Vec<Vec3>> {
     let m = read_mesh(p)?;
     if m.len() != n {

@@ -189,7 +189,21 @@ pub fn reconstruct_body(
         fit_components: opts.fit_components,
         ..Default::default()
     };
-    let fit = reconstruct_with_landmarks(model, front, back, landmarks, &ro)?;
+    if components > model.n_components() {
+        return Err(Error::invalid(format!(
+            "--components {components}: the model has {} shape components",
+            model.n_components()
+        )));
+    }
+    let mut fit = reconstruct_with_landmarks(model, front, back, landmarks, &ro)?;
+    let ran = fit_space(components, opts.fit_components, model);
+    if opts.fit_components != 0 && ran != opts.fit_components {
+        fit.warnings.push(format!(
+            "--fit-components {}: the fits ran with {ran} (at least --components {components}, at most the model's {})",
+            opts.fit_components,
+            model.n_components()
+        ));
+    }
     let standard = standard_posture(model, &fit.joint);
     let top = crate::measure::Topology::of(model);
     let measures = crate::measure::measure(&top, &standard)?;

@@ -44,6 +44,10 @@ pub struct CaptureSettings {
     /// a smooth random field of this scale (mm; 0: none), [`displace_smoothly`].
     #[serde(skip_serializing_if = "is_zero")]
     pub displacement_mm: f64,
+    /// Refuse a frame in which part of the person falls outside the image or the sensor's
+    /// range ([`check_in_view`]); `bodyfit record` sets it (at 5 m a v1 frame is empty).
+    #[serde(skip)]
+    pub require_in_view: bool,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -87,6 +91,7 @@ impl Default for CaptureSettings {
             back_turn_deg: 180.0,
             exact_sensor: false,
             displacement_mm: 0.0,
+            require_in_view: false,
         }
     }
 }
@@ -300,6 +305,10 @@ pub fn record_subject(
         let offset = Vec3::new(60.0 * rng.normal(), 60.0 * rng.normal(), 0.0);
         let mut posed = pose_body(g, &body, &angles, yaw, offset);
         stand_on_floor(&mut posed);
+        if set.require_in_view {
+            check_in_view(&posed.template, &cam, &prof, set)
+                .map_err(|e| Error::invalid(format!("{id}, {name} frame: {e}")))?;
+        }
         let scene = Scene::new(&posed.full, &g.assets.body_faces, planes.clone());
         let r = render(&scene, &prof, &cam, true, rng.next_u64());
         r.depth
@@ -371,6 +380,81 @@ pub fn record_subject(
         "seed": seed,
     });
     write_json_atomic(&dir.join("subject.json"), &meta)
+}
+
+/// Whether the whole person (`body`: world mm) lies inside `prof`'s image and range as seen
+/// from `cam`: an error naming what falls outside (the head or the feet beyond the top or
+/// the bottom edge, a side, the range limit) and the setting to change.
+pub fn check_in_view(
+    body: &[Vec3],
+    cam: &CameraPose,
+    prof: &KinectProfile,
+    set: &CaptureSettings,
+) -> Result<()> {
+    let k = prof.intrinsics;
+    let pts: Vec<Vec3> = body.iter().map(|p| cam.to_camera(p)).collect();
+    let (near, far) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+        (a.min(p.z), b.max(p.z))
+    });
+    let range = format!(
+        "the {:?} sensor's range is {:.1}-{:.1} m",
+        prof.version, prof.min_range_m, prof.max_range_m
+    );
+    if far > 1000.0 * prof.max_range_m {
+        return Err(Error::invalid(format!(
+            "at --distance-mm {:.0} the person reaches {:.2} m from the sensor, and {range}: no reading; record nearer",
+            set.distance_mm,
+            far / 1000.0
+        )));
+    }
+    if near < 1000.0 * prof.min_range_m {
+        return Err(Error::invalid(format!(
+            "at --distance-mm {:.0} the person comes to {:.2} m from the sensor, and {range}; record farther",
+            set.distance_mm,
+            near / 1000.0
+        )));
+    }
+    let (w, h) = (k.width as f64, k.height as f64);
+    let mut out = [0usize; 4];
+    for p in &pts {
+        let Some((u, v)) = k.project(p) else {
+            out[0] += 1;
+            continue;
+        };
+        // v grows downwards: above the top edge is the head's side of a standing person.
+        if v < 0.0 {
+            out[0] += 1;
+        } else if v >= h {
+            out[1] += 1;
+        } else if u < 0.0 {
+            out[2] += 1;
+        } else if u >= w {
+            out[3] += 1;
+        }
+    }
+    let edges: Vec<String> = [
+        "top edge (the head)",
+        "bottom edge (the feet)",
+        "left edge",
+        "right edge",
+    ]
+    .iter()
+    .zip(out)
+    .filter(|(_, n)| *n > 0)
+    .map(|(e, n)| format!("{n} beyond the {e}"))
+    .collect();
+    if !edges.is_empty() {
+        return Err(Error::invalid(format!(
+            "at --distance-mm {:.0} ({}x{} image) {} of the body's {} vertices fall outside the frame: {}; record farther (a v1 sees a whole adult from about 2.4 m, a v2 from 2 m)",
+            set.distance_mm,
+            k.width,
+            k.height,
+            out.iter().sum::<usize>(),
+            pts.len(),
+            edges.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// The six recorded subjects of `kinect/` for a seed: `(id, subject, sensor seed)`, ids

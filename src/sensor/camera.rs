@@ -63,14 +63,34 @@ impl Intrinsics {
             && self.fx > 0.0
             && self.fy > 0.0;
         if ok {
-            Ok(())
-        } else {
-            Err(Error::parse(
-                what,
-                0,
-                format!("unusable intrinsics {self:?}"),
-            ))
+            return Ok(());
         }
+        let why = if self.width == 0 || self.height == 0 {
+            format!("a {}x{} frame is empty", self.width, self.height)
+        } else if self.width > 16384 || self.height > 16384 {
+            format!(
+                "a {}x{} frame is larger than any depth sensor's (16384 at most)",
+                self.width, self.height
+            )
+        } else if ![self.fx, self.fy, self.cx, self.cy]
+            .iter()
+            .all(|x| x.is_finite())
+        {
+            "fx, fy, cx and cy must be finite numbers".to_string()
+        } else {
+            format!(
+                "the focal lengths must be positive (fx {}, fy {} pixels; a mirrored image is flipped before, not by a negative focal length)",
+                self.fx, self.fy
+            )
+        };
+        Err(Error::parse(
+            what,
+            0,
+            format!(
+                "unusable intrinsics (fx {}, fy {}, cx {}, cy {}, {}x{}): {why}",
+                self.fx, self.fy, self.cx, self.cy, self.width, self.height
+            ),
+        ))
     }
 
     /// Open3D JSON: `{"height", "intrinsic_matrix": [fx, 0, 0, 0, fy, 0, cx, cy, 1],
