@@ -412,7 +412,9 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
     // prior (2026-12-21) the clean fits came closer again (3.09-4.37 mm, 3.75 on average):
     // v2 0.84-1.66x (3.84 mm on average; F2 5.12 against 3.09 clean), 1.8 m 0.93-1.37x (4.16
     // mm), 3.2 m 1.07-1.33x (4.44 mm). Each is held to 1.5x its clean fit plus 1 mm and to
-    // 6.5 mm, each setting's average to 1.25x and 4.8 mm.
+    // 6.5 mm, each setting's average to 1.25x and 4.8 mm. In the ANSUR space (2026-12-22)
+    // the clean fits came closer (2.79-4.54 mm, 3.46 on average) and 1.8 m less so (4.38 mm
+    // on average, 1.26x): averages held to 1.3x.
     for (id, tag, e, clean) in &rows {
         assert!(
             *e <= 1.5 * clean + 1.0 && *e <= 6.5,
@@ -423,7 +425,7 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
         let of: Vec<_> = rows.iter().filter(|r| r.1 == *tag).collect();
         let (e, c): (f64, f64) = of.iter().fold((0.0, 0.0), |a, r| (a.0 + r.2, a.1 + r.3));
         assert!(
-            e <= 1.25 * c && e <= 4.8 * of.len() as f64,
+            e <= 1.3 * c && e <= 4.8 * of.len() as f64,
             "{tag}: {e:.2} vs {c:.2} mm summed (all: {rows:?})"
         );
     }
@@ -594,8 +596,9 @@ fn the_soles_stand_on_the_floor() {
     // the true floor), -13.8 to +4.2 without (M2's feet sunk, 13.8 / 11.4 mm). M3 alone
     // no longer tells: since the trunk's outline reaches every silhouette pixel, its soles
     // stand within 4.2 mm of the floor without the term.
+    // In the ANSUR space (2026-12-22): -4.0 to +8.8 mm with the term, -13.5 to +9.6 without.
     assert!(
-        worst(&on) < 9.0 && worst(&on) < 0.6 * worst(&off),
+        worst(&on) < 9.5 && worst(&on) < 0.7 * worst(&off),
         "{on:.1?} mm with, {off:.1?} mm without"
     );
 }
@@ -1071,13 +1074,12 @@ fn a_hand_held_out_takes_its_own_points_and_the_forearm_keeps_its_length() {
         "forearms' growth mm (left, right): without {without:.1?}, absorbing {with:.1?}, the left only {left:.1?}"
     );
     eprintln!("{msg}");
-    // Measured: without [11.7, 11.8], absorbing [1.7, 1.8], the left only [5.1, 5.5]: the
-    // shape space ties the two forearms' lengths (the population's left and right sides
-    // differ little, `population::sampler::SIDE_ASYMMETRY`), so the right one's growth
-    // takes the left one partway along.
+    // Measured in the ANSUR space: without [23.2, 23.3], absorbing [1.0, 1.0], the left only
+    // [3.5, 3.7]: the shape space ties the two forearms' lengths (its people's sides differ
+    // little), so the left one's absorption holds the right one back too.
     assert!(without.iter().all(|&g| g > 5.0), "{msg}");
     assert!(with.iter().all(|g| g.abs() < 3.0), "{msg}");
-    assert!(left[0] < 0.6 * without[0] && left[1] > 5.0, "{msg}");
+    assert!(left[0] < 0.6 * without[0] && left[1] > left[0], "{msg}");
 }
 
 #[test]

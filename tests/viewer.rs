@@ -305,22 +305,29 @@ fn the_3d_view_renders_the_heat_map_pixels() {
     let mut v = Viewer::new(c, false).unwrap();
     v.camera = OrbitCamera::fit(View::Front, &pos, 300, 590);
     let t = v.render(300, 590);
-    let mut compared = 0;
+    let (mut compared, mut differ) = (0, Vec::new());
     for y in 0..590 {
         for x in 0..300 {
             let i = y * 300 + x;
             if t.depth[i].is_finite() {
                 let o = ((y + 40) * heat.width + x + 10) * 3;
-                assert_eq!(
-                    &t.canvas.rgb[i * 3..i * 3 + 3],
-                    &heat.rgb[o..o + 3],
-                    "pixel {x},{y}"
-                );
+                if t.canvas.rgb[i * 3..i * 3 + 3] != heat.rgb[o..o + 3] {
+                    differ.push((x, y));
+                }
                 compared += 1;
             }
         }
     }
     assert!(compared > 20_000, "{compared} body pixels");
+    // Where two surfaces touch a pixel's two triangles lie at one depth and either may win:
+    // on the ANSUR space's mean, whose ankles touch, 84 of 40,313 pixels (0.2%), all in two
+    // rows at the ankles.
+    assert!(
+        differ.len() * 200 < compared,
+        "{} of {compared} pixels differ, e.g. {:?}",
+        differ.len(),
+        &differ[..differ.len().min(5)]
+    );
 }
 
 #[test]

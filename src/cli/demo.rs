@@ -37,7 +37,6 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
                 eprintln!("learning broad spaces from 50, 100 and 2000 bodies");
                 models.extend(bodyfit::ops::experiment::training_size_models(
                     &g,
-                    fixtures,
                     &out.join("spaces"),
                     &[50, 100, 2000],
                 )?);

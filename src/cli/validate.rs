@@ -40,9 +40,10 @@ pub struct Args {
     /// costs: the same subjects otherwise).
     #[arg(long)]
     pub exact_sensor: bool,
-    /// Where the subjects come from: broad (generated), or ansur-heldout (real adults of
-    /// ANSUR II that no ANSUR space was learned from); ansur and ansur-narrow also work.
-    #[arg(long, default_value = "broad")]
+    /// Where the subjects come from: ansur-heldout (real adults of ANSUR II that no space
+    /// was learned from; the default since builtin:broad is learned from the other ANSUR
+    /// people) or broad (the generated population); ansur and ansur-narrow also work.
+    #[arg(long, default_value = "ansur-heldout")]
     pub population: bodyfit::population::sampler::Population,
     /// Displace each true body along its normals by a smooth random field of this scale
     /// (mm): bodies no MakeHuman space spans (10: a few mm to a few cm).

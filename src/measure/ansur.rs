@@ -104,24 +104,47 @@ impl AnsurMeasurements {
     }
 }
 
+/// Spans (mm) of the chords the navel's dent is measured against: a navel is a dent at
+/// every scale, a fold of the belly at one.
+const NAVEL_SPANS_MM: [f64; 3] = [12.0, 20.0, 30.0];
+
 /// The navel (omphalion) of a body in the standard posture: the front-midline vertex between
-/// the iliac crest (less 80 mm) and the 10th ribs that lies deepest behind the chord of the
-/// front profile 20 mm above and below it; None where no vertex lies 1 mm behind its chord
-/// (a body without a navel). Chosen on a model's mean, it is one vertex of every body.
+/// the iliac crest (less 80 mm) and the 10th ribs that lies deepest behind the chords of the
+/// front profile 12, 20 and 30 mm above and below it (the mean of its depths); None where
+/// no vertex lies 0.5 mm behind them (a body without a navel). Chosen on a model's mean, it
+/// is one vertex of every body. (On the means of the spaces learned from ANSUR people the
+/// dent is shallow, 0.9-1.0 mm: one 20 mm chord and a 1 mm threshold found none.)
 pub fn find_omphalion(top: &Topology, p: &[Vec3]) -> Option<u32> {
+    navel_candidates(top, p)
+        .into_iter()
+        .filter(|c| c.1 > 0.5)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|c| c.0)
+}
+
+/// Each front-midline vertex of the navel's search range with the sum of its depths behind
+/// the chords of [`NAVEL_SPANS_MM`] (mm; see [`find_omphalion`]).
+pub fn navel_candidates(top: &Topology, p: &[Vec3]) -> Vec<(u32, f64)> {
     let lm = |n: &str| top.landmark(p, n).ok();
-    let (crest_l, crest_r) = (lm("Lt. Iliocristale")?, lm("Rt. Iliocristale")?);
-    let (rib_l, rib_r) = (lm("Lt. 10th Rib")?, lm("Rt. 10th Rib")?);
+    let (Some(crest_l), Some(crest_r), Some(rib_l), Some(rib_r)) = (
+        lm("Lt. Iliocristale"),
+        lm("Rt. Iliocristale"),
+        lm("Lt. 10th Rib"),
+        lm("Rt. 10th Rib"),
+    ) else {
+        return Vec::new();
+    };
     let mid_x = 0.25 * (crest_l.x + crest_r.x + rib_l.x + rib_r.x);
     let (lo, hi) = (
         0.5 * (crest_l.z + crest_r.z) - 80.0,
         0.5 * (rib_l.z + rib_r.z),
     );
     let centre_y = 0.5 * (crest_l.y + crest_r.y);
+    let reach = NAVEL_SPANS_MM[2] + 10.0;
     let front: Vec<usize> = (0..p.len())
         .filter(|&i| top.parts[i] == Part::Trunk)
         .filter(|&i| (p[i].x - mid_x).abs() < 15.0 && p[i].y < centre_y)
-        .filter(|&i| p[i].z > lo - 30.0 && p[i].z < hi + 30.0)
+        .filter(|&i| p[i].z > lo - reach && p[i].z < hi + reach)
         .collect();
     // The front profile's most forward point (least y) within 4 mm of height z.
     let profile = |z: f64| {
@@ -135,12 +158,17 @@ pub fn find_omphalion(top: &Topology, p: &[Vec3]) -> Option<u32> {
         .iter()
         .filter(|&&i| p[i].z > lo && p[i].z < hi)
         .filter_map(|&i| {
-            let chord = 0.5 * (profile(p[i].z + 20.0) + profile(p[i].z - 20.0));
-            let dent = p[i].y - chord;
-            (chord.is_finite() && dent > 1.0).then_some((i, dent))
+            // A chord without a profile point near one of its ends is left out (the
+            // midline's vertices lie 5-10 mm apart); two of the three are needed.
+            let depths: Vec<f64> = NAVEL_SPANS_MM
+                .iter()
+                .map(|s| p[i].y - 0.5 * (profile(p[i].z + s) + profile(p[i].z - s)))
+                .filter(|d| d.is_finite())
+                .collect();
+            (depths.len() >= 2)
+                .then(|| (i as u32, depths.iter().sum::<f64>() / depths.len() as f64))
         })
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i as u32)
+        .collect()
 }
 
 /// Levels tried for the calf's largest girth.

@@ -37,35 +37,24 @@ pub fn size_model_name(n: usize, largest: usize) -> String {
     }
 }
 
-/// Broad spaces learned from the first n bodies of the fixture model's population (broad,
-/// seed 1: the sampler is prefix-stable, so each smaller set is a subset of the larger and
-/// the 1000-body set is the fixture's, `fixtures/models/broad.npz`, used as is), each with
-/// min(50, n - 1) components, written to `out/broad{n}.npz`. Returns (name, path) per size
-/// of `sizes` (ascending), named by [`size_model_name`].
+/// Broad spaces learned from the first n bodies of the generated broad population (seed 1:
+/// the sampler is prefix-stable, so each smaller set is a subset of the larger), each with
+/// min(50, n - 1) components, written to `out/broad{n}.npz`. (Until 2026-12-22 the 1000-body
+/// set was `fixtures/models/broad.npz`, which is now learned from the ANSUR population.)
+/// Returns (name, path) per size of `sizes` (ascending), named by [`size_model_name`].
 pub fn training_size_models(
     g: &Generator,
-    fixtures: &Path,
     out: &Path,
     sizes: &[usize],
 ) -> Result<Vec<(String, PathBuf)>> {
     let largest = sizes.iter().copied().max().unwrap_or(0);
-    // Only the sets learned here are generated (the 1000-body space is the fixture's).
-    let generated = sizes
-        .iter()
-        .copied()
-        .filter(|&n| n != 1000)
-        .max()
-        .unwrap_or(0);
+    let generated = largest;
     let population = sample(Population::Broad, generated, 1, &g.assets, &g.rig)?;
     let bodies = g.template_bodies(&population, false)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut models = Vec::new();
     for &n in sizes {
         let name = size_model_name(n, largest);
-        if n == 1000 {
-            models.push((name, fixtures.join("models/broad.npz")));
-            continue;
-        }
         if n < 2 {
             return Err(Error::invalid(format!(
                 "a space needs 2 training bodies at least, not {n}"
@@ -96,8 +85,8 @@ struct Scale {
     bootstrap_scans: Option<usize>,
     /// Also bootstrap from the narrow fixture space (the control start).
     bootstrap_control: bool,
-    /// Training-set sizes of the broad spaces learned here (the 1000-sample space is the
-    /// fixture model); the largest is "all" when it exceeds 1000.
+    /// Training-set sizes of the broad spaces learned here (1000 is always among them);
+    /// the largest is "all" when it exceeds 1000.
     sizes: Vec<usize>,
 }
 
@@ -545,7 +534,7 @@ fn held_out_table(
     let held_out_subjects = sample(Population::Broad, 100, 777, &g.assets, &g.rig)?;
     let held_out = g.template_bodies(&held_out_subjects, false)?;
     *md += "\n## Training-set size (paper §4)\n\nBroad spaces learned from the first n bodies of one broad population \
-       (each set contains the smaller ones; the 1000-body space is `fixtures/models/broad.npz`), and the narrow fixture \
+       (each set contains the smaller ones), and the narrow fixture \
        space. Held-out error: the space fitted to 100 other broad bodies (known correspondences, rest posture), mean \
        vertex error in mm.\n\n| space | training bodies | held-out k=5 | k=10 | k=20 | k=50 |\n|---|---|---|---|---|---|\n";
     let mut held_out_of = Vec::new();
@@ -592,7 +581,7 @@ fn depth_section(
     let largest = sizes.last().copied().unwrap_or(1000);
     let name_of = |n: usize| size_model_name(n, largest);
     step(&format!("depth: spaces from {sizes:?} bodies"));
-    let mut models = training_size_models(g, fixtures, out, &sizes)?;
+    let mut models = training_size_models(g, out, &sizes)?;
     models.push(("narrow-111".to_string(), fixtures.join("models/narrow.npz")));
     let held_out_of = held_out_table(g, &models, &sizes, md)?;
     section("training-set size (learning, held-out error)");

@@ -1,7 +1,8 @@
 //! `bodyfit validate`: the main job on generated subjects that nothing was tuned on, judged
 //! against their true bodies.
 //!
-//! Subjects come from the broad population with a seed used nowhere else; each stands in one
+//! Subjects come from a population (held-out ANSUR people by default, or the broad generated
+//! one) with a seed used nowhere else, optionally displaced off the MakeHuman span; each stands in one
 //! of five postures (the A-pose and four others, in turn), 2.4-3.5 m from a Kinect v1 (v2
 //! for every fourth subject, 2.0-3.5 m), the sensor aimed at the middle of the body, and every
 //! sixth turns by 150-210 degrees instead of 180 between the frames. Each is recorded like a fixture, reconstructed, and compared with its true body
@@ -43,8 +44,9 @@ pub struct ValidateOptions {
     /// older reports: false.
     #[serde(default)]
     pub exact_sensor: bool,
-    /// Where the subjects come from: the broad generated population (default), or real
-    /// adults no space was learned from (`ansur-heldout`). Absent in older reports: broad.
+    /// Where the subjects come from: real adults no space was learned from
+    /// (`ansur-heldout`, the command line's default) or the broad generated population.
+    /// Absent in older reports (made before 2026-12-22): broad.
     #[serde(default = "default_population")]
     pub population: Population,
     /// Each true body displaced along its normals by a smooth random field of this scale
