@@ -1491,3 +1491,115 @@ fn out_of_range_arguments_are_errors() {
     ]);
     assert!(e.contains("outside the frame") && e.contains("head"), "{e}");
 }
+
+/// `register` checks its inputs (issue 47 item 8): no landmarks is said as such; another
+/// scan's landmarks get a warning; a `.lnd`'s `UNITS` line is honoured beside a scan in
+/// metres; inward normals are turned and missing ones oriented out of the body.
+#[test]
+fn register_checks_landmarks_units_and_normals() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scans = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/scans");
+    let (scan, lnd) = (scans.join("S01/scan.ply"), scans.join("S01/scan.lnd"));
+    let run = |scan: &Path, lnd: Option<&Path>, out: &str| {
+        let mut args = vec!["register", "--scan", s(scan)];
+        if let Some(l) = lnd {
+            args.extend(["--scan-landmarks", s(l)]);
+        }
+        let out = tmp.path().join(out);
+        args.extend(["--out", s(&out)]);
+        bodyfit(&args)
+    };
+    let quality = |o: &std::process::Output| -> f64 {
+        let out = String::from_utf8_lossy(&o.stdout);
+        let line = out.lines().find(|l| l.starts_with("quality:")).unwrap();
+        line.split_whitespace()
+            .nth(1)
+            .unwrap()
+            .trim_end_matches('%')
+            .parse()
+            .unwrap()
+    };
+    let o = run(&scan, None, "none");
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("no landmarks") && e.contains("--scan-landmarks"),
+        "{e}"
+    );
+    let o = run(&scan, Some(&scans.join("S05/scan.lnd")), "other");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("landmarks lie") && e.contains("this scan's"),
+        "{e}"
+    );
+    let own = run(&scan, Some(&lnd), "own");
+    assert!(own.status.success());
+    assert!(!String::from_utf8_lossy(&own.stderr).contains("landmarks lie"));
+    let q = quality(&own);
+    // A scan in metres (its `comment units: m`) with the `.lnd` that says `UNITS = mm`.
+    let m = tmp.path().join("scan_m.ply");
+    ok(&["mesh", "convert", s(&scan), s(&m), "--units", "m"]);
+    let o = run(&m, Some(&lnd), "metres");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!((quality(&o) - q).abs() < 1.0, "{} vs {q}", quality(&o));
+    // Normals turned inwards, and none at all.
+    let mesh = bodyfit::io::read_mesh(&scan).unwrap();
+    let write = |name: &str, normals: Option<Vec<bodyfit::geometry::Vec3>>| {
+        let p = tmp.path().join(name);
+        let mut m = mesh.clone();
+        m.normals = normals;
+        bodyfit::io::write_mesh(&p, &m, "mm").unwrap();
+        p
+    };
+    let inward = write(
+        "inward.ply",
+        Some(mesh.normals.clone().unwrap().iter().map(|n| -n).collect()),
+    );
+    let o = run(&inward, Some(&lnd), "inward");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("point into the body"));
+    assert!((quality(&o) - q).abs() < 1.0, "{} vs {q}", quality(&o));
+    // Measured: 79.9% < 10 mm without normals (35.9% when they faced the origin), 90.5%
+    // with the scanner's.
+    let o = run(&write("bare.ply", None), Some(&lnd), "bare");
+    assert!(quality(&o) > 75.0, "{}", quality(&o));
+}
+
+/// A person cut by the frame's edge is said so (issue 47 item 2): F1's frames cropped below
+/// the knees give a warning naming the bottom edge and the feet, in report.json and on
+/// stderr; the whole frames give none.
+#[test]
+fn a_person_cut_by_the_frame_s_edge_is_reported() {
+    use bodyfit::sensor::depth::DepthFrame;
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let mut k = bodyfit::sensor::camera::Intrinsics::read(&f1.join("intrinsics.json")).unwrap();
+    let rows = 400;
+    for side in ["front", "back"] {
+        let f = DepthFrame::read_png(&f1.join(format!("{side}.png")), 1000.0).unwrap();
+        let mut c = DepthFrame::new(f.width, rows);
+        c.depth.copy_from_slice(&f.depth[..f.width * rows]);
+        c.write_png(&tmp.path().join(format!("{side}.png")), 1000.0)
+            .unwrap();
+    }
+    k.height = rows;
+    k.write(&tmp.path().join("intrinsics.json")).unwrap();
+    let out = tmp.path().join("out");
+    let o = bodyfit(&[
+        "reconstruct",
+        "--front",
+        s(&tmp.path().join("front.png")),
+        "--back",
+        s(&tmp.path().join("back.png")),
+        "--out",
+        s(&out),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("cut by the bottom edge") && err.contains("the feet"),
+        "{err}"
+    );
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert!(r["warnings"].to_string().contains("cut by the bottom edge"));
+}

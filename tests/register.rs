@@ -242,8 +242,11 @@ fn bad_registration_input_is_a_clear_error() {
     bad.positions[17].y = f64::NAN;
     let s1 = Scan::new("bad.ply", &bad, scan.landmarks.clone()).unwrap();
     assert_eq!(s1.points.len(), scan.points.len() - 1);
+    // (and, the mesh having no normals, a second warning says they were estimated)
     assert!(
-        s1.warnings.len() == 1 && s1.warnings[0].contains("bad.ply: dropped 1 of"),
+        s1.warnings.len() == 2
+            && s1.warnings[0].contains("bad.ply: dropped 1 of")
+            && s1.warnings[1].contains("no normals"),
         "{:?}",
         s1.warnings
     );

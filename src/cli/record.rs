@@ -35,7 +35,11 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
         ..Default::default()
     };
     let t0 = std::time::Instant::now();
-    bodyfit::population::capture::record_all(&g, &a.out, &set, a.seed, a.scans, a.scan_points)?;
+    let notes =
+        bodyfit::population::capture::record_all(&g, &a.out, &set, a.seed, a.scans, a.scan_points)?;
+    for n in notes {
+        eprintln!("warning: {n}");
+    }
     println!(
         "recorded kinect/ (6 subjects) and scans/ ({}) under {} in {:.1} s",
         a.scans,

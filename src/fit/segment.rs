@@ -157,6 +157,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     let members = person_regions(path, &g, &regions, &human, up_guess)?;
     let (points, pixels) = keep_regions(path, &g, &comp, &regions, &members)?;
     Ok(Segmented::of_frame(
+        path,
         points,
         pixels,
         (*k, f),
@@ -432,6 +433,7 @@ pub fn segment_masked(
         pixels = retain(pixels, &keep);
     }
     Ok(Segmented::of_frame(
+        path,
         points,
         pixels,
         (*k, f),
@@ -443,16 +445,20 @@ pub fn segment_masked(
 
 impl Segmented {
     /// A person segmented from a depth frame (points and their pixels): up is the floor's
-    /// normal, else the person's long axis.
+    /// normal, else the person's long axis. A person cut by the frame's edge is said in the
+    /// warnings ([`edge_warning`]).
+    #[allow(clippy::too_many_arguments)]
     fn of_frame(
+        path: &Path,
         points: Vec<Vec3>,
         pixels: Vec<usize>,
         (k, f): (Intrinsics, &DepthFrame),
         floor: Option<(Vec3, f64)>,
         valid_pixels: usize,
-        warnings: Vec<String>,
+        mut warnings: Vec<String>,
     ) -> Segmented {
         let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
+        warnings.extend(edge_warning(path, &pixels, f.width, f.height, &points, &up));
         Segmented {
             kept: points.len(),
             points,
@@ -466,6 +472,90 @@ impl Segmented {
             warnings,
         }
     }
+}
+
+/// Person pixels on an image edge beyond which the person is said to be cut by it.
+pub const EDGE_CUT_PIXELS: usize = 5;
+
+/// A warning when the person's pixels touch the image's edges (at least [`EDGE_CUT_PIXELS`]
+/// on one): which edge, and which part of the body lies there, by its height along `up`
+/// among the person's points (top fifth: the head; bottom fifth: the feet; between, by the
+/// side: an arm or a shoulder). The fit keeps what the frame does not show to the shape
+/// space's prior; measurements of the parts cut off are guesses.
+pub fn edge_warning(
+    path: &Path,
+    pixels: &[usize],
+    w: usize,
+    h: usize,
+    points: &[Vec3],
+    up: &Vec3,
+) -> Option<String> {
+    if points.is_empty() || w < 3 || h < 3 {
+        return None;
+    }
+    let heights: Vec<f64> = points.iter().map(|p| up.dot(p)).collect();
+    let (lo, hi) = heights
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let part = |i: usize| {
+        let t = (heights[i] - lo) / (hi - lo).max(1.0);
+        if t > 0.8 {
+            "the head"
+        } else if t < 0.2 {
+            "the feet"
+        } else {
+            "an arm or the trunk"
+        }
+    };
+    let edges = [
+        (
+            "top",
+            (0..pixels.len())
+                .filter(|&i| pixels[i] / w == 0)
+                .collect::<Vec<_>>(),
+        ),
+        (
+            "bottom",
+            (0..pixels.len())
+                .filter(|&i| pixels[i] / w == h - 1)
+                .collect(),
+        ),
+        (
+            "left",
+            (0..pixels.len())
+                .filter(|&i| pixels[i].is_multiple_of(w))
+                .collect(),
+        ),
+        (
+            "right",
+            (0..pixels.len())
+                .filter(|&i| pixels[i] % w == w - 1)
+                .collect(),
+        ),
+    ];
+    let cut: Vec<String> = edges
+        .iter()
+        .filter(|(_, on)| on.len() >= EDGE_CUT_PIXELS)
+        .map(|(edge, on)| {
+            let mut parts: Vec<&str> = on.iter().map(|&i| part(i)).collect();
+            parts.sort_unstable();
+            parts.dedup();
+            format!(
+                "the {edge} edge ({} pixels: {})",
+                on.len(),
+                parts.join(", ")
+            )
+        })
+        .collect();
+    (!cut.is_empty()).then(|| {
+        format!(
+            "{}: the person is cut by {}: what lies beyond is not seen, and the body there comes from the shape space alone (its measurements are guesses); step back or aim the sensor so the whole person is in view",
+            path.display(),
+            cut.join(" and ")
+        )
+    })
 }
 
 /// Join pixel regions across gaps: two regions are one when a boundary pixel of one has a

@@ -270,7 +270,8 @@ pub const DEPTH_LANDMARK_NOISE_MM: f64 = 10.0;
 
 /// Record one Helten-style subject into `dir`: `front`/`back` `.png`/`.exr`, their
 /// `*_landmarks.json` (see [`DEPTH_LANDMARKS`]), `truth_*.ply`, `intrinsics.json`,
-/// `subject.json`, `truth_rest.ply` and the laser scan in `laser/`.
+/// `subject.json`, `truth_rest.ply` and the laser scan in `laser/`. Returns what the frames
+/// cut off, with [`CaptureSettings::require_in_view`] (see [`check_in_view`]).
 pub fn record_subject(
     g: &Generator,
     s: &Subject,
@@ -278,7 +279,7 @@ pub fn record_subject(
     set: &CaptureSettings,
     dir: &Path,
     seed: u64,
-) -> Result<()> {
+) -> Result<Vec<String>> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut body = s.body(&g.assets, &g.rig)?;
     if set.displacement_mm > 0.0 {
@@ -299,6 +300,7 @@ pub fn record_subject(
     };
     let planes = Scene::room(set.wall_behind_mm);
     let mut frames = serde_json::Map::new();
+    let mut notes = Vec::new();
     for (name, base_yaw) in [("front", 0.0), ("back", set.back_turn_deg.to_radians())] {
         let angles = frame_angles(&mut rng);
         let yaw = base_yaw + 0.05 * rng.normal();
@@ -306,8 +308,9 @@ pub fn record_subject(
         let mut posed = pose_body(g, &body, &angles, yaw, offset);
         stand_on_floor(&mut posed);
         if set.require_in_view {
-            check_in_view(&posed.template, &cam, &prof, set)
+            let cut = check_in_view(&posed.template, &cam, &prof, set)
                 .map_err(|e| Error::invalid(format!("{id}, {name} frame: {e}")))?;
+            notes.extend(cut.map(|c| format!("{id}, {name} frame: {c}")));
         }
         let scene = Scene::new(&posed.full, &g.assets.body_faces, planes.clone());
         let r = render(&scene, &prof, &cam, true, rng.next_u64());
@@ -379,18 +382,21 @@ pub fn record_subject(
         "frames": frames,
         "seed": seed,
     });
-    write_json_atomic(&dir.join("subject.json"), &meta)
+    write_json_atomic(&dir.join("subject.json"), &meta)?;
+    Ok(notes)
 }
 
 /// Whether the whole person (`body`: world mm) lies inside `prof`'s image and range as seen
 /// from `cam`: an error naming what falls outside (the head or the feet beyond the top or
-/// the bottom edge, a side, the range limit) and the setting to change.
+/// the bottom edge, a side, the range limit) and the setting to change when the person is
+/// beyond the range or more than a tenth of the body is outside the image; a note saying
+/// what is cut when less is.
 pub fn check_in_view(
     body: &[Vec3],
     cam: &CameraPose,
     prof: &KinectProfile,
     set: &CaptureSettings,
-) -> Result<()> {
+) -> Result<Option<String>> {
     let k = prof.intrinsics;
     let pts: Vec<Vec3> = body.iter().map(|p| cam.to_camera(p)).collect();
     let (near, far) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
@@ -443,18 +449,26 @@ pub fn check_in_view(
     .filter(|(_, n)| *n > 0)
     .map(|(e, n)| format!("{n} beyond the {e}"))
     .collect();
-    if !edges.is_empty() {
+    if edges.is_empty() {
+        return Ok(None);
+    }
+    let outside: usize = out.iter().sum();
+    let what = format!(
+        "at --distance-mm {:.0} ({}x{} image) {outside} of the body's {} vertices fall outside the frame: {}",
+        set.distance_mm,
+        k.width,
+        k.height,
+        pts.len(),
+        edges.join(", ")
+    );
+    // A crown or a toe cut by the edge is how real frames come; a tenth of the body is not
+    // a recording of the person.
+    if outside * 10 > pts.len() {
         return Err(Error::invalid(format!(
-            "at --distance-mm {:.0} ({}x{} image) {} of the body's {} vertices fall outside the frame: {}; record farther (a v1 sees a whole adult from about 2.4 m, a v2 from 2 m)",
-            set.distance_mm,
-            k.width,
-            k.height,
-            out.iter().sum::<usize>(),
-            pts.len(),
-            edges.join(", ")
+            "{what}; record farther (a v1 sees a whole adult from about 2.4 m, a v2 from 2 m)"
         )));
     }
-    Ok(())
+    Ok(Some(what))
 }
 
 /// The six recorded subjects of `kinect/` for a seed: `(id, subject, sensor seed)`, ids
@@ -482,6 +496,7 @@ pub fn fixture_subjects(g: &Generator, seed: u64) -> Result<Vec<(String, Subject
 /// Record every fixture: `kinect/{F1,F2,F3,M1,M2,M3}` (broad-population subjects of a seed
 /// no model was learned from) and `scans/S01..` (`n_scans` raw scans for registration, of
 /// `scan_points` points each; 0: [`RAW_SCAN_POINTS_PER_VERTEX`] per template vertex).
+/// Returns what the frames cut off (see [`record_subject`]).
 pub fn record_all(
     g: &Generator,
     out: &Path,
@@ -489,9 +504,17 @@ pub fn record_all(
     seed: u64,
     n_scans: usize,
     scan_points: usize,
-) -> Result<()> {
+) -> Result<Vec<String>> {
+    let mut notes = Vec::new();
     for (id, s, sensor_seed) in fixture_subjects(g, seed)? {
-        record_subject(g, &s, &id, set, &out.join("kinect").join(&id), sensor_seed)?;
+        notes.extend(record_subject(
+            g,
+            &s,
+            &id,
+            set,
+            &out.join("kinect").join(&id),
+            sensor_seed,
+        )?);
     }
     let scans = sample(Population::Broad, n_scans, seed ^ 0x5ca5, &g.assets, &g.rig)?;
     let mut manifest = String::new();
@@ -510,5 +533,6 @@ pub fn record_all(
         )?;
         manifest += &format!("{id}/scan.ply {id}/scan.lnd {id}/truth.ply\n");
     }
-    write_bytes_atomic(&out.join("scans").join("manifest.txt"), manifest.as_bytes())
+    write_bytes_atomic(&out.join("scans").join("manifest.txt"), manifest.as_bytes())?;
+    Ok(notes)
 }

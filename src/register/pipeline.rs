@@ -223,8 +223,16 @@ impl Scan {
                 }
                 n
             }
-            None => crate::fit::segment::estimate_normals(&points)?,
+            None => {
+                let mut n = crate::fit::segment::estimate_normals(&points)?;
+                orient_estimated(&points, &mut n)?;
+                warnings.push(format!(
+                    "{what}: no normals; estimated from each point's 16 neighbours, each turned away from its neighbourhood's centre (the surface bulges out)"
+                ));
+                n
+            }
         };
+        let normals = outward(what, &points, normals, &mut warnings);
         for (n, p) in &landmarks {
             if let Some(p) = p {
                 if !crate::geometry::mesh::all_finite(p) {
@@ -234,6 +242,9 @@ impl Scan {
                 }
             }
         }
+        if let Some(w) = landmarks_off_scan(what, &points, &landmarks)? {
+            warnings.push(w);
+        }
         Ok(Scan {
             points,
             normals,
@@ -242,6 +253,123 @@ impl Scan {
         })
     }
 }
+
+/// Landmarks an anthropometrist placed lie on the skin the scanner saw: the median distance
+/// from a scan's landmarks to its nearest points beyond which they are said not to be this
+/// scan's (another scan's, other units, another frame). Measured on the fixtures' scans:
+/// their own landmarks 3.3 mm; another subject's, in the same frame, 17-96 mm.
+pub const LANDMARKS_OFF_SCAN_MM: f64 = 10.0;
+
+/// A warning when the landmarks lie off the scan (median distance to the nearest scan point
+/// over [`LANDMARKS_OFF_SCAN_MM`]), naming the worst.
+fn landmarks_off_scan(
+    what: &str,
+    points: &[Vec3],
+    landmarks: &Landmarks,
+) -> Result<Option<String>> {
+    let present: Vec<(&String, Vec3)> = landmarks
+        .iter()
+        .filter_map(|(n, p)| p.map(|p| (n, p)))
+        .collect();
+    if present.is_empty() {
+        return Ok(None);
+    }
+    let index = PointIndex::new(points)?;
+    let mut d: Vec<(f64, &String)> = present
+        .iter()
+        .map(|(n, p)| (index.nearest(p).1, *n))
+        .collect();
+    d.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let median = d[d.len() / 2].0;
+    if median <= LANDMARKS_OFF_SCAN_MM {
+        return Ok(None);
+    }
+    let worst = d.last().expect("non-empty");
+    Ok(Some(format!(
+        "{what}: its landmarks lie {median:.0} mm from the scan's surface (median of {}; the farthest, {}, {:.0} mm; landmarks placed on this scan: under {LANDMARKS_OFF_SCAN_MM:.0} mm): are they this scan's, in its units and frame? The registration starts from them",
+        d.len(),
+        worst.1,
+        worst.0
+    )))
+}
+
+/// The centroid of `points` and their principal direction (unit): a standing body's long
+/// axis, whatever the scan's frame.
+fn long_axis(points: &[Vec3]) -> (Vec3, Vec3) {
+    let n = points.len().max(1) as f64;
+    let c = points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
+    let cov = points.iter().fold(nalgebra::Matrix3::zeros(), |a, p| {
+        let d = p - c;
+        a + d * d.transpose()
+    }) / n;
+    let e = nalgebra::SymmetricEigen::new(cov);
+    let k = e.eigenvalues.imax();
+    (c, e.eigenvectors.column(k).into_owned())
+}
+
+/// Neighbours whose centre an estimated normal is turned away from: a patch of about 25 mm
+/// on a laser scan's 3 mm grid, over which a body's surface is convex nearly everywhere.
+const ORIENT_NEIGHBOURS: usize = 64;
+
+/// Turn estimated normals (which face the origin, a depth sensor's) out of the body: each
+/// away from the centre of its [`ORIENT_NEIGHBOURS`] nearest points, which lies inside a
+/// convex surface; where that centre lies within 0.5 mm of the tangent plane (a flat or
+/// saddle patch), away from the body's long axis.
+fn orient_estimated(points: &[Vec3], normals: &mut [Vec3]) -> Result<()> {
+    let index = PointIndex::new(points)?;
+    let (c, axis) = long_axis(points);
+    for (p, n) in points.iter().zip(normals.iter_mut()) {
+        let near = index.nearest_n(p, ORIENT_NEIGHBOURS);
+        let centre =
+            near.iter().fold(Vec3::zeros(), |a, &(i, _)| a + points[i]) / near.len().max(1) as f64;
+        let bulge = n.dot(&(p - centre));
+        let s = if bulge.abs() > 0.5 {
+            bulge
+        } else {
+            n.dot(&radial(p, &c, &axis))
+        };
+        if s < 0.0 {
+            *n = -*n;
+        }
+    }
+    Ok(())
+}
+
+/// The direction from the long axis (through `c` along `axis`) out to `p`.
+fn radial(p: &Vec3, c: &Vec3, axis: &Vec3) -> Vec3 {
+    let d = p - c;
+    d - axis * axis.dot(&d)
+}
+
+/// A body's normals point out of it: where fewer than [`MIN_OUTWARD_SHARE`] of them point
+/// away from its long axis (a mesh written with the other winding, normals flipped by a
+/// tool) they are all turned, with a warning.
+fn outward(
+    what: &str,
+    points: &[Vec3],
+    mut normals: Vec<Vec3>,
+    warnings: &mut Vec<String>,
+) -> Vec<Vec3> {
+    let (c, axis) = long_axis(points);
+    let out = points
+        .iter()
+        .zip(&normals)
+        .filter(|(p, n)| n.dot(&radial(p, &c, &axis)) > 0.0)
+        .count() as f64
+        / points.len().max(1) as f64;
+    if out < MIN_OUTWARD_SHARE {
+        normals.iter_mut().for_each(|n| *n = -*n);
+        warnings.push(format!(
+            "{what}: the normals point into the body ({:.0}% point away from its long axis; a body's: about 80%): turned",
+            100.0 * out
+        ));
+    }
+    normals
+}
+
+/// The share of a body's normals pointing away from its long axis below which they are
+/// taken to point inwards (a laser scan's: 75-85%, its normals turned: 15-25%).
+const MIN_OUTWARD_SHARE: f64 = 0.4;
 
 /// One NRD pass in the report.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -312,6 +440,12 @@ pub fn match_landmarks(template: &Template, scan: &Scan) -> Result<Vec<(String, 
         })
         .collect();
     pairs.sort_by(|a, b| a.0.cmp(&b.0));
+    if scan.landmarks.iter().all(|l| l.1.is_none()) {
+        return Err(Error::Invalid(
+            "the scan has no landmarks: registration starts from them (pass --scan-landmarks: a CAESAR .lnd or landmark JSON, at least 3 the template knows)"
+                .into(),
+        ));
+    }
     if pairs.is_empty() {
         return Err(Error::Invalid(format!(
             "no landmark names in common between the scan ({} landmarks) and the template ({}); \

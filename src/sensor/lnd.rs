@@ -46,7 +46,36 @@ pub fn encode_lnd(subject: &str, lms: &Landmarks) -> String {
 }
 
 /// Parse a CAESAR `.lnd` text (`path` for errors).
+/// The factor to mm of the unit a CAESAR `.lnd` header states (`UNITS = mm`, `cm`, `m`,
+/// any case, before `AUX =`): None when it states none; an error for another unit.
+pub fn lnd_units(path: &Path, text: &str) -> Result<Option<f64>> {
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with("AUX") {
+            break;
+        }
+        let Some(rest) = t.strip_prefix("UNITS") else {
+            continue;
+        };
+        let u = rest.trim_start().trim_start_matches('=').trim();
+        return match u.to_ascii_lowercase().as_str() {
+            "mm" | "millimeters" | "millimetres" => Ok(Some(1.0)),
+            "cm" | "centimeters" | "centimetres" => Ok(Some(10.0)),
+            "m" | "meters" | "metres" => Ok(Some(1000.0)),
+            _ => Err(Error::parse(
+                path,
+                i + 1,
+                format!("UNITS = {u}: bodyfit reads landmarks in mm, cm or m"),
+            )),
+        };
+    }
+    Ok(None)
+}
+
+/// Parse a CAESAR `.lnd` file's landmarks, in mm: its `UNITS` line honoured (see
+/// [`lnd_units`]; none: mm, or the scan's unit where the caller says so).
 pub fn parse_lnd(path: &Path, text: &str) -> Result<Landmarks> {
+    let factor = lnd_units(path, text)?.unwrap_or(1.0);
     let mut out = Vec::new();
     let mut in_aux = false;
     let mut ended = false;
@@ -79,7 +108,7 @@ pub fn parse_lnd(path: &Path, text: &str) -> Result<Landmarks> {
         }
         let p = Vec3::new(nums[4], nums[5], nums[6]);
         let missing = nums[4..7].iter().any(|&x| x == -999.0) || !p.iter().all(|x| x.is_finite());
-        out.push((name, if missing { None } else { Some(p) }));
+        out.push((name, if missing { None } else { Some(p * factor) }));
     }
     if !in_aux {
         return Err(Error::parse(
@@ -120,7 +149,8 @@ pub fn read_landmarks(path: &Path) -> Result<Landmarks> {
     Ok(read_landmarks_stating_units(path)?.0)
 }
 
-/// As [`read_landmarks`], and whether the file states its units (a JSON `"units"` key):
+/// As [`read_landmarks`], and whether the file states its units (a JSON `"units"` key, a
+/// `.lnd`'s `UNITS` line):
 /// such landmarks are already in mm, while those of a file without units are in the units
 /// of the scan they belong to.
 pub fn read_landmarks_stating_units(path: &Path) -> Result<(Landmarks, bool)> {
@@ -132,7 +162,11 @@ pub fn read_landmarks_stating_units(path: &Path) -> Result<(Landmarks, bool)> {
     struct Units {
         units: Option<serde::de::IgnoredAny>,
     }
-    let stated = json && serde_json::from_slice::<Units>(&bytes).is_ok_and(|v| v.units.is_some());
+    let stated = if json {
+        serde_json::from_slice::<Units>(&bytes).is_ok_and(|v| v.units.is_some())
+    } else {
+        lnd_units(path, &String::from_utf8_lossy(&bytes))?.is_some()
+    };
     Ok((parse_landmarks(path, &bytes, json)?, stated))
 }
 
