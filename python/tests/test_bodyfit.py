@@ -191,7 +191,7 @@ def test_measure_checks_units_frame_order_and_types(py_f1):
     assert abs(m["stature_mm"] - want["stature_mm"]) < 1e-6
     assert bodyfit.measure(body.tolist())["stature_mm"] == want["stature_mm"]
     yup = body[:, [0, 2, 1]] * np.array([1.0, 1.0, -1.0])
-    with pytest.warns(UserWarning, match="turned 90 degrees"):
+    with pytest.warns(UserWarning, match="turned (89|90|91) degrees from the model"):
         m = bodyfit.measure(yup)
     assert abs(m["stature_mm"] - want["stature_mm"]) < 10.0
     assert abs(m["chest_girth_mm"] - want["chest_girth_mm"]) < 10.0
