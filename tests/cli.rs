@@ -1603,3 +1603,60 @@ fn a_person_cut_by_the_frame_s_edge_is_reported() {
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     assert!(r["warnings"].to_string().contains("cut by the bottom edge"));
 }
+
+/// "no person found" names what was seen (issue 47 item 3): a frame upside down (the floor
+/// plane above everything), a camera rolled 90 degrees (no floor; one region too tall and
+/// wide), an EXR written in millimetres (readings thousands of metres away).
+#[test]
+fn no_person_found_says_what_the_frame_shows() {
+    use bodyfit::sensor::depth::DepthFrame;
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let k = bodyfit::sensor::camera::Intrinsics::read(&f1.join("intrinsics.json")).unwrap();
+    let f = DepthFrame::read_png(&f1.join("front.png"), 1000.0).unwrap();
+    let (w, h) = (f.width, f.height);
+    let mut upside = f.clone();
+    for v in 0..h {
+        for u in 0..w {
+            upside.depth[v * w + u] = f.depth[(h - 1 - v) * w + u];
+        }
+    }
+    let mut rolled = DepthFrame::new(h, w);
+    for v in 0..h {
+        for u in 0..w {
+            rolled.depth[u * h + (h - 1 - v)] = f.depth[v * w + u];
+        }
+    }
+    let mut kr = k;
+    (kr.width, kr.height, kr.fx, kr.fy) = (k.height, k.width, k.fy, k.fx);
+    (kr.cx, kr.cy) = (k.height as f64 - k.cy, k.cx);
+    let mut mm = f.clone();
+    mm.depth.iter_mut().for_each(|d| *d *= 1000.0);
+    let p = |n: &str| tmp.path().join(n);
+    upside.write_png(&p("upside.png"), 1000.0).unwrap();
+    rolled.write_png(&p("rolled.png"), 1000.0).unwrap();
+    kr.write(&p("rolled.json")).unwrap();
+    mm.write_exr(&p("mm.exr")).unwrap();
+    let k1 = f1.join("intrinsics.json");
+    for (front, k, says) in [
+        (p("upside.png"), k1.clone(), "upside down"),
+        (p("rolled.png"), p("rolled.json"), "rolled"),
+        (p("mm.exr"), k1.clone(), "millimetres"),
+    ] {
+        let e = fails(&[
+            "reconstruct",
+            "--front",
+            s(&front),
+            "--back",
+            s(&front),
+            "--intrinsics",
+            s(&k),
+            "--out",
+            s(&p("o")),
+        ]);
+        assert!(
+            e.contains("no person found") && e.contains(says),
+            "{says}: {e}"
+        );
+    }
+}

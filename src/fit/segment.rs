@@ -151,7 +151,11 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         return Err(Error::parse(
             path,
             0,
-            format!("no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels); with a person in view, check the intrinsics and the depth scale (units per metre)", regions.len()),
+            format!(
+                "no person found: none of the {} regions left after removing the floor is human-sized (0.8-2.5 m tall, under 1.6 m wide, 1000+ pixels, not flat); {}",
+                regions.len(),
+                why_no_person(&g, &regions, up_guess, floor.is_some())
+            ),
         ));
     }
     let members = person_regions(path, &g, &regions, &human, up_guess)?;
@@ -226,12 +230,20 @@ fn connected_regions(g: &Grid) -> (Vec<u32>, Vec<Vec<usize>>) {
     (comp, regions)
 }
 
-/// Whether region `m` (pixels) is person-sized: 1000+ pixels, 0.8-2.5 m along `up`, under
-/// 1.6 m wide, and not a plane.
-fn is_human(g: &Grid, m: &[usize], up: Vec3) -> bool {
-    if m.len() < 1000 {
-        return false;
-    }
+/// A region's size and shape as the person search judges it (mm).
+#[derive(Clone, Copy, Debug)]
+struct RegionShape {
+    pixels: usize,
+    /// Extent along up, and across (the camera's x made level).
+    tall: f64,
+    wide: f64,
+    /// RMS distance from its best plane over 8 x 8 pixel blocks (see [`is_human`]).
+    relief: f64,
+    /// Median distance from the camera.
+    distance: f64,
+}
+
+fn region_shape(g: &Grid, m: &[usize], up: Vec3) -> RegionShape {
     let w = g.w;
     let pts: Vec<Vec3> = m.iter().map(|&p| g.point(p)).collect();
     let hs: Vec<f64> = pts.iter().map(|p| p.dot(&up)).collect();
@@ -260,9 +272,109 @@ fn is_human(g: &Grid, m: &[usize], up: Vec3) -> bool {
         .values()
         .map(|&(sum, k)| sum * sum / k as f64)
         .sum::<f64>()
-        / m.len() as f64)
+        / m.len().max(1) as f64)
         .sqrt();
-    (800.0..2500.0).contains(&extent) && width < 1600.0 && relief > 12.0
+    let mut d: Vec<f64> = pts.iter().map(|p| p.norm()).collect();
+    let k = d.len() / 2;
+    let distance = if d.is_empty() {
+        0.0
+    } else {
+        *d.select_nth_unstable_by(k, f64::total_cmp).1
+    };
+    RegionShape {
+        pixels: m.len(),
+        tall: extent,
+        wide: width,
+        relief,
+        distance,
+    }
+}
+
+/// Whether region `m` (pixels) is person-sized: 1000+ pixels, 0.8-2.5 m along `up`, under
+/// 1.6 m wide, and not a plane.
+fn is_human(g: &Grid, m: &[usize], up: Vec3) -> bool {
+    if m.len() < 1000 {
+        return false;
+    }
+    let r = region_shape(g, m, up);
+    (800.0..2500.0).contains(&r.tall) && r.wide < 1600.0 && r.relief > 12.0
+}
+
+/// Why no region of a frame is a person, in words: the frame's readings (none, all beyond
+/// a person's range: another depth scale or unit), the floor (not found: a camera rolled
+/// or upside down, a frame with its background removed), and the largest regions with
+/// what each lacks (too few pixels, too short, too tall: merged with the floor or a wall,
+/// too wide: touching a wall or holding an object, flat: a wall).
+fn why_no_person(g: &Grid, regions: &[Vec<usize>], up: Vec3, floor_found: bool) -> String {
+    let mut said = Vec::new();
+    let mut d: Vec<f64> = g.positions.iter().map(|p| p.norm()).collect();
+    if d.is_empty() {
+        return "the frame has no readings at all (every pixel 0 or NaN: a depth_trunc or a mask that removes everything?)".into();
+    }
+    let k = d.len() / 2;
+    let median = *d.select_nth_unstable_by(k, f64::total_cmp).1;
+    if median > 12_000.0 {
+        said.push(format!(
+            "the frame's median reading is {:.0} m, beyond any depth sensor's range: the depth scale or unit is wrong (an EXR or a float array holds metres; this one may hold millimetres)",
+            median / 1000.0
+        ));
+    } else if median < 300.0 {
+        said.push(format!(
+            "the frame's median reading is {median:.0} mm: nearer than any depth sensor reads; the depth scale is wrong (--depth-scale: units per metre)"
+        ));
+    }
+    if floor_found && regions.is_empty() {
+        said.push(format!(
+            "every one of the {} readings lies below or within {FLOOR_CUT_MM:.0} mm of the plane taken for the floor: is the frame upside down (the floor at the image's top), or does it show the floor alone?",
+            g.positions.len()
+        ));
+    }
+    if !floor_found {
+        said.push("no floor was found (no large plane within 40 degrees of the image's up): the camera may be rolled or the frame upside down, or its background removed; the person is then looked for with the image's up as up".into());
+    }
+    let mut order: Vec<usize> = (0..regions.len()).collect();
+    order.sort_by_key(|&r| std::cmp::Reverse(regions[r].len()));
+    let described: Vec<String> = order
+        .iter()
+        .take(3)
+        .map(|&r| {
+            let s = region_shape(g, &regions[r], up);
+            let mut why = Vec::new();
+            if s.pixels < 1000 {
+                why.push(format!("only {} pixels", s.pixels));
+            }
+            if s.tall < 800.0 {
+                why.push(format!("{:.2} m tall", s.tall / 1000.0));
+            } else if s.tall >= 2500.0 {
+                why.push(format!(
+                    "{:.1} m tall (more than a person: joined to the floor, a wall or another object?)",
+                    s.tall / 1000.0
+                ));
+            }
+            if s.wide >= 1600.0 {
+                why.push(format!(
+                    "{:.1} m wide (a person touching a wall, or an object held against the body?)",
+                    s.wide / 1000.0
+                ));
+            }
+            if s.relief <= 12.0 && s.pixels >= 1000 {
+                why.push(format!("flat ({:.0} mm of relief: a wall or a door)", s.relief));
+            }
+            if why.is_empty() {
+                why.push("person-sized".into());
+            }
+            format!(
+                "{} pixels at {:.1} m: {}",
+                s.pixels,
+                s.distance / 1000.0,
+                why.join(", ")
+            )
+        })
+        .collect();
+    if !described.is_empty() {
+        said.push(format!("the largest regions: {}", described.join("; ")));
+    }
+    said.join("; ")
 }
 
 /// The regions of the one person among the person-sized regions `human`: the largest, and
