@@ -1660,3 +1660,53 @@ fn no_person_found_says_what_the_frame_shows() {
         );
     }
 }
+
+/// A frame with its background removed (issue 47 item 1): F1's frames zeroed outside their
+/// person masks find no floor in the person (the plane with the legs below it is refused),
+/// are said to have no background, and give F1's body without masks and with them.
+/// Measured: stature 1,585 / 1,587 mm (true 1,565, the raw frames' fit 1,575), hip girth
+/// 836 / 840 mm (raw 833).
+#[test]
+fn a_frame_with_its_background_removed_is_fitted_without_a_floor() {
+    use bodyfit::sensor::depth::{DepthFrame, Mask};
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let p = |n: &str| tmp.path().join(n);
+    std::fs::copy(f1.join("intrinsics.json"), p("intrinsics.json")).unwrap();
+    for side in ["front", "back"] {
+        let mut f = DepthFrame::read_png(&f1.join(format!("{side}.png")), 1000.0).unwrap();
+        let m = Mask::read_png(&f1.join(format!("{side}_mask.png"))).unwrap();
+        for (d, &person) in f.depth.iter_mut().zip(&m.person) {
+            if !person {
+                *d = 0.0;
+            }
+        }
+        f.write_png(&p(&format!("{side}.png")), 1000.0).unwrap();
+    }
+    let (mf, mb) = (f1.join("front_mask.png"), f1.join("back_mask.png"));
+    let masks = ["--mask-front", s(&mf), "--mask-back", s(&mb)];
+    for (name, extra) in [("plain", &[][..]), ("masked", &masks[..])] {
+        let (out, front, back) = (p(name), p("front.png"), p("back.png"));
+        let mut args = vec![
+            "reconstruct",
+            "--front",
+            s(&front),
+            "--back",
+            s(&back),
+            "--out",
+            s(&out),
+        ];
+        args.extend_from_slice(extra);
+        let o = bodyfit(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(err.contains("its background removed"), "{name}: {err}");
+        let m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("measurements.json")).unwrap()).unwrap();
+        let m = &m["measurements"];
+        let stature = m["stature_mm"].as_f64().unwrap();
+        let hip = m["hip_girth_mm"].as_f64().unwrap();
+        assert!((stature - 1564.5).abs() < 45.0, "{name}: stature {stature}");
+        assert!((hip - 833.0).abs() < 20.0, "{name}: hip {hip}");
+    }
+}

@@ -41,9 +41,19 @@ pub struct Segmented {
 /// Points within this distance of the floor (mm) are removed with it.
 pub const FLOOR_CUT_MM: f64 = 40.0;
 
+/// A floor candidate with more than [`FLOOR_MAX_BELOW`] of the points this far (mm) below
+/// it is not the floor.
+pub const FLOOR_BELOW_MM: f64 = 80.0;
+/// See [`FLOOR_BELOW_MM`].
+pub const FLOOR_MAX_BELOW: f64 = 0.03;
+/// The floor's inliers spread at least this far (s.d. across their second axis, mm; a
+/// uniform strip 0.5 m wide has 144).
+pub const FLOOR_MIN_SPREAD_MM: f64 = 150.0;
+
 /// Fit the floor: the plane with most inliers (within 20 mm) among planes whose normal is
-/// within 40 degrees of image-up (-y). Returns (up, offset) or None when no plane holds 5%
-/// of the points.
+/// within 40 degrees of image-up (-y) and with almost nothing below it ([`FLOOR_BELOW_MM`]).
+/// Returns (up, offset) or None when no plane holds 5% of the points or its inliers are not
+/// spread as a floor's are ([`FLOOR_MIN_SPREAD_MM`]).
 pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
     if points.len() < 100 {
         return None;
@@ -72,10 +82,17 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
             continue;
         }
         let d = n.dot(&a);
-        let count = sample
-            .iter()
-            .filter(|&&i| (n.dot(&points[i]) - d).abs() < 20.0)
-            .count();
+        let (mut count, mut below) = (0, 0);
+        for &i in &sample {
+            let h = n.dot(&points[i]) - d;
+            count += usize::from(h.abs() < 20.0);
+            below += usize::from(h < -FLOOR_BELOW_MM);
+        }
+        // A floor has nothing under it: a plane with the legs below is inside the person
+        // (a frame with its background removed has no floor to find).
+        if below as f64 > FLOOR_MAX_BELOW * sample.len() as f64 {
+            continue;
+        }
         if best.as_ref().is_none_or(|b| count > b.0) {
             best = Some((count, n, d));
         }
@@ -91,6 +108,15 @@ pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
         .filter(|p| (n.dot(p) - d).abs() < 20.0)
         .collect();
     let (c, e) = principal_axes(&inl, 1);
+    // A floor is large: its inliers spread over a metre or more both ways (the soles of a
+    // person whose background was removed are a plane a third of that).
+    let spread = e.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
+    let middle = e.eigenvalues.iter().sum::<f64>()
+        - spread
+        - e.eigenvalues.iter().copied().fold(0.0, f64::max);
+    if middle.max(0.0).sqrt() < FLOOR_MIN_SPREAD_MM {
+        return None;
+    }
     let mut m = principal_axis(&e, true);
     if m.dot(&n) < 0.0 {
         m = -m;
@@ -570,6 +596,9 @@ impl Segmented {
         mut warnings: Vec<String>,
     ) -> Segmented {
         let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
+        if floor.is_none() {
+            warnings.push(no_floor_warning(path, points.len(), valid_pixels, &up));
+        }
         warnings.extend(edge_warning(path, &pixels, f.width, f.height, &points, &up));
         Segmented {
             kept: points.len(),
@@ -584,6 +613,27 @@ impl Segmented {
             warnings,
         }
     }
+}
+
+/// What a frame without a floor leaves the fit to assume: a frame whose readings are nearly
+/// all the person's (over 90% of them kept) had its background removed; either way the fit
+/// runs without the floor term, the soles where the lowest person points are, and up along
+/// the person's long axis (`up`, camera frame): the person is assumed to stand upright.
+pub fn no_floor_warning(path: &Path, kept: usize, valid: usize, up: &Vec3) -> String {
+    let what = if kept as f64 >= 0.9 * valid as f64 {
+        format!("its background removed ({kept} of its {valid} readings are the person's)")
+    } else {
+        "the floor out of view or too little of it".to_string()
+    };
+    let tilt = up
+        .dot(&Vec3::new(0.0, -1.0, 0.0))
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees();
+    format!(
+        "{}: no floor in view ({what}): fitted without the floor term, the soles at the lowest person points, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
+        path.display()
+    )
 }
 
 /// Person pixels on an image edge beyond which the person is said to be cut by it.
