@@ -1710,3 +1710,27 @@ fn a_frame_with_its_background_removed_is_fitted_without_a_floor() {
         assert!((hip - 833.0).abs() < 20.0, "{name}: hip {hip}");
     }
 }
+
+/// One reading given as both views (issue 47 item 5) is refused, naming the cause: a depth
+/// frame twice and a point cloud twice. The fixtures' own pairs share 0-10% of their
+/// readings (measured), far from the 90% that refuses.
+#[test]
+fn one_frame_given_as_front_and_back_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    for name in ["front.png", "truth_front.ply"] {
+        let e = fails(&[
+            "reconstruct",
+            "--front",
+            s(&f1.join(name)),
+            "--back",
+            s(&f1.join(name)),
+            "--out",
+            s(&tmp.path().join("o")),
+        ]);
+        assert!(
+            e.contains("the front and back views are the same reading: 100%"),
+            "{name}: {e}"
+        );
+    }
+}

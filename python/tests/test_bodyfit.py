@@ -157,6 +157,8 @@ def test_errors_are_python_exceptions_with_the_cli_messages(tmp_path):
         bodyfit.reconstruct(front[None], back, K)
     with pytest.raises(bodyfit.BodyfitError, match="depth scale must be positive"):
         bodyfit.reconstruct(front, back, K, depth_scale=0.0)
+    with pytest.raises(bodyfit.BodyfitError, match="the front and back views are the same reading"):
+        bodyfit.reconstruct(front, front, K)
     with pytest.raises(bodyfit.BodyfitError, match="no such built-in model"):
         bodyfit.load_model("builtin:tall")
     missing = tmp_path / "missing.npz"

@@ -980,3 +980,64 @@ fn local_planes(points: &[Vec3], k: usize) -> Result<Vec<(Vec3, Vec3)>> {
         })
         .collect())
 }
+
+/// Points of two views closer than this (mm) are the same reading (see [`same_view`]).
+pub const SAME_VIEW_MM: f64 = 5.0;
+/// The share of the smaller view's points that lie on the other's beyond which two views
+/// are one (see [`same_view`]).
+pub const SAME_VIEW_SHARE: f64 = 0.9;
+
+/// The share of `b`'s points that repeat one of `a`'s within [`SAME_VIEW_MM`]: by pixel
+/// (the same pixel, depths this close) for two frames of one grid, else by the nearest
+/// point. A person's front and back frames share few (the surfaces differ); one frame given
+/// twice shares all.
+pub fn shared_readings(a: &Segmented, b: &Segmented) -> Result<f64> {
+    if b.points.is_empty() {
+        return Ok(0.0);
+    }
+    let grid = match (&a.intrinsics, &b.intrinsics) {
+        (Some(ka), Some(kb)) if (ka.width, ka.height) == (kb.width, kb.height) => {
+            Some(ka.width * ka.height)
+        }
+        _ => None,
+    };
+    let same = if let Some(n) = grid {
+        let mut z = vec![f64::NAN; n];
+        for (p, &px) in a.points.iter().zip(&a.pixels) {
+            if px < n {
+                z[px] = p.z;
+            }
+        }
+        b.points
+            .iter()
+            .zip(&b.pixels)
+            .filter(|(p, &px)| px < n && (z[px] - p.z).abs() < SAME_VIEW_MM)
+            .count()
+    } else {
+        if a.points.is_empty() {
+            return Ok(0.0);
+        }
+        let index = crate::geometry::nearest::PointIndex::new(&a.points)?;
+        b.points
+            .iter()
+            .filter(|p| index.nearest(p).1 < SAME_VIEW_MM)
+            .count()
+    };
+    Ok(same as f64 / b.points.len() as f64)
+}
+
+/// An error when the front and back views are one (see [`shared_readings`]): the same
+/// frame or cloud given twice, which the two-view fit would take for a person seen from
+/// one side twice and fill the unseen side from the prior (a five-person frame's one
+/// person given as both: hips 1,598 mm).
+pub fn same_view(front: &Segmented, back: &Segmented) -> Result<()> {
+    let (ab, ba) = (shared_readings(front, back)?, shared_readings(back, front)?);
+    let share = ab.max(ba);
+    if share >= SAME_VIEW_SHARE {
+        return Err(Error::invalid(format!(
+            "the front and back views are the same reading: {:.0}% of one view's person points repeat the other's (within {SAME_VIEW_MM:.0} mm; the fixtures' front and back frames share 0-10%): give the person's front and back, recorded after a half turn",
+            share * 100.0
+        )));
+    }
+    Ok(())
+}

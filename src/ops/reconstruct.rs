@@ -195,6 +195,7 @@ pub fn reconstruct_body(
             model.n_components()
         )));
     }
+    crate::fit::segment::same_view(front, back)?;
     let mut fit = reconstruct_with_landmarks(model, front, back, landmarks, &ro)?;
     let ran = fit_space(components, opts.fit_components, model);
     if opts.fit_components != 0 && ran != opts.fit_components {
