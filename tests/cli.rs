@@ -1566,42 +1566,54 @@ fn register_checks_landmarks_units_and_normals() {
 
 /// A person cut by the frame's edge is said so (issue 47 item 2): F1's frames cropped below
 /// the knees give a warning naming the bottom edge and the feet, in report.json and on
-/// stderr; the whole frames give none.
+/// stderr; the whole frames give none. Cropped at mid-thigh (no floor in view either), the
+/// start is placed from the head down, and the body stays F1's. Measured: knees, stature
+/// 1,592 mm, hip girth 836; mid-thigh, 1,525 and 837 (true 1,565 and 831; the soles put on
+/// the lowest points before gave a hip girth of 1,278).
 #[test]
 fn a_person_cut_by_the_frame_s_edge_is_reported() {
     use bodyfit::sensor::depth::DepthFrame;
     let tmp = tempfile::tempdir().unwrap();
     let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
-    let mut k = bodyfit::sensor::camera::Intrinsics::read(&f1.join("intrinsics.json")).unwrap();
-    let rows = 400;
-    for side in ["front", "back"] {
-        let f = DepthFrame::read_png(&f1.join(format!("{side}.png")), 1000.0).unwrap();
-        let mut c = DepthFrame::new(f.width, rows);
-        c.depth.copy_from_slice(&f.depth[..f.width * rows]);
-        c.write_png(&tmp.path().join(format!("{side}.png")), 1000.0)
-            .unwrap();
+    for (rows, hip_mm) in [(400, 836.0), (340, 837.0)] {
+        let mut k = bodyfit::sensor::camera::Intrinsics::read(&f1.join("intrinsics.json")).unwrap();
+        let dir = tmp.path().join(rows.to_string());
+        std::fs::create_dir_all(&dir).unwrap();
+        for side in ["front", "back"] {
+            let f = DepthFrame::read_png(&f1.join(format!("{side}.png")), 1000.0).unwrap();
+            let mut c = DepthFrame::new(f.width, rows);
+            c.depth.copy_from_slice(&f.depth[..f.width * rows]);
+            c.write_png(&dir.join(format!("{side}.png")), 1000.0)
+                .unwrap();
+        }
+        k.height = rows;
+        k.write(&dir.join("intrinsics.json")).unwrap();
+        let out = dir.join("out");
+        let o = bodyfit(&[
+            "reconstruct",
+            "--front",
+            s(&dir.join("front.png")),
+            "--back",
+            s(&dir.join("back.png")),
+            "--out",
+            s(&out),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert!(
+            err.contains("cut by the bottom edge") && err.contains("the feet"),
+            "{err}"
+        );
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+        assert!(r["warnings"].to_string().contains("cut by the bottom edge"));
+        let m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("measurements.json")).unwrap()).unwrap();
+        let hip = m["measurements"]["hip_girth_mm"].as_f64().unwrap();
+        assert!((hip - hip_mm).abs() < 15.0, "{rows} rows: hip {hip}");
+        let stature = m["measurements"]["stature_mm"].as_f64().unwrap();
+        assert!((stature - 1564.5).abs() < 80.0, "{rows} rows: {stature}");
     }
-    k.height = rows;
-    k.write(&tmp.path().join("intrinsics.json")).unwrap();
-    let out = tmp.path().join("out");
-    let o = bodyfit(&[
-        "reconstruct",
-        "--front",
-        s(&tmp.path().join("front.png")),
-        "--back",
-        s(&tmp.path().join("back.png")),
-        "--out",
-        s(&out),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
-    assert!(
-        err.contains("cut by the bottom edge") && err.contains("the feet"),
-        "{err}"
-    );
-    let r: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
-    assert!(r["warnings"].to_string().contains("cut by the bottom edge"));
 }
 
 /// "no person found" names what was seen (issue 47 item 3): a frame upside down (the floor

@@ -178,10 +178,22 @@ fn root_height(model: &SScape) -> f64 {
     model.joints(&[])[model.skeleton.root].z - low
 }
 
+/// Crown height above the soles of the model's mean in its rest posture (mm).
+fn crown_height(model: &SScape) -> f64 {
+    let mean = model.posed(&[], &model.zero_pose());
+    let (lo, hi) = mean
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.z), b.max(p.z))
+        });
+    hi - lo
+}
+
 /// The starting pose for a frame: from its landmarks when at least 4 are given (see
 /// [`pose_from_landmarks`]), else model up along the frame's up, facing the sensor (front)
-/// or away from it (back), root above the floor under the centroid, 100 mm behind the
-/// visible surface.
+/// or away from it (back), root above the floor under the centroid (without a floor, above
+/// the lowest points; with the feet beyond the frame's edge, below the highest by the mean's
+/// stature), 100 mm behind the visible surface.
 pub fn initial_pose_with(
     model: &SScape,
     s: &Segmented,
@@ -238,6 +250,11 @@ pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
     let heights: Vec<f64> = s.points.iter().map(|p| u.dot(p)).collect();
     let floor_level = match s.floor {
         Some((fu, d)) if fu.dot(&u) > 0.99 => d,
+        // Feet beyond the frame's edge, the head in view: the crown places the body.
+        _ if s.unseen == (true, false) => {
+            let down: Vec<f64> = heights.iter().map(|h| -h).collect();
+            -lowest_cluster(&down, 20, 30.0) - crown_height(model)
+        }
         _ => lowest_cluster(&heights, 20, 30.0),
     };
     let target = c + u * (floor_level + root_height(model) - u.dot(&c)) + vdir * 100.0;

@@ -33,6 +33,9 @@ pub struct Segmented {
     /// Pixels with a reading, and pixels kept for the person.
     pub valid_pixels: usize,
     pub kept: usize,
+    /// Whether the frame's edge cuts off the lowest (the feet: `.0`) or the highest (the head:
+    /// `.1`) part of the person ([`cut_edges`]); false for a point cloud.
+    pub unseen: (bool, bool),
     /// What reading the input repaired (a point cloud's non-finite points dropped, invalid
     /// normals estimated), for the report.
     pub warnings: Vec<String>,
@@ -596,10 +599,17 @@ impl Segmented {
         mut warnings: Vec<String>,
     ) -> Segmented {
         let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
+        let cut = cut_edges(&pixels, f.width, f.height, &points, &up);
+        let unseen = (
+            cut.iter().any(|c| c.parts.contains(&BodyPart::Feet)),
+            cut.iter().any(|c| c.parts.contains(&BodyPart::Head)),
+        );
         if floor.is_none() {
-            warnings.push(no_floor_warning(path, points.len(), valid_pixels, &up));
+            let n = (points.len(), valid_pixels);
+            warnings.push(no_floor_warning(path, n, &up, unseen == (true, false)));
         }
-        warnings.extend(edge_warning(path, &pixels, f.width, f.height, &points, &up));
+        warnings.extend(edge_warning(path, &cut));
+        warnings.extend(far_warning(path, &points));
         Segmented {
             kept: points.len(),
             points,
@@ -610,6 +620,7 @@ impl Segmented {
             floor,
             up,
             valid_pixels,
+            unseen,
             warnings,
         }
     }
@@ -617,9 +628,15 @@ impl Segmented {
 
 /// What a frame without a floor leaves the fit to assume: a frame whose readings are nearly
 /// all the person's (over 90% of them kept) had its background removed; either way the fit
-/// runs without the floor term, the soles where the lowest person points are, and up along
-/// the person's long axis (`up`, camera frame): the person is assumed to stand upright.
-pub fn no_floor_warning(path: &Path, kept: usize, valid: usize, up: &Vec3) -> String {
+/// runs without the floor term, the soles where the lowest person points are (`by_head`:
+/// the feet beyond the frame's edge, the start placed from the head), and up along the
+/// person's long axis (`up`, camera frame): the person is assumed to stand upright.
+pub fn no_floor_warning(
+    path: &Path,
+    (kept, valid): (usize, usize),
+    up: &Vec3,
+    by_head: bool,
+) -> String {
     let what = if kept as f64 >= 0.9 * valid as f64 {
         format!("its background removed ({kept} of its {valid} readings are the person's)")
     } else {
@@ -630,30 +647,83 @@ pub fn no_floor_warning(path: &Path, kept: usize, valid: usize, up: &Vec3) -> St
         .clamp(-1.0, 1.0)
         .acos()
         .to_degrees();
+    let soles = if by_head {
+        "the feet out of view, the body started from the head down (the shape space's mean stature)"
+    } else {
+        "the soles at the lowest person points"
+    };
     format!(
-        "{}: no floor in view ({what}): fitted without the floor term, the soles at the lowest person points, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
+        "{}: no floor in view ({what}): fitted without the floor term, {soles}, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
         path.display()
     )
+}
+
+/// A person farther than this (median of the person's points from the sensor, mm) is said
+/// to be far ([`far_warning`]).
+pub const FAR_MM: f64 = 3200.0;
+/// A person with fewer points than this is said to be seen by few ([`far_warning`]).
+pub const FEW_POINTS: usize = 5000;
+
+/// A warning for a person far from the sensor or seen by few points (camera frame, mm),
+/// with the accuracy measured at such distances: the fit still runs, but the frame's noise
+/// grows with the distance and fewer points hold the shape.
+pub fn far_warning(path: &Path, points: &[Vec3]) -> Option<String> {
+    let mut d: Vec<f64> = points.iter().map(|p| p.norm()).collect();
+    if d.is_empty() {
+        return None;
+    }
+    let k = d.len() / 2;
+    let median = *d.select_nth_unstable_by(k, f64::total_cmp).1;
+    if median <= FAR_MM && points.len() >= FEW_POINTS {
+        return None;
+    }
+    Some(format!(
+        "{}: the person is {:.1} m away, seen by {} points: expect a less accurate body (surface error, fit to truth, on the six fixture people: Kinect v1 at 2.5 m, 18,500-28,000 points, 2.8-3.6 mm; at 3.5 m, 9,400-14,200 points, 3.2-5.5 mm; v2 at 2.5 m, 6,900-10,900 points, 2.2-4.3 mm; at 4 m, 2,700-4,100 points, 3.0-8.4 mm); step nearer where the whole person stays in view",
+        path.display(),
+        median / 1000.0,
+        points.len()
+    ))
 }
 
 /// Person pixels on an image edge beyond which the person is said to be cut by it.
 pub const EDGE_CUT_PIXELS: usize = 5;
 
-/// A warning when the person's pixels touch the image's edges (at least [`EDGE_CUT_PIXELS`]
-/// on one): which edge, and which part of the body lies there, by its height along `up`
-/// among the person's points (top fifth: the head; bottom fifth: the feet; between, by the
-/// side: an arm or a shoulder). The fit keeps what the frame does not show to the shape
-/// space's prior; measurements of the parts cut off are guesses.
-pub fn edge_warning(
-    path: &Path,
-    pixels: &[usize],
-    w: usize,
-    h: usize,
-    points: &[Vec3],
-    up: &Vec3,
-) -> Option<String> {
+/// The part of the body an edge's pixels show, by their height among the person's points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum BodyPart {
+    /// Between the top and the bottom fifth.
+    ArmOrTrunk,
+    /// The bottom fifth.
+    Feet,
+    /// The top fifth.
+    Head,
+}
+
+impl BodyPart {
+    fn name(self) -> &'static str {
+        match self {
+            BodyPart::Head => "the head",
+            BodyPart::Feet => "the feet",
+            BodyPart::ArmOrTrunk => "an arm or the trunk",
+        }
+    }
+}
+
+/// An image edge the person touches: which, how many of the person's pixels lie on it,
+/// and what part of the body they are.
+#[derive(Clone, Debug)]
+pub struct CutEdge {
+    pub edge: &'static str,
+    pub pixels: usize,
+    pub parts: Vec<BodyPart>,
+}
+
+/// The image edges (top, bottom, left, right of a `w` x `h` grid) with at least
+/// [`EDGE_CUT_PIXELS`] of the person's `pixels` on them, each pixel's body part by its
+/// point's height along `up` among `points` (top fifth: the head; bottom fifth: the feet).
+pub fn cut_edges(pixels: &[usize], w: usize, h: usize, points: &[Vec3], up: &Vec3) -> Vec<CutEdge> {
     if points.is_empty() || w < 3 || h < 3 {
-        return None;
+        return Vec::new();
     }
     let heights: Vec<f64> = points.iter().map(|p| up.dot(p)).collect();
     let (lo, hi) = heights
@@ -664,58 +734,58 @@ pub fn edge_warning(
     let part = |i: usize| {
         let t = (heights[i] - lo) / (hi - lo).max(1.0);
         if t > 0.8 {
-            "the head"
+            BodyPart::Head
         } else if t < 0.2 {
-            "the feet"
+            BodyPart::Feet
         } else {
-            "an arm or the trunk"
+            BodyPart::ArmOrTrunk
         }
     };
-    let edges = [
-        (
-            "top",
-            (0..pixels.len())
-                .filter(|&i| pixels[i] / w == 0)
-                .collect::<Vec<_>>(),
-        ),
-        (
-            "bottom",
-            (0..pixels.len())
-                .filter(|&i| pixels[i] / w == h - 1)
-                .collect(),
-        ),
-        (
-            "left",
-            (0..pixels.len())
-                .filter(|&i| pixels[i].is_multiple_of(w))
-                .collect(),
-        ),
-        (
-            "right",
-            (0..pixels.len())
-                .filter(|&i| pixels[i] % w == w - 1)
-                .collect(),
-        ),
+    let on_edge: [(&'static str, &dyn Fn(usize) -> bool); 4] = [
+        ("top", &|p| p / w == 0),
+        ("bottom", &|p| p / w == h - 1),
+        ("left", &|p| p.is_multiple_of(w)),
+        ("right", &|p| p % w == w - 1),
     ];
-    let cut: Vec<String> = edges
+    on_edge
         .iter()
-        .filter(|(_, on)| on.len() >= EDGE_CUT_PIXELS)
-        .map(|(edge, on)| {
-            let mut parts: Vec<&str> = on.iter().map(|&i| part(i)).collect();
-            parts.sort_unstable();
-            parts.dedup();
+        .filter_map(|(edge, on)| {
+            let at: Vec<usize> = (0..pixels.len()).filter(|&i| on(pixels[i])).collect();
+            (at.len() >= EDGE_CUT_PIXELS).then(|| {
+                let mut parts: Vec<BodyPart> = at.iter().map(|&i| part(i)).collect();
+                parts.sort_unstable();
+                parts.dedup();
+                CutEdge {
+                    edge,
+                    pixels: at.len(),
+                    parts,
+                }
+            })
+        })
+        .collect()
+}
+
+/// A warning when the person's pixels touch the image's edges ([`cut_edges`]): which edge,
+/// and which part of the body lies there. The fit keeps what the frame does not show to
+/// the shape space's prior; measurements of the parts cut off are guesses.
+pub fn edge_warning(path: &Path, cut: &[CutEdge]) -> Option<String> {
+    let said: Vec<String> = cut
+        .iter()
+        .map(|c| {
+            let parts: Vec<&str> = c.parts.iter().map(|p| p.name()).collect();
             format!(
-                "the {edge} edge ({} pixels: {})",
-                on.len(),
+                "the {} edge ({} pixels: {})",
+                c.edge,
+                c.pixels,
                 parts.join(", ")
             )
         })
         .collect();
-    (!cut.is_empty()).then(|| {
+    (!said.is_empty()).then(|| {
         format!(
             "{}: the person is cut by {}: what lies beyond is not seen, and the body there comes from the shape space alone (its measurements are guesses); step back or aim the sensor so the whole person is in view",
             path.display(),
-            cut.join(" and ")
+            said.join(" and ")
         )
     })
 }
@@ -848,6 +918,7 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
         depth_mm: Vec::new(),
         floor: None,
         up,
+        unseen: (false, false),
         warnings,
     })
 }
