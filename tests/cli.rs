@@ -1675,11 +1675,12 @@ fn no_person_found_says_what_the_frame_shows() {
 
 /// A frame with its background removed (issue 47 item 1): F1's frames zeroed outside their
 /// person masks find no floor in the person (the plane with the legs below it is refused),
-/// are said to have no background, and give F1's body without masks and with them.
-/// Measured: stature 1,585 / 1,587 mm (true 1,565, the raw frames' fit 1,575), hip girth
-/// 836 / 840 mm (raw 833).
+/// are said to have no background, and give the raw frames' body without masks and with
+/// them, the floor assumed at the lowest person points. Measured: 1.12 / 1.51 mm per vertex
+/// from the raw frames' body (standard posture), stature 1,574 / 1,573 mm (raw 1,575), hip
+/// girth 835 / 839 (raw 833).
 #[test]
-fn a_frame_with_its_background_removed_is_fitted_without_a_floor() {
+fn a_frame_with_its_background_removed_gives_the_raw_frames_body() {
     use bodyfit::sensor::depth::{DepthFrame, Mask};
     let tmp = tempfile::tempdir().unwrap();
     let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
@@ -1695,31 +1696,48 @@ fn a_frame_with_its_background_removed_is_fitted_without_a_floor() {
         }
         f.write_png(&p(&format!("{side}.png")), 1000.0).unwrap();
     }
-    let (mf, mb) = (f1.join("front_mask.png"), f1.join("back_mask.png"));
-    let masks = ["--mask-front", s(&mf), "--mask-back", s(&mb)];
-    for (name, extra) in [("plain", &[][..]), ("masked", &masks[..])] {
-        let (out, front, back) = (p(name), p("front.png"), p("back.png"));
+    let run = |front: &Path, back: &Path, out: &Path, extra: &[&str]| {
         let mut args = vec![
             "reconstruct",
             "--front",
-            s(&front),
+            s(front),
             "--back",
-            s(&back),
+            s(back),
             "--out",
-            s(&out),
+            s(out),
         ];
         args.extend_from_slice(extra);
         let o = bodyfit(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(o.status.success(), "{name}: {err}");
-        assert!(err.contains("its background removed"), "{name}: {err}");
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{err}");
         let m: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("measurements.json")).unwrap()).unwrap();
-        let m = &m["measurements"];
-        let stature = m["stature_mm"].as_f64().unwrap();
-        let hip = m["hip_girth_mm"].as_f64().unwrap();
-        assert!((stature - 1564.5).abs() < 45.0, "{name}: stature {stature}");
-        assert!((hip - 833.0).abs() < 20.0, "{name}: hip {hip}");
+        let shape = bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap();
+        (m["measurements"].clone(), shape, err)
+    };
+    let (raw, raw_shape, raw_err) =
+        run(&f1.join("front.png"), &f1.join("back.png"), &p("raw"), &[]);
+    assert!(!raw_err.contains("no floor"), "{raw_err}");
+    let (mf, mb) = (f1.join("front_mask.png"), f1.join("back_mask.png"));
+    let masks = ["--mask-front", s(&mf), "--mask-back", s(&mb)];
+    for (name, extra) in [("plain", &[][..]), ("masked", &masks[..])] {
+        let (m, shape, err) = run(&p("front.png"), &p("back.png"), &p(name), extra);
+        assert!(err.contains("its background removed"), "{name}: {err}");
+        let d = shape
+            .positions
+            .iter()
+            .zip(&raw_shape.positions)
+            .map(|(a, b)| (a - b).norm())
+            .sum::<f64>()
+            / shape.len() as f64;
+        assert!(
+            d < 2.5,
+            "{name}: {d:.2} mm per vertex from the raw frames' body"
+        );
+        for key in ["stature_mm", "hip_girth_mm"] {
+            let (a, b) = (m[key].as_f64().unwrap(), raw[key].as_f64().unwrap());
+            assert!((a - b).abs() < 12.0, "{name}: {key} {a} against {b}");
+        }
     }
 }
 

@@ -26,8 +26,12 @@ pub struct Segmented {
     /// The frame's depth per pixel (mm, 0 without a reading), beside `intrinsics`: what the
     /// sensor saw around the person (free space); empty for a point cloud.
     pub depth_mm: Vec<f32>,
-    /// The floor plane `up · p = offset` (up unit, pointing away from the floor), if found.
+    /// The floor plane `up · p = offset` (up unit, pointing away from the floor), if found
+    /// or assumed.
     pub floor: Option<(Vec3, f64)>,
+    /// Whether `floor` is assumed, not seen: a frame without a floor in view, its soles
+    /// taken at the lowest person points along the person's long axis.
+    pub floor_assumed: bool,
     /// Up direction in the camera frame (the floor normal, else the person's long axis).
     pub up: Vec3,
     /// Pixels with a reading, and pixels kept for the person.
@@ -610,6 +614,15 @@ impl Segmented {
         }
         warnings.extend(edge_warning(path, &cut));
         warnings.extend(far_warning(path, &points));
+        // Without a floor in view the soles stand at the lowest person points (unless the
+        // frame's edge cuts the feet off), and the floor term holds them there.
+        let assumed = (floor.is_none() && !unseen.0).then(|| {
+            let heights: Vec<f64> = points.iter().map(|p| up.dot(p)).collect();
+            (
+                up,
+                crate::fit::reconstruct::lowest_cluster(&heights, 20, 30.0),
+            )
+        });
         Segmented {
             kept: points.len(),
             points,
@@ -617,7 +630,8 @@ impl Segmented {
             pixels,
             intrinsics: Some(k),
             depth_mm: f.depth.iter().map(|d| d * 1000.0).collect(),
-            floor,
+            floor: floor.or(assumed),
+            floor_assumed: assumed.is_some(),
             up,
             valid_pixels,
             unseen,
@@ -627,10 +641,10 @@ impl Segmented {
 }
 
 /// What a frame without a floor leaves the fit to assume: a frame whose readings are nearly
-/// all the person's (over 90% of them kept) had its background removed; either way the fit
-/// runs without the floor term, the soles where the lowest person points are (`by_head`:
-/// the feet beyond the frame's edge, the start placed from the head), and up along the
-/// person's long axis (`up`, camera frame): the person is assumed to stand upright.
+/// all the person's (over 90% of them kept) had its background removed; either way the floor
+/// is assumed at the lowest person points (`by_head`: the feet beyond the frame's edge, no
+/// floor and the start placed from the head), and up along the person's long axis (`up`,
+/// camera frame): the person is assumed to stand upright.
 pub fn no_floor_warning(
     path: &Path,
     (kept, valid): (usize, usize),
@@ -648,12 +662,12 @@ pub fn no_floor_warning(
         .acos()
         .to_degrees();
     let soles = if by_head {
-        "the feet out of view, the body started from the head down (the shape space's mean stature)"
+        "fitted without a floor, the feet out of view, the body started from the head down (the shape space's mean stature)"
     } else {
-        "the soles at the lowest person points"
+        "the floor assumed at the lowest person points (the soles)"
     };
     format!(
-        "{}: no floor in view ({what}): fitted without the floor term, {soles}, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
+        "{}: no floor in view ({what}): {soles}, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
         path.display()
     )
 }
@@ -917,6 +931,7 @@ pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
         intrinsics: None,
         depth_mm: Vec::new(),
         floor: None,
+        floor_assumed: false,
         up,
         unseen: (false, false),
         warnings,

@@ -85,7 +85,7 @@ impl Body {
         let points = |s: &Segmented| FramePoints {
             valid_pixels: s.valid_pixels,
             kept: s.kept,
-            floor_found: s.floor.is_some(),
+            floor_found: s.floor.is_some() && !s.floor_assumed,
         };
         let r = &self.fit;
         BodyReport {
