@@ -1764,3 +1764,82 @@ fn one_frame_given_as_front_and_back_is_refused() {
         );
     }
 }
+
+/// A depth camera's segmented cloud (issue 47 item 4: Helten et al.'s format) is put back
+/// on its pixel grid and fitted as a frame: F1's person points written as PLY clouds give
+/// fx and fy back from the points alone, and the frames' body. Measured: 1.61 mm per vertex
+/// from the frames' body (4.21 as a bare cloud, before); fit->truth 3.96 / 3.18 mm against
+/// the frames' 3.55 / 2.96 (4.76 / 4.05 before). With `--intrinsics` the given grid is used;
+/// points off it are fitted as a cloud, said so.
+#[test]
+fn a_depth_camera_s_cloud_is_fitted_on_its_pixel_grid() {
+    use bodyfit::sensor::depth::DepthFrame;
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let p = |n: &str| tmp.path().join(n);
+    let k = bodyfit::sensor::camera::Intrinsics::read(&f1.join("intrinsics.json")).unwrap();
+    for side in ["front", "back"] {
+        let png = f1.join(format!("{side}.png"));
+        let f = DepthFrame::read_png(&png, 1000.0).unwrap();
+        let seg = bodyfit::fit::segment::segment_frame(&png, &f, &k).unwrap();
+        let cloud = bodyfit::geometry::Mesh::new(seg.points.clone(), vec![]);
+        bodyfit::io::write_mesh(&p(&format!("{side}.ply")), &cloud, "mm").unwrap();
+        // Off the grid: a third of a pixel sideways at 2.5 m.
+        let shifted: Vec<_> = seg
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, q)| {
+                q + bodyfit::geometry::Vec3::new(if i % 2 == 0 { 1.4 } else { 0.0 }, 0.0, 0.0)
+            })
+            .collect();
+        let off = bodyfit::geometry::Mesh::new(shifted, vec![]);
+        bodyfit::io::write_mesh(&p(&format!("{side}_off.ply")), &off, "mm").unwrap();
+    }
+    let run = |front: &Path, back: &Path, out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "reconstruct",
+            "--front",
+            s(front),
+            "--back",
+            s(back),
+            "--out",
+            s(out),
+        ];
+        args.extend_from_slice(extra);
+        let o = bodyfit(&args);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{err}");
+        (bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap(), err)
+    };
+    let (frames, _) = run(
+        &f1.join("front.png"),
+        &f1.join("back.png"),
+        &p("frames"),
+        &[],
+    );
+    let (clouds, err) = run(&p("front.ply"), &p("back.ply"), &p("clouds"), &[]);
+    assert!(
+        err.contains("pixel grid (fx 594.2, fy 591.0 px, recovered from its points)"),
+        "{err}"
+    );
+    let d = clouds
+        .positions
+        .iter()
+        .zip(&frames.positions)
+        .map(|(a, b)| (a - b).norm())
+        .sum::<f64>()
+        / clouds.len() as f64;
+    assert!(d < 2.5, "{d:.2} mm per vertex from the frames' body");
+    let k1 = f1.join("intrinsics.json");
+    let given = ["--intrinsics", s(&k1)];
+    let (_, err) = run(&p("front.ply"), &p("back.ply"), &p("given"), &given);
+    assert!(err.contains("the given intrinsics"), "{err}");
+    let (_, err) = run(&p("front_off.ply"), &p("back_off.ply"), &p("off"), &given);
+    assert!(
+        err.contains("lie on the given intrinsics' pixel grid (90% needed)"),
+        "{err}"
+    );
+    let (_, err) = run(&p("front_off.ply"), &p("back_off.ply"), &p("bare"), &[]);
+    assert!(!err.contains("pixel grid"), "{err}");
+}

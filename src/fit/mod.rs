@@ -6,6 +6,8 @@
 //! - [`landmarks`]: landmarks placed on the data (depth frames or laser scans) paired with
 //!   the model's, and the starting pose they give;
 //! - [`segment`]: floor removal and person extraction from raw depth frames;
+//! - [`cloud_grid`]: a depth camera's point cloud put back on its pixel grid (its
+//!   silhouette), from its points' projections or given intrinsics;
 //! - [`reconstruct`]: the Helten et al. protocol (front and back frame, independent fits,
 //!   then a joint fit with one shared shape);
 //! - [`evaluate`]: the ground truth (the same model fitted to a laser scan) and per-vertex
@@ -13,6 +15,7 @@
 //! - [`truth`]: the fit against the true body (surface distance, volume, girths) beside a
 //!   trivial baseline.
 
+pub mod cloud_grid;
 pub mod engine;
 pub mod evaluate;
 pub mod landmarks;

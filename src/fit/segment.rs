@@ -201,6 +201,7 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         floor,
         valid,
         Vec::new(),
+        true,
     ))
 }
 
@@ -585,6 +586,7 @@ pub fn segment_masked(
         floor,
         valid,
         warnings,
+        true,
     ))
 }
 
@@ -593,7 +595,7 @@ impl Segmented {
     /// normal, else the person's long axis. A person cut by the frame's edge is said in the
     /// warnings ([`edge_warning`]).
     #[allow(clippy::too_many_arguments)]
-    fn of_frame(
+    pub(crate) fn of_frame(
         path: &Path,
         points: Vec<Vec3>,
         pixels: Vec<usize>,
@@ -601,6 +603,7 @@ impl Segmented {
         floor: Option<(Vec3, f64)>,
         valid_pixels: usize,
         mut warnings: Vec<String>,
+        soles_seen: bool,
     ) -> Segmented {
         let up = floor.map(|f| f.0).unwrap_or_else(|| long_axis(&points));
         let cut = cut_edges(&pixels, f.width, f.height, &points, &up);
@@ -608,15 +611,17 @@ impl Segmented {
             cut.iter().any(|c| c.parts.contains(&BodyPart::Feet)),
             cut.iter().any(|c| c.parts.contains(&BodyPart::Head)),
         );
-        if floor.is_none() {
+        let assume = floor.is_none() && soles_seen && !unseen.0;
+        if floor.is_none() && soles_seen {
             let n = (points.len(), valid_pixels);
             warnings.push(no_floor_warning(path, n, &up, unseen == (true, false)));
         }
         warnings.extend(edge_warning(path, &cut));
         warnings.extend(far_warning(path, &points));
         // Without a floor in view the soles stand at the lowest person points (unless the
-        // frame's edge cuts the feet off), and the floor term holds them there.
-        let assumed = (floor.is_none() && !unseen.0).then(|| {
+        // frame's edge cuts the feet off, or the points are a segmented cloud's, whose
+        // floor band may be cut: `soles_seen` false), and the floor term holds them there.
+        let assumed = assume.then(|| {
             let heights: Vec<f64> = points.iter().map(|p| up.dot(p)).collect();
             (
                 up,

@@ -3,6 +3,7 @@
 //! its meshes and measurements.
 
 use crate::error::{Error, Result};
+use crate::fit::cloud_grid::{cloud_on_grid, grid_of_cloud};
 use crate::fit::engine::{fit_space, FitState};
 use crate::fit::reconstruct::{
     landmark_pairs, posed_frame, reconstruct_with_landmarks, standard_posture, ReconstructOptions,
@@ -402,6 +403,18 @@ pub fn load(
             scale_to_mm(path, &mut m, units, &mut notes)?;
             m.faces.clear();
             let mut seg = from_cloud(path, &m)?;
+            // A depth camera's cloud: back on its pixel grid (given or recovered).
+            let grid = match intrinsics {
+                Some(k) => {
+                    let c = crate::sensor::camera::Intrinsics::read(k)?;
+                    c.validate(k)?;
+                    Some((c, true))
+                }
+                None => grid_of_cloud(&seg.points).map(|k| (k, false)),
+            };
+            if let Some((k, stated)) = grid {
+                seg = cloud_on_grid(path, seg, k, stated)?;
+            }
             seg.warnings.extend(notes);
             Ok(Loaded { seg, size: None })
         }
