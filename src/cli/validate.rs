@@ -49,6 +49,11 @@ pub struct Args {
     /// (mm): bodies no MakeHuman space spans (10: a few mm to a few cm).
     #[arg(long, default_value_t = 0.0)]
     pub displace_mm: f64,
+    /// Fit each subject's person points as segmented point clouds (PLY, camera frame, mm,
+    /// their pixel grid recovered from the points) instead of its depth frames: the same
+    /// people and recordings.
+    #[arg(long)]
+    pub clouds: bool,
     #[command(flatten)]
     pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
@@ -70,6 +75,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             exact_sensor: a.exact_sensor,
             population: a.population,
             displacement_mm: a.displace_mm,
+            clouds: a.clouds,
             out: a.out.clone(),
         },
         &super::progress::CliProgress::new(),

@@ -59,21 +59,28 @@ impl DemoReport {
     }
 }
 
-/// One subject of the demo: reconstruct from `dir`'s frames into `run/fit` (with
-/// `fit_components`, every one kept), evaluate at `k` components against the laser-scan fit
-/// and against the truth into `run/eval`.
+/// One subject of the demo: reconstruct from `dir`'s frames (`clouds`: its segmented
+/// clouds `front_cloud.ply` and `back_cloud.ply`, their grid recovered from the points)
+/// into `run/fit` (with `fit_components`, every one kept), evaluate at `k` components
+/// against the laser-scan fit and against the truth into `run/eval`.
 pub fn demo_subject(
     dir: &Path,
     model: &Path,
     k: usize,
     landmarks: bool,
     fit_components: usize,
+    clouds: bool,
     run: &Path,
 ) -> Result<DemoRow> {
+    let (front, back) = if clouds {
+        ("front_cloud.ply", "back_cloud.ply")
+    } else {
+        ("front.png", "back.png")
+    };
     let rep = reconstruct(&Inputs {
-        front: dir.join("front.png"),
-        back: dir.join("back.png"),
-        intrinsics: Some(dir.join("intrinsics.json")),
+        front: dir.join(front),
+        back: dir.join(back),
+        intrinsics: (!clouds).then(|| dir.join("intrinsics.json")),
         depth_scale: None,
         units: Units::Auto,
         model: model.to_path_buf(),
@@ -168,7 +175,7 @@ pub fn run_demo(
             for id in &ids {
                 let run = out.join(format!("{mname}-{k}")).join(id);
                 let t = Instant::now();
-                match demo_subject(&kinect.join(id), mpath, k, landmarks, fit_k, &run) {
+                match demo_subject(&kinect.join(id), mpath, k, landmarks, fit_k, false, &run) {
                     Ok(mut r) => {
                         r.id = id.clone();
                         r.model = mname.clone();

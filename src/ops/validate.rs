@@ -54,6 +54,11 @@ pub struct ValidateOptions {
     /// ([`crate::population::capture::displace_smoothly`]). Absent in older reports: 0.
     #[serde(default)]
     pub displacement_mm: f64,
+    /// Fit each subject's person points as segmented point clouds (PLY, camera frame, mm:
+    /// Helten et al.'s format) instead of its frames: the same people and recordings.
+    /// Absent in older reports: false.
+    #[serde(default)]
+    pub clouds: bool,
     pub out: PathBuf,
 }
 
@@ -250,6 +255,21 @@ fn floors(
     Ok((floor, posed_floor))
 }
 
+/// The person points of a recording's frames (`dir/front.png`, `dir/back.png`, segmented
+/// as `reconstruct` does) written as point clouds `dir/front_cloud.ply` and
+/// `dir/back_cloud.ply` (camera frame, mm), as a depth pipeline that ships clouds would.
+pub fn write_person_clouds(dir: &std::path::Path) -> Result<()> {
+    let k = crate::sensor::camera::Intrinsics::read(&dir.join("intrinsics.json"))?;
+    for side in ["front", "back"] {
+        let png = dir.join(format!("{side}.png"));
+        let f = crate::sensor::depth::DepthFrame::read_png(&png, 1000.0)?;
+        let seg = crate::fit::segment::segment_frame(&png, &f, &k)?;
+        let cloud = crate::geometry::Mesh::new(seg.points, Vec::new());
+        crate::io::write_mesh(&dir.join(format!("{side}_cloud.ply")), &cloud, "mm")?;
+    }
+    Ok(())
+}
+
 /// Generate, record, reconstruct and judge the validation subjects; writes
 /// `OUT/validation.json` and each subject's recording and results under `OUT/<id>/`. A
 /// subject that fails is reported and the run goes on.
@@ -305,12 +325,16 @@ pub fn run_validate(
             let sensor_seed = rng.next_u64();
             let run = || -> Result<DemoRow> {
                 record_subject(g, &s, &id, &set, &dir.join("data"), sensor_seed)?;
+                if opts.clouds {
+                    write_person_clouds(&dir.join("data"))?;
+                }
                 let mut r = demo_subject(
                     &dir.join("data"),
                     &opts.model,
                     20,
                     opts.landmarks,
                     opts.fit_components,
+                    opts.clouds,
                     &dir,
                 )?;
                 r.id = id.clone();
