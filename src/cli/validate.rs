@@ -54,6 +54,10 @@ pub struct Args {
     /// people and recordings.
     #[arg(long)]
     pub clouds: bool,
+    /// Zero each frame outside its person mask before the fit: frames with their
+    /// background removed (no floor in view), the same people and recordings.
+    #[arg(long)]
+    pub background_removed: bool,
     #[command(flatten)]
     pub wheel: super::common::WheelArg,
     #[arg(long, default_value = "target/validate")]
@@ -76,6 +80,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             population: a.population,
             displacement_mm: a.displace_mm,
             clouds: a.clouds,
+            background_removed: a.background_removed,
             out: a.out.clone(),
         },
         &super::progress::CliProgress::new(),

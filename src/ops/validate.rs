@@ -59,6 +59,10 @@ pub struct ValidateOptions {
     /// Absent in older reports: false.
     #[serde(default)]
     pub clouds: bool,
+    /// Zero each frame outside its person mask before the fit (a frame with its background
+    /// removed, no floor in view). Absent in older reports: false.
+    #[serde(default)]
+    pub background_removed: bool,
     pub out: PathBuf,
 }
 
@@ -255,6 +259,24 @@ fn floors(
     Ok((floor, posed_floor))
 }
 
+/// A recording's frames (`dir/front.png`, `dir/back.png`) zeroed outside their person
+/// masks (`dir/front_mask.png`, `dir/back_mask.png`), in place: what pipelines that remove
+/// the background ship.
+pub fn remove_background(dir: &std::path::Path) -> Result<()> {
+    for side in ["front", "back"] {
+        let png = dir.join(format!("{side}.png"));
+        let mut f = crate::sensor::depth::DepthFrame::read_png(&png, 1000.0)?;
+        let m = crate::sensor::depth::Mask::read_png(&dir.join(format!("{side}_mask.png")))?;
+        for (d, &person) in f.depth.iter_mut().zip(&m.person) {
+            if !person {
+                *d = 0.0;
+            }
+        }
+        f.write_png(&png, 1000.0)?;
+    }
+    Ok(())
+}
+
 /// The person points of a recording's frames (`dir/front.png`, `dir/back.png`, segmented
 /// as `reconstruct` does) written as point clouds `dir/front_cloud.ply` and
 /// `dir/back_cloud.ply` (camera frame, mm), as a depth pipeline that ships clouds would.
@@ -325,6 +347,9 @@ pub fn run_validate(
             let sensor_seed = rng.next_u64();
             let run = || -> Result<DemoRow> {
                 record_subject(g, &s, &id, &set, &dir.join("data"), sensor_seed)?;
+                if opts.background_removed {
+                    remove_background(&dir.join("data"))?;
+                }
                 if opts.clouds {
                     write_person_clouds(&dir.join("data"))?;
                 }
