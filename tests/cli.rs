@@ -1673,6 +1673,43 @@ fn no_person_found_says_what_the_frame_shows() {
     }
 }
 
+/// `bodyfit reconstruct --front F --back B --out OUT EXTRA...`, asserted to succeed: the
+/// standard-posture body (`shape.ply`), measurements.json's `measurements` and stderr.
+fn reconstruct_ok(
+    front: &Path,
+    back: &Path,
+    out: &Path,
+    extra: &[&str],
+) -> (bodyfit::geometry::Mesh, serde_json::Value, String) {
+    let mut args = vec![
+        "reconstruct",
+        "--front",
+        s(front),
+        "--back",
+        s(back),
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    let o = bodyfit(&args);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{err}");
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("measurements.json")).unwrap()).unwrap();
+    let shape = bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap();
+    (shape, m["measurements"].clone(), err)
+}
+
+/// Mean distance between two meshes' corresponding vertices (mm).
+fn mean_vertex_distance(a: &bodyfit::geometry::Mesh, b: &bodyfit::geometry::Mesh) -> f64 {
+    a.positions
+        .iter()
+        .zip(&b.positions)
+        .map(|(x, y)| (x - y).norm())
+        .sum::<f64>()
+        / a.len().max(1) as f64
+}
+
 /// A frame with its background removed (issue 47 item 1): F1's frames zeroed outside their
 /// person masks find no floor in the person (the plane with the legs below it is refused),
 /// are said to have no background, and give the raw frames' body without masks and with
@@ -1696,40 +1733,15 @@ fn a_frame_with_its_background_removed_gives_the_raw_frames_body() {
         }
         f.write_png(&p(&format!("{side}.png")), 1000.0).unwrap();
     }
-    let run = |front: &Path, back: &Path, out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "reconstruct",
-            "--front",
-            s(front),
-            "--back",
-            s(back),
-            "--out",
-            s(out),
-        ];
-        args.extend_from_slice(extra);
-        let o = bodyfit(&args);
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert!(o.status.success(), "{err}");
-        let m: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("measurements.json")).unwrap()).unwrap();
-        let shape = bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap();
-        (m["measurements"].clone(), shape, err)
-    };
-    let (raw, raw_shape, raw_err) =
-        run(&f1.join("front.png"), &f1.join("back.png"), &p("raw"), &[]);
+    let (raw_shape, raw, raw_err) =
+        reconstruct_ok(&f1.join("front.png"), &f1.join("back.png"), &p("raw"), &[]);
     assert!(!raw_err.contains("no floor"), "{raw_err}");
     let (mf, mb) = (f1.join("front_mask.png"), f1.join("back_mask.png"));
     let masks = ["--mask-front", s(&mf), "--mask-back", s(&mb)];
     for (name, extra) in [("plain", &[][..]), ("masked", &masks[..])] {
-        let (m, shape, err) = run(&p("front.png"), &p("back.png"), &p(name), extra);
+        let (shape, m, err) = reconstruct_ok(&p("front.png"), &p("back.png"), &p(name), extra);
         assert!(err.contains("its background removed"), "{name}: {err}");
-        let d = shape
-            .positions
-            .iter()
-            .zip(&raw_shape.positions)
-            .map(|(a, b)| (a - b).norm())
-            .sum::<f64>()
-            / shape.len() as f64;
+        let d = mean_vertex_distance(&shape, &raw_shape);
         assert!(
             d < 2.5,
             "{name}: {d:.2} mm per vertex from the raw frames' body"
@@ -1797,20 +1809,8 @@ fn a_depth_camera_s_cloud_is_fitted_on_its_pixel_grid() {
         bodyfit::io::write_mesh(&p(&format!("{side}_off.ply")), &off, "mm").unwrap();
     }
     let run = |front: &Path, back: &Path, out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "reconstruct",
-            "--front",
-            s(front),
-            "--back",
-            s(back),
-            "--out",
-            s(out),
-        ];
-        args.extend_from_slice(extra);
-        let o = bodyfit(&args);
-        let err = String::from_utf8_lossy(&o.stderr).to_string();
-        assert!(o.status.success(), "{err}");
-        (bodyfit::io::read_mesh(&out.join("shape.ply")).unwrap(), err)
+        let (shape, _, err) = reconstruct_ok(front, back, out, extra);
+        (shape, err)
     };
     let (frames, _) = run(
         &f1.join("front.png"),
@@ -1823,13 +1823,7 @@ fn a_depth_camera_s_cloud_is_fitted_on_its_pixel_grid() {
         err.contains("pixel grid (fx 594.2, fy 591.0 px, recovered from its points)"),
         "{err}"
     );
-    let d = clouds
-        .positions
-        .iter()
-        .zip(&frames.positions)
-        .map(|(a, b)| (a - b).norm())
-        .sum::<f64>()
-        / clouds.len() as f64;
+    let d = mean_vertex_distance(&clouds, &frames);
     assert!(d < 2.5, "{d:.2} mm per vertex from the frames' body");
     let k1 = f1.join("intrinsics.json");
     let given = ["--intrinsics", s(&k1)];

@@ -20,15 +20,7 @@ pub fn reconstruction_curve(
     if meshes.is_empty() {
         return Err(Error::invalid("no meshes to reconstruct"));
     }
-    let mean: Vec<Vec3> = (0..n)
-        .map(|i| {
-            Vec3::new(
-                model.mean[3 * i],
-                model.mean[3 * i + 1],
-                model.mean[3 * i + 2],
-            )
-        })
-        .collect();
+    let mean = model.mean_positions();
     use rayon::prelude::*;
     let per_mesh: Vec<Vec<f64>> = meshes
         .par_iter()

@@ -159,15 +159,7 @@ pub fn check_body(
     what: &str,
 ) -> Result<CheckedBody> {
     let (mut p, mut notes) = check_order_and_units(model, p, stated_units, what)?;
-    let mean: Vec<Vec3> = (0..model.n_vertices())
-        .map(|i| {
-            Vec3::new(
-                model.mean[3 * i],
-                model.mean[3 * i + 1],
-                model.mean[3 * i + 2],
-            )
-        })
-        .collect();
+    let mean = model.mean_positions();
     let rigid = crate::geometry::align::absolute_orientation(&p, &mean, None, false)?;
     let angle = ((rigid.rotation.trace() - 1.0) / 2.0)
         .clamp(-1.0, 1.0)

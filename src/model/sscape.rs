@@ -574,6 +574,13 @@ impl SScape {
         }
     }
 
+    /// The mean shape's vertices as stored (N, mm; no pose, no skinning).
+    pub fn mean_positions(&self) -> Vec<Vec3> {
+        (0..self.n_vertices())
+            .map(|i| Vec3::new(self.mean[3 * i], self.mean[3 * i + 1], self.mean[3 * i + 2]))
+            .collect()
+    }
+
     /// The shaped mean as a mesh in the rest posture (mm), with normals.
     pub fn mean_mesh(&self) -> Mesh {
         self.mesh_from(&self.posed(&[], &self.zero_pose()))
