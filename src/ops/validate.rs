@@ -259,6 +259,27 @@ fn floors(
     Ok((floor, posed_floor))
 }
 
+/// Fit and judge the subject recorded in `dir/data` into `dir`: its frames as recorded,
+/// with their background removed, or as clouds, as `opts` asks.
+fn fit_recording(dir: &std::path::Path, opts: &ValidateOptions) -> Result<DemoRow> {
+    let data = dir.join("data");
+    if opts.background_removed {
+        remove_background(&data)?;
+    }
+    if opts.clouds {
+        write_person_clouds(&data)?;
+    }
+    demo_subject(
+        &data,
+        &opts.model,
+        20,
+        opts.landmarks,
+        opts.fit_components,
+        opts.clouds,
+        dir,
+    )
+}
+
 /// A recording's frames (`dir/front.png`, `dir/back.png`) zeroed outside their person
 /// masks (`dir/front_mask.png`, `dir/back_mask.png`), in place: what pipelines that remove
 /// the background ship.
@@ -347,21 +368,7 @@ pub fn run_validate(
             let sensor_seed = rng.next_u64();
             let run = || -> Result<DemoRow> {
                 record_subject(g, &s, &id, &set, &dir.join("data"), sensor_seed)?;
-                if opts.background_removed {
-                    remove_background(&dir.join("data"))?;
-                }
-                if opts.clouds {
-                    write_person_clouds(&dir.join("data"))?;
-                }
-                let mut r = demo_subject(
-                    &dir.join("data"),
-                    &opts.model,
-                    20,
-                    opts.landmarks,
-                    opts.fit_components,
-                    opts.clouds,
-                    &dir,
-                )?;
+                let mut r = fit_recording(&dir, opts)?;
                 r.id = id.clone();
                 r.model = opts.model.display().to_string();
                 Ok(r)
