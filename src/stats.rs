@@ -13,3 +13,12 @@ pub fn cumulative_curve(errors: &[f64], max_mm: usize) -> Vec<(f64, f64)> {
         })
         .collect()
 }
+
+/// The upper median of `v` (the value at index `len / 2` once sorted); None when empty.
+pub fn upper_median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let k = v.len() / 2;
+    Some(*v.select_nth_unstable_by(k, f64::total_cmp).1)
+}

@@ -1718,21 +1718,20 @@ fn mean_vertex_distance(a: &bodyfit::geometry::Mesh, b: &bodyfit::geometry::Mesh
 /// girth 835 / 839 (raw 833).
 #[test]
 fn a_frame_with_its_background_removed_gives_the_raw_frames_body() {
-    use bodyfit::sensor::depth::{DepthFrame, Mask};
     let tmp = tempfile::tempdir().unwrap();
     let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
     let p = |n: &str| tmp.path().join(n);
-    std::fs::copy(f1.join("intrinsics.json"), p("intrinsics.json")).unwrap();
-    for side in ["front", "back"] {
-        let mut f = DepthFrame::read_png(&f1.join(format!("{side}.png")), 1000.0).unwrap();
-        let m = Mask::read_png(&f1.join(format!("{side}_mask.png"))).unwrap();
-        for (d, &person) in f.depth.iter_mut().zip(&m.person) {
-            if !person {
-                *d = 0.0;
-            }
-        }
-        f.write_png(&p(&format!("{side}.png")), 1000.0).unwrap();
+    for name in [
+        "intrinsics.json",
+        "front.png",
+        "back.png",
+        "front_mask.png",
+        "back_mask.png",
+    ] {
+        std::fs::copy(f1.join(name), p(name)).unwrap();
     }
+    // As `validate --background-removed` does: zero outside the person masks.
+    bodyfit::ops::validate::remove_background(tmp.path()).unwrap();
     let (raw_shape, raw, raw_err) =
         reconstruct_ok(&f1.join("front.png"), &f1.join("back.png"), &p("raw"), &[]);
     assert!(!raw_err.contains("no floor"), "{raw_err}");
@@ -1785,20 +1784,19 @@ fn one_frame_given_as_front_and_back_is_refused() {
 /// points off it are fitted as a cloud, said so.
 #[test]
 fn a_depth_camera_s_cloud_is_fitted_on_its_pixel_grid() {
-    use bodyfit::sensor::depth::DepthFrame;
     let tmp = tempfile::tempdir().unwrap();
     let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
     let p = |n: &str| tmp.path().join(n);
-    let k = bodyfit::sensor::camera::Intrinsics::read(&f1.join("intrinsics.json")).unwrap();
+    for name in ["intrinsics.json", "front.png", "back.png"] {
+        std::fs::copy(f1.join(name), p(name)).unwrap();
+    }
+    // As `validate --clouds` does: the segmented person points as PLY clouds.
+    bodyfit::ops::validate::write_person_clouds(tmp.path()).unwrap();
     for side in ["front", "back"] {
-        let png = f1.join(format!("{side}.png"));
-        let f = DepthFrame::read_png(&png, 1000.0).unwrap();
-        let seg = bodyfit::fit::segment::segment_frame(&png, &f, &k).unwrap();
-        let cloud = bodyfit::geometry::Mesh::new(seg.points.clone(), vec![]);
-        bodyfit::io::write_mesh(&p(&format!("{side}.ply")), &cloud, "mm").unwrap();
+        let cloud = bodyfit::io::read_mesh(&p(&format!("{side}_cloud.ply"))).unwrap();
         // Off the grid: a third of a pixel sideways at 2.5 m.
-        let shifted: Vec<_> = seg
-            .points
+        let shifted: Vec<_> = cloud
+            .positions
             .iter()
             .enumerate()
             .map(|(i, q)| {
@@ -1818,7 +1816,12 @@ fn a_depth_camera_s_cloud_is_fitted_on_its_pixel_grid() {
         &p("frames"),
         &[],
     );
-    let (clouds, err) = run(&p("front.ply"), &p("back.ply"), &p("clouds"), &[]);
+    let (clouds, err) = run(
+        &p("front_cloud.ply"),
+        &p("back_cloud.ply"),
+        &p("clouds"),
+        &[],
+    );
     assert!(
         err.contains("pixel grid (fx 594.2, fy 591.0 px, recovered from its points)"),
         "{err}"
@@ -1827,7 +1830,12 @@ fn a_depth_camera_s_cloud_is_fitted_on_its_pixel_grid() {
     assert!(d < 2.5, "{d:.2} mm per vertex from the frames' body");
     let k1 = f1.join("intrinsics.json");
     let given = ["--intrinsics", s(&k1)];
-    let (_, err) = run(&p("front.ply"), &p("back.ply"), &p("given"), &given);
+    let (_, err) = run(
+        &p("front_cloud.ply"),
+        &p("back_cloud.ply"),
+        &p("given"),
+        &given,
+    );
     assert!(err.contains("the given intrinsics"), "{err}");
     let (_, err) = run(&p("front_off.ply"), &p("back_off.ply"), &p("off"), &given);
     assert!(

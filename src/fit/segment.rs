@@ -308,13 +308,7 @@ fn region_shape(g: &Grid, m: &[usize], up: Vec3) -> RegionShape {
         .sum::<f64>()
         / m.len().max(1) as f64)
         .sqrt();
-    let mut d: Vec<f64> = pts.iter().map(|p| p.norm()).collect();
-    let k = d.len() / 2;
-    let distance = if d.is_empty() {
-        0.0
-    } else {
-        *d.select_nth_unstable_by(k, f64::total_cmp).1
-    };
+    let distance = median_distance(&pts).unwrap_or(0.0);
     RegionShape {
         pixels: m.len(),
         tall: extent,
@@ -322,6 +316,12 @@ fn region_shape(g: &Grid, m: &[usize], up: Vec3) -> RegionShape {
         relief,
         distance,
     }
+}
+
+/// The (upper) median distance of `points` from the sensor at the origin (mm); None for
+/// none.
+fn median_distance(points: &[Vec3]) -> Option<f64> {
+    crate::stats::upper_median(points.iter().map(|p| p.norm()).collect())
 }
 
 /// Whether region `m` (pixels) is person-sized: 1000+ pixels, 0.8-2.5 m along `up`, under
@@ -341,12 +341,9 @@ fn is_human(g: &Grid, m: &[usize], up: Vec3) -> bool {
 /// too wide: touching a wall or holding an object, flat: a wall).
 fn why_no_person(g: &Grid, regions: &[Vec<usize>], up: Vec3, floor_found: bool) -> String {
     let mut said = Vec::new();
-    let mut d: Vec<f64> = g.positions.iter().map(|p| p.norm()).collect();
-    if d.is_empty() {
+    let Some(median) = median_distance(g.positions) else {
         return "the frame has no readings at all (every pixel 0 or NaN: a depth_trunc or a mask that removes everything?)".into();
-    }
-    let k = d.len() / 2;
-    let median = *d.select_nth_unstable_by(k, f64::total_cmp).1;
+    };
     if median > 12_000.0 {
         said.push(format!(
             "the frame's median reading is {:.0} m, beyond any depth sensor's range: the depth scale or unit is wrong (an EXR or a float array holds metres; this one may hold millimetres)",
@@ -687,12 +684,7 @@ pub const FEW_POINTS: usize = 5000;
 /// with the accuracy measured at such distances: the fit still runs, but the frame's noise
 /// grows with the distance and fewer points hold the shape.
 pub fn far_warning(path: &Path, points: &[Vec3]) -> Option<String> {
-    let mut d: Vec<f64> = points.iter().map(|p| p.norm()).collect();
-    if d.is_empty() {
-        return None;
-    }
-    let k = d.len() / 2;
-    let median = *d.select_nth_unstable_by(k, f64::total_cmp).1;
+    let median = median_distance(points)?;
     if median <= FAR_MM && points.len() >= FEW_POINTS {
         return None;
     }

@@ -49,12 +49,8 @@ fn edges(faces: &[[u32; 3]]) -> Vec<(usize, usize)> {
     e
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let k = v.len() / 2;
-    *v.select_nth_unstable_by(k, f64::total_cmp).1
+fn median(v: Vec<f64>) -> f64 {
+    crate::stats::upper_median(v).unwrap_or(f64::NAN)
 }
 
 /// The body's overall size against the template's mean (the median ratio of edge lengths)
