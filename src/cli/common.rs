@@ -37,6 +37,26 @@ pub struct TemplateArgs {
     pub template_landmarks: Option<PathBuf>,
 }
 
+/// Print a registration quality's per-region figures (when it has them): one line.
+pub fn print_regions(q: &bodyfit::register::Quality) {
+    if q.regions.is_empty() {
+        return;
+    }
+    let parts: Vec<String> = q
+        .regions
+        .iter()
+        .map(|r| {
+            format!(
+                "{} {:.1}% < 10 mm, mean {:.2} mm",
+                r.region,
+                100.0 * r.below_10_mm,
+                r.mean_mm
+            )
+        })
+        .collect();
+    println!("by region: {}", parts.join("; "));
+}
+
 /// Print each warning of a report on stderr.
 pub fn print_warnings(warnings: &[String]) {
     for w in warnings {

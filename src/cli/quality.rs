@@ -15,11 +15,20 @@ pub struct Args {
     /// Write quality.json and quality.csv (per-vertex distances) here.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The template whose regions (body, head, hands, feet) label the registered vertices,
+    /// for the per-region figures; used when the registration has its topology.
+    #[arg(long, default_value = bodyfit::model::file::DEFAULT_TEMPLATE)]
+    pub template: PathBuf,
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
-    let (q, notes) =
-        bodyfit::ops::register::quality_of(&a.registered, &a.scan, a.units, a.out.as_deref())?;
+    let (q, notes) = bodyfit::ops::register::quality_of(
+        &a.registered,
+        &a.scan,
+        a.units,
+        Some(&a.template),
+        a.out.as_deref(),
+    )?;
     for n in &notes {
         eprintln!("note: {n}");
     }
@@ -35,6 +44,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
             .join(" / "),
         q.mean_mm
     );
+    super::common::print_regions(&q);
     if let Some(dir) = &a.out {
         println!("wrote {}", dir.display());
     }

@@ -1,6 +1,6 @@
 //! `bodyfit register`: register a template to a scan.
 
-use super::common::print_warnings;
+use super::common::{print_regions, print_warnings};
 use bodyfit::ops::register::{register_scan, RegisterInputs, RegistrationSummary};
 use std::path::PathBuf;
 
@@ -53,10 +53,12 @@ fn print_summary(r: &RegistrationSummary) {
         below(&r.quality_init, "10"),
         r.quality_init.mean_mm,
     );
+    print_regions(&r.quality);
     if let Some(t) = &r.truth_error {
         println!(
-            "true correspondence error: mean {:.2} mm (initialisation {:.2} mm)",
+            "true correspondence error: mean {:.2} mm over the vertices, {:.2} mm over the surface (initialisation {:.2} mm)",
             t.mean_mm,
+            r.truth_error_surface_mm.unwrap_or(f64::NAN),
             r.truth_error_init.as_ref().map_or(0.0, |e| e.mean_mm)
         );
     }

@@ -127,6 +127,20 @@ pub fn face_normals(positions: &[Vec3], faces: &[[u32; 3]]) -> Vec<Vec3> {
         .collect()
 }
 
+/// Each vertex's share of the surface (N areas, mm^2 for mm positions): a third of the area
+/// of each triangle it is in.
+pub fn vertex_areas(positions: &[Vec3], faces: &[[u32; 3]]) -> Vec<f64> {
+    let mut area = vec![0.0; positions.len()];
+    for f in faces {
+        let [a, b, c] = f.map(|i| positions[i as usize]);
+        let third = (b - a).cross(&(c - a)).norm() / 6.0;
+        for &i in f {
+            area[i as usize] += third;
+        }
+    }
+    area
+}
+
 /// Area-weighted vertex normals (N unit vectors): each vertex sums the cross products of
 /// its triangles (which are proportional to their areas) and normalises. A vertex in no
 /// triangle, or only in degenerate ones, gets the zero vector.

@@ -171,6 +171,14 @@ pub struct RegistrationSummary {
     pub truth_error: Option<ErrorStats>,
     #[serde(default)]
     pub truth_error_init: Option<ErrorStats>,
+    /// The true correspondence error over the surface: each vertex weighted by its share
+    /// of the true surface (mm), a figure that does not depend on where a template puts
+    /// its vertices.
+    #[serde(default)]
+    pub truth_error_surface_mm: Option<f64>,
+    /// The true correspondence error's mean per template region (mm).
+    #[serde(default)]
+    pub truth_error_regions: Vec<RegionError>,
     /// Mean landmark distance after NRD (mm; none without landmarks).
     pub landmark_error_final_mm: Option<f64>,
     #[serde(default)]
@@ -241,6 +249,7 @@ pub fn write_registration(
         &encode_npy(&NpyArray::f64(&[reg.affines.len(), 3, 4], flat)),
     )?;
     let (mut truth_error, mut truth_error_init) = (None, None);
+    let (mut truth_error_surface_mm, mut truth_error_regions) = (None, Vec::new());
     if let Some(t) = truth {
         let tm = read_mesh(t)?;
         if tm.len() != reg.positions.len() {
@@ -251,7 +260,14 @@ pub fn write_registration(
                 reg.positions.len()
             )));
         }
-        truth_error = Some(error_stats(&vertex_errors(&reg.positions, &tm.positions)));
+        let e = vertex_errors(&reg.positions, &tm.positions);
+        let area = crate::geometry::mesh::vertex_areas(&tm.positions, &template.mesh.faces);
+        truth_error_surface_mm = Some(
+            e.iter().zip(&area).map(|(e, a)| e * a).sum::<f64>()
+                / area.iter().sum::<f64>().max(f64::MIN_POSITIVE),
+        );
+        truth_error_regions = region_errors(&e, &template.regions);
+        truth_error = Some(error_stats(&e));
         truth_error_init = Some(error_stats(&vertex_errors(&reg.initial, &tm.positions)));
     }
     // The registration's own report, with the item options in place of its options: one
@@ -268,6 +284,8 @@ pub fn write_registration(
         units: "mm; affines.npy: N x 3 x 4, v = A [p; 1] with p the initial.ply vertex".into(),
         truth_error,
         truth_error_init,
+        truth_error_surface_mm,
+        truth_error_regions,
         options,
     })
     .map_err(|e| Error::Invalid(e.to_string()))?;
@@ -288,7 +306,44 @@ struct RegistrationExtra<'a> {
     truth_error: Option<ErrorStats>,
     #[serde(skip_serializing_if = "Option::is_none")]
     truth_error_init: Option<ErrorStats>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    truth_error_surface_mm: Option<f64>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    truth_error_regions: Vec<RegionError>,
     options: &'a ItemOptions,
+}
+
+/// One template region's mean error (mm) over its vertices.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct RegionError {
+    pub region: String,
+    pub vertices: usize,
+    pub mean_mm: f64,
+}
+
+/// Per-vertex errors' mean per region (body, head, hands, feet; regions with no vertex left
+/// out).
+fn region_errors(e: &[f64], regions: &[crate::model::Region]) -> Vec<RegionError> {
+    use crate::model::Region;
+    if regions.len() != e.len() {
+        return Vec::new();
+    }
+    [Region::Body, Region::Head, Region::Hands, Region::Feet]
+        .into_iter()
+        .filter_map(|r| {
+            let v: Vec<f64> = e
+                .iter()
+                .zip(regions)
+                .filter(|(_, q)| **q == r)
+                .map(|(x, _)| *x)
+                .collect();
+            (!v.is_empty()).then(|| RegionError {
+                region: r.name().to_string(),
+                vertices: v.len(),
+                mean_mm: v.iter().sum::<f64>() / v.len() as f64,
+            })
+        })
+        .collect()
 }
 
 /// Inputs of `register`.
@@ -338,13 +393,27 @@ pub fn quality_of(
     registered: &Path,
     scan: &Path,
     units: Units,
+    template: Option<&Path>,
     out: Option<&Path>,
 ) -> Result<(Quality, Vec<String>)> {
     let reg = read_mesh(registered)?;
     let mut s = read_mesh(scan)?;
     let mut notes = Vec::new();
     scale_to_mm(scan, &mut s, units, &mut notes)?;
-    let q = quality(&reg, &s)?;
+    let mut q = quality(&reg, &s)?;
+    if let Some(t) = template {
+        let m = crate::model::read_model(t)?;
+        if m.faces == reg.faces {
+            q = q.with_regions(&m.regions);
+        } else {
+            notes.push(format!(
+                "{} does not have the topology of {} ({} vertices): no per-region figures",
+                registered.display(),
+                t.display(),
+                m.n_vertices()
+            ));
+        }
+    }
     if let Some(dir) = out {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let file = QualityFile {

@@ -5,6 +5,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::mesh::{vertex_normals, Mesh};
 use crate::geometry::nearest::PointIndex;
+use crate::model::Region;
 
 /// Thresholds (mm) of the reported cumulative fractions.
 pub const THRESHOLDS_MM: [f64; 6] = [5.0, 10.0, 15.0, 20.0, 30.0, 50.0];
@@ -25,6 +26,22 @@ pub struct Quality {
     /// Per-vertex distance (mm); `None` where not counted. Left out of report files.
     #[serde(skip)]
     pub per_vertex: Vec<Option<f64>>,
+    /// The same measure per region of the template (body, head, hands, feet), when the
+    /// registration has the template's topology; empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub regions: Vec<RegionQuality>,
+}
+
+/// The quality measure over one region's vertices (fractions of the region's vertices).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
+pub struct RegionQuality {
+    pub region: String,
+    pub vertices: usize,
+    pub counted_fraction: f64,
+    /// Fraction of the region's vertices counted and below 10 mm.
+    pub below_10_mm: f64,
+    /// Mean distance over the region's counted vertices (mm).
+    pub mean_mm: f64,
 }
 
 impl Quality {
@@ -35,6 +52,35 @@ impl Quality {
             .filter(|d| matches!(d, Some(x) if *x < t))
             .count() as f64
             / self.vertices.max(1) as f64
+    }
+
+    /// Fill [`Quality::regions`] from per-vertex region labels; left empty when `regions`
+    /// does not label every registered vertex (another topology).
+    pub fn with_regions(mut self, regions: &[Region]) -> Quality {
+        if regions.len() != self.per_vertex.len() {
+            return self;
+        }
+        self.regions = [Region::Body, Region::Head, Region::Hands, Region::Feet]
+            .into_iter()
+            .filter_map(|r| {
+                let d: Vec<Option<f64>> = regions
+                    .iter()
+                    .zip(&self.per_vertex)
+                    .filter(|(q, _)| **q == r)
+                    .map(|(_, d)| *d)
+                    .collect();
+                let counted: Vec<f64> = d.iter().flatten().copied().collect();
+                let n = d.len().max(1) as f64;
+                (!d.is_empty()).then(|| RegionQuality {
+                    region: r.name().to_string(),
+                    vertices: d.len(),
+                    counted_fraction: counted.len() as f64 / n,
+                    below_10_mm: counted.iter().filter(|&&x| x < 10.0).count() as f64 / n,
+                    mean_mm: counted.iter().sum::<f64>() / counted.len().max(1) as f64,
+                })
+            })
+            .collect();
+        self
     }
 }
 
@@ -72,6 +118,7 @@ pub fn quality(registered: &Mesh, scan: &Mesh) -> Result<Quality> {
         fraction_below_mm: Default::default(),
         curve: Vec::new(),
         per_vertex,
+        regions: Vec::new(),
     };
     for t in THRESHOLDS_MM {
         q.fraction_below_mm.insert(format!("{t}"), q.below(t));
@@ -124,5 +171,24 @@ mod tests {
         let mut flipped = square(7.0);
         flipped.faces = vec![[0, 2, 1], [0, 3, 2]];
         assert_eq!(quality(&flipped, &scan).unwrap().counted_fraction, 0.0);
+    }
+
+    #[test]
+    fn per_region_figures_split_the_vertices() {
+        let q = Quality {
+            vertices: 4,
+            per_vertex: vec![Some(2.0), Some(12.0), None, Some(4.0)],
+            ..Default::default()
+        };
+        let labels = [Region::Body, Region::Body, Region::Head, Region::Feet];
+        let r = q.clone().with_regions(&labels).regions;
+        assert_eq!(r.len(), 3, "no hands vertex: no hands row");
+        assert_eq!((r[0].region.as_str(), r[0].vertices), ("body", 2));
+        assert_eq!(r[0].below_10_mm, 0.5);
+        assert_eq!(r[0].mean_mm, 7.0);
+        assert_eq!((r[1].counted_fraction, r[1].below_10_mm), (0.0, 0.0));
+        assert_eq!((r[2].below_10_mm, r[2].mean_mm), (1.0, 4.0));
+        // Labels of another topology: no per-region figures.
+        assert!(q.with_regions(&labels[..3]).regions.is_empty());
     }
 }
