@@ -116,8 +116,10 @@ fn a_surveyed_person_is_solved_to_their_measurements() {
     // The first man and the first woman of the survey.
     for sex in [Sex::Male, Sex::Female] {
         let person = table.of_sex(sex).next().unwrap();
+        // 30 iterations, as `ansur solve --iterations 30` made the committed people (at the
+        // default 12 the first woman's buttock girth stops 15 mm short).
         let s = solver
-            .solve(&table, person, &SolveOptions::default())
+            .solve(&table, person, &SolveOptions { iterations: 30 })
             .unwrap();
         let col = |c: &str| {
             let (_, want, got) = s.columns.iter().find(|x| x.0 == c).unwrap();

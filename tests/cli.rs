@@ -652,8 +652,9 @@ fn measure_reads_a_reconstruction_a_mesh_and_a_model() {
     assert!(png.exists());
     let m: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     let stature = m["measurements"]["stature_mm"].as_f64().unwrap();
+    // 1563.2 mm on template v2 (the crown's vertex; 1564.3 on v1's denser head).
     assert!(
-        (stature - 1564.3).abs() < 0.5,
+        (stature - 1563.2).abs() < 0.5,
         "F1's true stature {stature}"
     );
     ok(&["measure", s(&root.join("models/broad.npz"))]);

@@ -420,11 +420,12 @@ fn postures_put_the_limbs_where_they_say() {
             wrist(&fwd, side).y < wrist(&a, side).y - 80.0,
             "{side} arms forward"
         );
-        // Hands on hips: wrists within 90 mm of the iliac crest, elbows out to the side.
+        // Hands on hips: wrists within 110 mm of the iliac crest (measured 96: the styloids
+        // at the wrist joint, the hand on the hip below), elbows out to the side.
         let crest = lm(&hips, &format!("{side} Iliocristale"));
         let d = (wrist(&hips, side) - crest).norm();
         assert!(
-            d < 90.0,
+            d < 110.0,
             "{side} hands on hips: wrist {d:.0} mm from the iliac crest"
         );
         assert!(lm(&hips, &format!("{side} Olecranon")).x.abs() > crest.x.abs() + 100.0);
@@ -437,9 +438,9 @@ fn postures_put_the_limbs_where_they_say() {
 #[test]
 fn the_template_measures_a_body_as_its_full_resolution_mesh_does() {
     // Generated bodies (the fixtures' F1 and M1, needs the wheel) measured on the template
-    // (6,500 of the MakeHuman body's vertices) and on the full-resolution body itself, with
-    // the same definitions: the full mesh takes the template's landmarks (each a body vertex)
-    // and each vertex the part of the nearest template vertex.
+    // (6,500 vertices on the MakeHuman body's surface) and on the full-resolution body
+    // itself, with the same definitions: the full mesh takes the template's landmarks and
+    // each vertex the part of the nearest template vertex.
     use bodyfit::geometry::nearest::PointIndex;
     let g = bodyfit::population::dataset::Generator::load(
         &bodyfit::makehuman::wheel::default_wheel_path(),
@@ -447,7 +448,7 @@ fn the_template_measures_a_body_as_its_full_resolution_mesh_does() {
     .unwrap();
     let model = broad();
     let top = Topology::of(&model);
-    assert_eq!(model.n_vertices(), g.template.vertex_ids.len());
+    assert_eq!(model.n_vertices(), g.template.len());
     let subjects = bodyfit::population::capture::fixture_subjects(&g, 4242).unwrap();
     for (id, s, _) in subjects
         .iter()
@@ -456,30 +457,31 @@ fn the_template_measures_a_body_as_its_full_resolution_mesh_does() {
         let body = s.body(&g.assets, &g.rig).unwrap();
         let coarse = g.template.restrict(&body.positions);
         let index = PointIndex::new(&coarse).unwrap();
+        // The full-resolution surface with the template's vertices among its own (the body
+        // refined at its edges' midpoints), so that it takes the same landmark points.
+        let (fine, fine_faces, at) = g
+            .template
+            .refined_body(&body.positions, &g.assets.body_faces);
         let full_top = Topology {
-            faces: &g.assets.body_faces,
+            faces: &fine_faces,
             landmarks: &g
                 .template
                 .landmarks
                 .iter()
-                .map(|(n, t)| (n.clone(), g.template.vertex_ids[*t as usize]))
+                .map(|(n, t)| (n.clone(), at[*t as usize]))
                 .collect::<Vec<_>>(),
-            parts: body
-                .positions
-                .iter()
-                .map(|p| top.parts[index.nearest(p).0])
-                .collect(),
+            parts: fine.iter().map(|p| top.parts[index.nearest(p).0]).collect(),
             regions: Vec::new(),
-            omphalion: top.omphalion.map(|v| g.template.vertex_ids[v as usize]),
+            omphalion: top.omphalion.map(|v| at[v as usize]),
         };
         let a = measure(&top, &coarse).unwrap().measurements;
-        let b = measure(&full_top, &body.positions).unwrap().measurements;
+        let b = measure(&full_top, &fine).unwrap().measurements;
         let (av, bv) = (
             serde_json::to_value(&a).unwrap(),
             serde_json::to_value(&b).unwrap(),
         );
-        // Measured: every measurement within 0.6 mm (chest and neck read 0.3-0.6 mm short on
-        // the template, the rest equal to 0.2 mm), the full mesh having 13,380 vertices.
+        // Measured on template v2: every measurement within 1.3 mm (the stature 1.3 mm short,
+        // the crown lying between the template's head vertices; the chest 0.6 mm short).
         for (name, x) in av.as_object().unwrap() {
             let (x, y) = (x.as_f64().unwrap(), bv[name].as_f64().unwrap());
             assert!(

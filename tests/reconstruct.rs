@@ -1037,11 +1037,13 @@ fn a_hand_held_out_takes_its_own_points_and_the_forearm_keeps_its_length() {
     let normals = bodyfit::geometry::mesh::vertex_normals(&body, &m.faces);
     let frame = FrameTarget::new(body, normals, false).unwrap();
     let landmark = |name: &str| m.landmarks.iter().find(|l| l.0 == name).unwrap().1 as usize;
+    // The forearm with the hand that ends it (Radiale to Dactylion): the forearm's end is
+    // where the hand's points pull, the hand is carried along.
     let forearms = |v: &[bodyfit::geometry::Vec3]| {
         ["Lt.", "Rt."].map(|s| {
             let (a, b) = (
                 landmark(&format!("{s} Radiale")),
-                landmark(&format!("{s} Radial Styloid")),
+                landmark(&format!("{s} Dactylion")),
             );
             (v[a] - v[b]).norm()
         })
@@ -1074,11 +1076,15 @@ fn a_hand_held_out_takes_its_own_points_and_the_forearm_keeps_its_length() {
         "forearms' growth mm (left, right): without {without:.1?}, absorbing {with:.1?}, the left only {left:.1?}"
     );
     eprintln!("{msg}");
-    // Measured in the ANSUR space: without [23.2, 23.3], absorbing [1.0, 1.0], the left only
-    // [3.5, 3.7]: the shape space ties the two forearms' lengths (its people's sides differ
+    // Measured in the ANSUR space on template v2: without [2.0, 2.0], absorbing [0.5, 0.5],
+    // the left only [1.0, 1.1] (on v1, whose hands had 800 vertices to v2's 300, 23.2, 1.0
+    // and 3.5 mm): the shape space ties the two forearms' lengths (its people's sides differ
     // little), so the left one's absorption holds the right one back too.
-    assert!(without.iter().all(|&g| g > 5.0), "{msg}");
-    assert!(with.iter().all(|g| g.abs() < 3.0), "{msg}");
+    assert!(without.iter().all(|&g| g > 1.5), "{msg}");
+    assert!(
+        with.iter().zip(&without).all(|(w, o)| w.abs() < 0.4 * o),
+        "{msg}"
+    );
     assert!(left[0] < 0.6 * without[0] && left[1] > left[0], "{msg}");
 }
 

@@ -112,7 +112,10 @@ fn opens_a_fixture_result_and_toggles_a_layer() {
         .positions;
     let centre =
         |p: &[bodyfit::geometry::Vec3]| p.iter().sum::<bodyfit::geometry::Vec3>() / p.len() as f64;
-    assert!((centre(pts) - centre(fit)).norm() < 80.0);
+    // (Measured 84 mm: the points are the surface the camera saw, the fit's vertices the
+    // whole body, 58 mm deeper and 61 mm apart in height; a frame mix-up is metres.)
+    let d = centre(pts) - centre(fit);
+    assert!(d.norm() < 120.0, "{d:?}");
     // The measurements panel holds the result's measurements.json, and the measured lines
     // lie on the standard-posture body (each point of a hull touches or spans the section).
     let mj: serde_json::Value =

@@ -10,7 +10,7 @@ use crate::learn::{evaluate::reconstruction_curve, learn_with_joints, TemplateRi
 use crate::makehuman::body::{generate, Phenotype};
 use crate::makehuman::wheel::ANNY_WHEEL;
 use crate::model::sscape::{ModelInfo, SScapeParts};
-use crate::model::{self, SScape};
+use crate::model::{self, Region, SScape};
 use crate::population::dataset::Generator;
 use crate::population::sampler::{sample, solve_height, Population, Subject};
 use crate::progress::Progress;
@@ -96,7 +96,19 @@ pub struct TemplateReport {
     /// The full body's vertices to the template surface: mean and max (Hausdorff).
     pub body_to_template_mean_mm: f64,
     pub hausdorff_mm: f64,
+    /// Head, hands, feet and body: their shares of the vertices and of the surface.
+    pub regions: Vec<RegionShare>,
     pub landmarks: Vec<NamedVertex>,
+}
+
+/// One region's share of the template's vertices and of its surface (fractions of 1; the
+/// area is the template's own, a third of each triangle to each of its vertices).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RegionShare {
+    pub region: String,
+    pub vertices: usize,
+    pub vertex_share: f64,
+    pub area_share: f64,
 }
 
 /// Build the registration template (`vertices`, default 6,500) from the default MakeHuman
@@ -130,12 +142,26 @@ pub fn template(
         crate::geometry::nearest::distances_to_surface(&b.positions, &tpos, &t.faces, 16)?;
     let model = pose_only_model(g, &b, &tpos)?;
     model::write_model(out, &model)?;
+    let area = crate::population::template::area_shares(&tpos, &t.faces, &t.regions);
+    let regions = [Region::Body, Region::Head, Region::Hands, Region::Feet]
+        .iter()
+        .map(|&r| {
+            let n = t.regions.iter().filter(|&&q| q == r).count();
+            RegionShare {
+                region: r.name().to_string(),
+                vertices: n,
+                vertex_share: n as f64 / t.len() as f64,
+                area_share: area[r as usize],
+            }
+        })
+        .collect();
     let rep = TemplateReport {
         vertices: t.len(),
         triangles: t.faces.len(),
         template_to_body_max_mm: on_body.iter().cloned().fold(0.0, f64::max),
         body_to_template_mean_mm: body_to_t.iter().sum::<f64>() / body_to_t.len() as f64,
         hausdorff_mm: body_to_t.iter().cloned().fold(0.0, f64::max),
+        regions,
         landmarks: t
             .landmarks
             .iter()

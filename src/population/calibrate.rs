@@ -42,25 +42,32 @@ fn delta_to_model(d: [f32; 3]) -> Vec3 {
 
 impl TemplateTargets {
     pub fn new(a: &Assets, t: &Template) -> TemplateTargets {
-        let mut slot = vec![u32::MAX; a.base.len()];
-        for (k, &v) in t.vertex_ids.iter().enumerate() {
-            slot[v as usize] = k as u32;
+        // Each base-mesh vertex's share in template vertices (a template vertex is the
+        // midpoint of two body vertices, the same one twice for a body vertex).
+        let mut uses: Vec<Vec<u32>> = vec![Vec::new(); a.base.len()];
+        for (k, s) in t.sources.iter().enumerate() {
+            for &v in s {
+                uses[v as usize].push(k as u32);
+            }
         }
         let restrict = |deltas: &[(u32, [f32; 3])]| -> Sparse {
             deltas
                 .iter()
-                .filter(|(i, _)| slot[*i as usize] != u32::MAX)
-                .map(|&(i, d)| (slot[i as usize], delta_to_model(d)))
+                .flat_map(|&(i, d)| {
+                    let d = delta_to_model(d) * 0.5;
+                    uses[i as usize].iter().map(move |&k| (k, d))
+                })
                 .collect()
         };
         let opt = |t: &Option<crate::makehuman::assets::Target>| {
             t.as_ref().map_or_else(Vec::new, |t| restrict(&t.deltas))
         };
+        let model = |v: u32| crate::makehuman::body::obj_to_model(&a.base[v as usize]);
         TemplateTargets {
             base: t
-                .vertex_ids
+                .sources
                 .iter()
-                .map(|&v| crate::makehuman::body::obj_to_model(&a.base[v as usize]))
+                .map(|&[u, v]| (model(u) + model(v)) * 0.5)
                 .collect(),
             macros: a
                 .macros
@@ -143,8 +150,9 @@ fn is_modifier(local: &str, name: &str) -> bool {
 /// The ANSUR columns the solve matches (besides `mass_kg`). Left out: the chest's and the
 /// hips' breadths (the survey's subjects stand with the feet together and the arms hanging,
 /// the MakeHuman rest posture with both abducted, which widens the hips' section; and the
-/// survey's chest caliper reads less than the section's whole width), and the knee's and
-/// ankle's heights (their template landmarks read 4-25% low on generated bodies: issue 46).
+/// survey's chest caliper reads less than the section's whole width), and the knee's,
+/// ankle's, 10th rib's and Suprasternale's heights (left as a check of the template's
+/// landmark rules against the survey: docs/template.md).
 pub const SOLVED_COLUMNS: [&str; 20] = [
     "stature",
     "chestcircumference",
@@ -171,7 +179,7 @@ pub const SOLVED_COLUMNS: [&str; 20] = [
 /// How closely a column is to be matched, in its unit: 5 mm for a girth, 3 mm for a length,
 /// breadth, depth or height, 1% for the mass (of `value`); 10 mm for the acromion's and
 /// Cervicale's heights, whose template landmarks sit 34 mm apart in height on generated men
-/// where ANSUR's men have 76 (a landmark rule to revisit, issue 46), so that they do not
+/// where ANSUR's men have 76 (a landmark rule still to revisit), so that they do not
 /// bend the rest of the body.
 pub fn tolerance(column: &str, value: f64) -> f64 {
     if column == "mass_kg" {

@@ -137,8 +137,9 @@ pub fn pose_body(g: &Generator, body: &Body, angles: &[f64], yaw: f64, offset: V
         &body.joints,
         &pose,
     );
-    let t = g.template.restrict(&body.positions);
-    let template = skin(&skel, &g.template.weights, &flat(&t), &body.joints, &pose);
+    // The posed body's own template vertices (a template vertex that is the midpoint of a
+    // body edge stays on the posed surface; skinning it with mean weights would not).
+    let template = g.template.restrict(&full);
     Posed { full, template }
 }
 

@@ -43,18 +43,24 @@ impl Generator {
     /// `posed`, else in the rest A-pose.
     pub fn template_body(&self, s: &Subject, posed: bool) -> Result<Vec<Vec3>> {
         let body = s.body(&self.assets, &self.rig)?;
-        let t = self.template.restrict(&body.positions);
         if !posed {
-            return Ok(t);
+            return Ok(self.template.restrict(&body.positions));
         }
-        let rest: Vec<f64> = t.iter().flat_map(|p| p.iter().copied()).collect();
-        Ok(skin(
+        // Posed at full resolution, then restricted: the template's midpoint vertices stay on
+        // the posed surface.
+        let rest: Vec<f64> = body
+            .positions
+            .iter()
+            .flat_map(|p| p.iter().copied())
+            .collect();
+        let full = skin(
             &body.skeleton(),
-            &self.template.weights,
+            &self.rig.weights,
             &rest,
             &body.joints,
             &s.pose(),
-        ))
+        );
+        Ok(self.template.restrict(&full))
     }
 
     /// Rest-posture template bodies of many subjects (`Vec<Vec3>` each) with their rig joint centres (25

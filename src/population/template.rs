@@ -1,12 +1,15 @@
-//! The registration template: the MakeHuman body simplified to about 6,500 vertices with
-//! meshoptimizer, whose vertices are a subset of the body's, so the barycentric map onto the
-//! full-resolution body is exact (each template vertex has weights (1, 0, 0) on one body
-//! vertex) and every generated body has an exactly registered template-topology version.
+//! The registration template: the MakeHuman body refined once (every triangle split in four
+//! at its edges' midpoints) and simplified with meshoptimizer to about 6,500 vertices, each
+//! region (head, hands, feet, body) keeping vertices in proportion to its share of the
+//! surface. Every template vertex is a body vertex or the midpoint of a body edge, so the
+//! barycentric map onto the full-resolution body is exact (weights (1, 0, 0) or
+//! (0.5, 0.5, 0)) and every generated body has an exactly registered template-topology
+//! version.
 
 use crate::error::{Error, Result};
-use crate::geometry::mesh::check_closed_manifold;
+use crate::geometry::mesh::{check_closed_manifold, vertex_areas};
 use crate::geometry::Vec3;
-use crate::makehuman::assets::{Assets, N_BODY};
+use crate::makehuman::assets::Assets;
 use crate::makehuman::body::{generate, Body, Phenotype, ReducedRig};
 use crate::model::skeleton::SkinWeights;
 use crate::model::Region;
@@ -14,8 +17,9 @@ use crate::model::Region;
 /// The template.
 #[derive(Clone, Debug)]
 pub struct Template {
-    /// For each of the T template vertices, the body vertex it is (the barycentric map).
-    pub vertex_ids: Vec<u32>,
+    /// For each of the T template vertices, the two body vertices whose midpoint it is (the
+    /// same vertex twice for a body vertex): the barycentric map.
+    pub sources: Vec<[u32; 2]>,
     /// Triangles over template vertices, counter-clockwise from outside.
     pub faces: Vec<[u32; 3]>,
     /// Skinning weights over the 25 joints (the body's, restricted).
@@ -27,41 +31,28 @@ pub struct Template {
 }
 
 impl Template {
-    /// Simplify the default body to about `target_vertices` vertices and fix the landmarks.
+    /// Simplify the default body to about `target_vertices` vertices, each region (head,
+    /// hands, feet, body) given vertices in proportion to its share of the surface, and fix
+    /// the landmarks.
     pub fn build(a: &Assets, rig: &ReducedRig, target_vertices: usize) -> Result<Template> {
         let body = generate(a, rig, &Phenotype::default(), &[])?;
-        let pos: Vec<f32> = body
-            .positions
+        let fine = refine(&body.positions, &a.body_faces);
+        let fine_lists: Vec<Vec<(u32, f64)>> = fine
+            .sources
             .iter()
-            .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
+            .map(|&[u, v]| mean_weights(&rig.weights, u, v))
             .collect();
-        let bytes: &[u8] = unsafe_cast(&pos);
-        let adapter = meshopt::VertexDataAdapter::new(bytes, 12, 0)
-            .map_err(|e| Error::invalid(format!("meshopt: {e:?}")))?;
-        let indices: Vec<u32> = a.body_faces.iter().flatten().copied().collect();
-        // A closed genus-0 triangle mesh has F = 2V - 4.
-        let mut target = 3 * (2 * target_vertices).saturating_sub(4);
-        let mut simplified = Vec::new();
-        for _ in 0..6 {
-            simplified = meshopt::simplify(
-                &indices,
-                &adapter,
-                target,
-                0.05,
-                meshopt::SimplifyOptions::Regularize,
-                None,
-            );
-            let nv = count_unique(&simplified);
-            if nv.abs_diff(target_vertices) * 200 < target_vertices {
-                break;
-            }
-            target = (target as f64 * target_vertices as f64 / nv.max(1) as f64) as usize / 3 * 3;
-        }
-        let mut vertex_ids: Vec<u32> = simplified.clone();
-        vertex_ids.sort_unstable();
-        vertex_ids.dedup();
-        let mut remap = vec![u32::MAX; N_BODY];
-        for (t, &v) in vertex_ids.iter().enumerate() {
+        let fine_regions: Vec<Region> = fine_lists
+            .iter()
+            .map(|l| region_of_bone(dominant(l)))
+            .collect();
+        let simplified =
+            simplify_by_area(&fine.positions, &fine.faces, &fine_regions, target_vertices)?;
+        let mut kept: Vec<u32> = simplified.clone();
+        kept.sort_unstable();
+        kept.dedup();
+        let mut remap = vec![u32::MAX; fine.positions.len()];
+        for (t, &v) in kept.iter().enumerate() {
             remap[v as usize] = t as u32;
         }
         let faces: Vec<[u32; 3]> = simplified
@@ -77,26 +68,17 @@ impl Template {
         check_closed_manifold(&faces).map_err(|e| {
             Error::invalid(format!("simplified template is not a closed manifold: {e}"))
         })?;
-        let lists: Vec<Vec<(u32, f64)>> = vertex_ids
+        let lists: Vec<Vec<(u32, f64)>> = kept
             .iter()
-            .map(|&v| {
-                rig.weights
-                    .of(v as usize)
-                    .map(|(j, w)| (j as u32, w))
-                    .collect()
-            })
+            .map(|&v| fine_lists[v as usize].clone())
             .collect();
+        let sources = kept.iter().map(|&v| fine.sources[v as usize]).collect();
         let weights = SkinWeights::from_lists(&lists, 25)?;
-        let regions = (0..vertex_ids.len())
-            .map(|i| match weights.dominant(i) {
-                11 => Region::Head,
-                16 | 21 => Region::Hands,
-                4 | 8 => Region::Feet,
-                _ => Region::Body,
-            })
+        let regions = (0..kept.len())
+            .map(|i| region_of_bone(weights.dominant(i)))
             .collect();
         let mut t = Template {
-            vertex_ids,
+            sources,
             faces,
             weights,
             regions,
@@ -109,18 +91,192 @@ impl Template {
 
     /// Number of template vertices.
     pub fn len(&self) -> usize {
-        self.vertex_ids.len()
+        self.sources.len()
     }
 
     /// True when there are no vertices.
     pub fn is_empty(&self) -> bool {
-        self.vertex_ids.is_empty()
+        self.sources.is_empty()
     }
 
     /// The template-topology version of a body (N_BODY positions -> T positions).
     pub fn restrict(&self, body: &[Vec3]) -> Vec<Vec3> {
-        self.vertex_ids.iter().map(|&v| body[v as usize]).collect()
+        self.sources
+            .iter()
+            .map(|&[u, v]| (body[u as usize] + body[v as usize]) * 0.5)
+            .collect()
     }
+
+    /// A full-resolution body refined as the template was made from it (each triangle split
+    /// in four at its edges' midpoints): the same surface, every template vertex among its
+    /// vertices. Returns its positions, its triangles and each template vertex's index there.
+    pub fn refined_body(
+        &self,
+        body: &[Vec3],
+        faces: &[[u32; 3]],
+    ) -> (Vec<Vec3>, Vec<[u32; 3]>, Vec<u32>) {
+        let r = refine(body, faces);
+        let index: std::collections::HashMap<[u32; 2], u32> = r
+            .sources
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (*s, i as u32))
+            .collect();
+        let of_template = self.sources.iter().map(|s| index[s]).collect();
+        (r.positions, r.faces, of_template)
+    }
+}
+
+/// A mesh refined once: each triangle split in four at its edges' midpoints.
+struct Refined {
+    positions: Vec<Vec3>,
+    faces: Vec<[u32; 3]>,
+    /// Per vertex, the two original vertices whose midpoint it is (the same twice for an
+    /// original vertex).
+    sources: Vec<[u32; 2]>,
+}
+
+/// Split every triangle of a mesh in four at its edges' midpoints (shared edges once).
+fn refine(p: &[Vec3], faces: &[[u32; 3]]) -> Refined {
+    let mut positions = p.to_vec();
+    let mut sources: Vec<[u32; 2]> = (0..p.len() as u32).map(|i| [i, i]).collect();
+    let mut mid = std::collections::HashMap::new();
+    let mut midpoint = |a: u32, b: u32| -> u32 {
+        let key = (a.min(b), a.max(b));
+        *mid.entry(key).or_insert_with(|| {
+            positions.push((p[a as usize] + p[b as usize]) * 0.5);
+            sources.push([key.0, key.1]);
+            (positions.len() - 1) as u32
+        })
+    };
+    let mut out = Vec::with_capacity(4 * faces.len());
+    for &[a, b, c] in faces {
+        let (ab, bc, ca) = (midpoint(a, b), midpoint(b, c), midpoint(c, a));
+        out.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+    }
+    Refined {
+        positions,
+        faces: out,
+        sources,
+    }
+}
+
+/// The skinning weights of the midpoint of body vertices `u` and `v` (their mean).
+fn mean_weights(w: &SkinWeights, u: u32, v: u32) -> Vec<(u32, f64)> {
+    let mut out: Vec<(u32, f64)> = Vec::new();
+    for (j, x) in w.of(u as usize).chain(w.of(v as usize)) {
+        match out.iter_mut().find(|e| e.0 == j as u32) {
+            Some(e) => e.1 += 0.5 * x,
+            None => out.push((j as u32, 0.5 * x)),
+        }
+    }
+    out.sort_by_key(|e| e.0);
+    out
+}
+
+/// The joint with the largest weight (the first of equals).
+fn dominant(l: &[(u32, f64)]) -> usize {
+    l.iter()
+        .fold(
+            (0, -1.0),
+            |b, &(j, w)| if w > b.1 { (j as usize, w) } else { b },
+        )
+        .0
+}
+
+/// The region of a vertex whose dominant bone is `bone` (of the 25 joints): the neck bone
+/// carries the head, the wrists and fingers the hands, the ankles and toes the feet.
+pub fn region_of_bone(bone: usize) -> Region {
+    match bone {
+        11 => Region::Head,
+        16 | 21 => Region::Hands,
+        4 | 8 => Region::Feet,
+        _ => Region::Body,
+    }
+}
+
+/// Each region's share of a mesh's surface ([`vertex_areas`] summed by the vertices'
+/// regions, indexed by `Region as usize`).
+pub fn area_shares(p: &[Vec3], faces: &[[u32; 3]], regions: &[Region]) -> [f64; 4] {
+    let mut area = [0.0; 4];
+    for (a, r) in vertex_areas(p, faces).into_iter().zip(regions) {
+        area[*r as usize] += a;
+    }
+    let total: f64 = area.iter().sum();
+    area.map(|x| x / total.max(f64::MIN_POSITIVE))
+}
+
+/// Simplify a closed mesh to about `target` vertices (a subset of its own) so that each
+/// region keeps vertices in proportion to its share of the surface. meshoptimizer alone keeps
+/// vertices where the surface curves (ears, fingers, toes: 46% of 6,500 vertices on the head,
+/// hands and feet, 21% of the area); here each of the head, hands and feet is simplified on
+/// its own to its share first, everything else locked, then the body with those locked.
+fn simplify_by_area(
+    p: &[Vec3],
+    faces: &[[u32; 3]],
+    regions: &[Region],
+    target: usize,
+) -> Result<Vec<u32>> {
+    let pos: Vec<f32> = p
+        .iter()
+        .flat_map(|q| [q.x as f32, q.y as f32, q.z as f32])
+        .collect();
+    let bytes: &[u8] = unsafe_cast(&pos);
+    let adapter = meshopt::VertexDataAdapter::new(bytes, 12, 0)
+        .map_err(|e| Error::invalid(format!("meshopt: {e:?}")))?;
+    let shares = area_shares(p, faces, regions);
+    let mut indices: Vec<u32> = faces.iter().flatten().copied().collect();
+    let count_in = |idx: &[u32], r: Region| -> usize {
+        let mut v: Vec<u32> = idx
+            .iter()
+            .copied()
+            .filter(|&i| regions[i as usize] == r)
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v.len()
+    };
+    for r in [Region::Head, Region::Hands, Region::Feet] {
+        let want = (shares[r as usize] * target as f64).round() as usize;
+        let lock: Vec<bool> = regions.iter().map(|&q| q != r).collect();
+        let others = count_unique(&indices) - count_in(&indices, r);
+        indices = simplify_to(&indices, &adapter, &lock, others + want, |idx| {
+            others + count_in(idx, r)
+        });
+    }
+    let lock: Vec<bool> = regions.iter().map(|&q| q != Region::Body).collect();
+    Ok(simplify_to(&indices, &adapter, &lock, target, count_unique))
+}
+
+/// meshoptimizer's simplification (Regularize, unlocked vertices only) of `indices` until
+/// `count` of the result is within 0.5% of `want` (at most six tries).
+fn simplify_to(
+    indices: &[u32],
+    adapter: &meshopt::VertexDataAdapter<'_>,
+    lock: &[bool],
+    want: usize,
+    count: impl Fn(&[u32]) -> usize,
+) -> Vec<u32> {
+    // A closed genus-0 triangle mesh has F = 2V - 4.
+    let mut target = 3 * (2 * want).saturating_sub(4);
+    let mut out = indices.to_vec();
+    for _ in 0..6 {
+        out = meshopt::simplify_with_locks(
+            indices,
+            adapter,
+            lock,
+            target.min(indices.len()),
+            0.05,
+            meshopt::SimplifyOptions::Regularize,
+            None,
+        );
+        let nv = count(&out);
+        if nv.abs_diff(want) * 200 < want {
+            break;
+        }
+        target = (target as f64 * want as f64 / nv.max(1) as f64) as usize / 3 * 3;
+    }
+    out
 }
 
 fn count_unique(idx: &[u32]) -> usize {
@@ -207,9 +363,19 @@ struct Rules<'a> {
 struct Levels {
     /// The shoulder joints' mean height.
     sh_z: f64,
-    /// The 10th ribs' lowest points: half way from the shoulder joints to the hip joints.
+    /// Half way from the hip joints to the shoulder joints (the iliac crest's reference).
+    mid_z: f64,
+    /// The 10th ribs' lowest points: [`RIB_LEVEL`] of the way from the hip joints up to the
+    /// shoulder joints.
     rib_z: f64,
 }
+
+/// Where the 10th ribs' lowest points sit between the hip joints (0) and the shoulder joints
+/// (1): set so that the solved ANSUR II people's tenth rib height reads as the survey's.
+const RIB_LEVEL: f64 = 0.43;
+
+/// How far below the elbow joint, along the forearm, the radius's head is taken (mm).
+const RADIALE_BELOW_ELBOW_MM: f64 = 15.0;
 
 /// One side's joint centres and its name and sign ("Rt.", -1: the body's right, -x).
 struct SideJoints {
@@ -314,7 +480,15 @@ impl Rules<'_> {
             &|q, _| q.x.abs() < 8.0 && (q.z - neck_z).abs() < 15.0,
             &|q| q.y,
         );
-        let supra = |q: &Vec3, _: usize| q.x.abs() < 8.0 && (q.z - (sh_z + 15.0)).abs() < 10.0;
+        // The sternal notch lies at the acromions' height (ANSUR II: suprasternale height
+        // 0.818 of stature, acromial height 0.820).
+        let acromion_z = [(sh_l, 1.0), (sh_r, -1.0)]
+            .iter()
+            .filter_map(|&(sh, s)| self.best(&near(sh, 90.0), &|q| q.z + 0.6 * s * q.x))
+            .map(|i| self.p[i].z)
+            .sum::<f64>()
+            / 2.0;
+        let supra = |q: &Vec3, _: usize| q.x.abs() < 8.0 && (q.z - acromion_z).abs() < 10.0;
         self.put("Suprasternale", &supra, &|q| -q.y);
         // The sternum's body ends about 0.105 statures below the notch (adults 150-220 mm).
         let supra_z = self.best(&supra, &|q| -q.y).map_or(sh_z, |i| self.p[i].z);
@@ -332,9 +506,13 @@ impl Rules<'_> {
         self.put("Crotch", &|q, _| q.x.abs() < 10.0 && q.z < hip_l.z, &|q| {
             -q.z
         });
+        let hip_z = 0.5 * (hip_l.z + hip_r.z);
         Levels {
             sh_z,
-            rib_z: sh_z - 0.5 * (sh_z - 0.5 * (hip_l.z + hip_r.z)),
+            mid_z: 0.5 * (sh_z + hip_z),
+            // ANSUR II's tenth rib height (0.638 of stature in men, 0.649 in women) on the
+            // solved ANSUR people: half way read 34 mm high.
+            rib_z: hip_z + RIB_LEVEL * (sh_z - hip_z),
         }
     }
 
@@ -388,8 +566,9 @@ impl Rules<'_> {
             &|q| -q.y,
         );
         self.push_found(&format!("{side} ASIS"), a);
-        // The iliac crest's top, on the side: between the ASIS and the 10th rib.
-        let ilio_z = asis_z + 0.45 * (rib_z - asis_z);
+        // The iliac crest's top, on the side: 45% of the way from the ASIS up to the trunk's
+        // mid level.
+        let ilio_z = asis_z + 0.45 * (l.mid_z - asis_z);
         self.put(
             &format!("{side} PSIS"),
             &near(Vec3::new(hip.x * 0.6, hip.y, hip.z + 80.0), 130.0),
@@ -453,17 +632,29 @@ impl Rules<'_> {
             &slab(elbow, 50.0),
             &|q| -s * q.x,
         );
-        self.put(&format!("{side} Radiale"), &near(elbow, 60.0), &|q| {
-            s * q.x - q.z
-        });
+        // Radiale and the styloids at the joints' level across the forearm: the radius's
+        // head just below the elbow joint, the styloids' tips at the wrist joint (a sphere
+        // round the joint let them slide along the forearm: on the solved ANSUR II people
+        // the radiale-stylion length read 10% short).
+        let axis = (wrist - elbow).normalize();
+        let across = |c: Vec3, r: f64| {
+            move |q: &Vec3, _: usize| (q - c).norm() < r && (q - c).dot(&axis).abs() < 10.0
+        };
+        self.put(
+            &format!("{side} Radiale"),
+            &across(elbow + axis * RADIALE_BELOW_ELBOW_MM, 60.0),
+            &|q| s * q.x,
+        );
         self.put(
             &format!("{side} Radial Styloid"),
-            &near(wrist, 45.0),
+            &across(wrist, 45.0),
             &|q| -q.y,
         );
-        self.put(&format!("{side} Ulnar Styloid"), &near(wrist, 45.0), &|q| {
-            q.y
-        });
+        self.put(
+            &format!("{side} Ulnar Styloid"),
+            &across(wrist, 45.0),
+            &|q| q.y,
+        );
         let (p, regions) = (self.p, self.regions);
         let hand = |i: usize| regions[i] == Region::Hands && p[i].x * s > 0.0;
         self.put(&format!("{side} Dactylion"), &|_, i| hand(i), &|q| {
@@ -475,16 +666,18 @@ impl Rules<'_> {
     fn leg(&mut self, j: &SideJoints) {
         let (side, s, knee, ankle) = (j.side, j.s, j.knee, j.ankle);
         self.put(&format!("{side} Knee Crease"), &near(knee, 80.0), &|q| q.y);
+        // The femur's knobs at the knee joint's height (a sphere round the joint let the
+        // lateral-most point slide down to the calf's top: on the solved ANSUR II people the
+        // knee height read 5% low).
+        let knee_level = |q: &Vec3, i: usize| slab(knee, 70.0)(q, i) && (q.z - knee.z).abs() < 15.0;
         self.put(
             &format!("{side} Femoral Lateral Epicn"),
-            &slab(knee, 70.0),
+            &knee_level,
             &|q| s * q.x,
         );
-        self.put(
-            &format!("{side} Femoral Medial Epicn"),
-            &slab(knee, 70.0),
-            &|q| -s * q.x,
-        );
+        self.put(&format!("{side} Femoral Medial Epicn"), &knee_level, &|q| {
+            -s * q.x
+        });
         self.put(
             &format!("{side} Lateral Malleolus"),
             &slab(ankle, 50.0),
