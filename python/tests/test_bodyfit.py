@@ -237,8 +237,9 @@ def test_register_gives_the_cli_registration(tmp_path):
     assert np.abs(r["vertices"] - reg).max() < 1e-3
     affines = np.load(out / "affines.npy")
     assert affines.shape == r["affines"].shape == (6500, 3, 4)
-    # The command line reads the JSON file's numbers with serde_json's fast parser, which can
-    # round a last bit otherwise than Python's; the fits carry that on (F1: 2.6e-7 measured).
+    # The command line reads the JSON file's numbers correctly rounded (serde_json's
+    # float_roundtrip), as Python does: with a last bit off, a registration's correspondences
+    # can flip (6 mm at a head vertex of F1, measured on template v2).
     assert np.abs(affines - r["affines"]).max() <= 1e-6
     assert r["report"]["landmarks_used"] == json.loads((out / "report.json").read_text())["landmarks_used"]
     with pytest.raises(bodyfit.BodyfitError, match="no landmark names in common"):

@@ -208,9 +208,9 @@ pub fn area_shares(p: &[Vec3], faces: &[[u32; 3]], regions: &[Region]) -> [f64; 
 
 /// Simplify a closed mesh to about `target` vertices (a subset of its own) so that each
 /// region keeps vertices in proportion to its share of the surface. meshoptimizer alone keeps
-/// vertices where the surface curves (ears, fingers, toes: 46% of 6,500 vertices on the head,
-/// hands and feet, 21% of the area); here each of the head, hands and feet is simplified on
-/// its own to its share first, everything else locked, then the body with those locked.
+/// vertices where the surface curves (ears, fingers, toes), far beyond those regions' share
+/// of the area (docs/template.md); here each of the head, hands and feet is simplified on its
+/// own to its share first, everything else locked, then the body with those locked.
 fn simplify_by_area(
     p: &[Vec3],
     faces: &[[u32; 3]],
@@ -510,8 +510,7 @@ impl Rules<'_> {
         Levels {
             sh_z,
             mid_z: 0.5 * (sh_z + hip_z),
-            // ANSUR II's tenth rib height (0.638 of stature in men, 0.649 in women) on the
-            // solved ANSUR people: half way read 34 mm high.
+            // Set against ANSUR II's tenth rib height on the solved people (docs/template.md).
             rib_z: hip_z + RIB_LEVEL * (sh_z - hip_z),
         }
     }
@@ -633,9 +632,8 @@ impl Rules<'_> {
             &|q| -s * q.x,
         );
         // Radiale and the styloids at the joints' level across the forearm: the radius's
-        // head just below the elbow joint, the styloids' tips at the wrist joint (a sphere
-        // round the joint let them slide along the forearm: on the solved ANSUR II people
-        // the radiale-stylion length read 10% short).
+        // head just below the elbow joint, the styloids' tips at the wrist joint (in a sphere
+        // round the joint the extreme point slides along the forearm: docs/template.md).
         let axis = (wrist - elbow).normalize();
         let across = |c: Vec3, r: f64| {
             move |q: &Vec3, _: usize| (q - c).norm() < r && (q - c).dot(&axis).abs() < 10.0
@@ -666,9 +664,8 @@ impl Rules<'_> {
     fn leg(&mut self, j: &SideJoints) {
         let (side, s, knee, ankle) = (j.side, j.s, j.knee, j.ankle);
         self.put(&format!("{side} Knee Crease"), &near(knee, 80.0), &|q| q.y);
-        // The femur's knobs at the knee joint's height (a sphere round the joint let the
-        // lateral-most point slide down to the calf's top: on the solved ANSUR II people the
-        // knee height read 5% low).
+        // The femur's knobs at the knee joint's height (in a sphere round the joint the
+        // lateral-most point slides down to the calf's top: docs/template.md).
         let knee_level = |q: &Vec3, i: usize| slab(knee, 70.0)(q, i) && (q.z - knee.z).abs() < 15.0;
         self.put(
             &format!("{side} Femoral Lateral Epicn"),
