@@ -53,7 +53,7 @@ fn template_is_a_closed_manifold_on_the_body_surface() {
     // Vertices where the body is: each region's share of the vertices within 1.25x of its
     // share of the surface (measured 0.99-1.07x), the body at least 72% of them (77%).
     let area = bodyfit::population::template::area_shares(&tv, &t.faces, &t.regions);
-    for r in [Region::Body, Region::Head, Region::Hands, Region::Feet] {
+    for r in Region::ALL {
         let share = t.regions.iter().filter(|&&q| q == r).count() as f64 / t.len() as f64;
         let ratio = share / area[r as usize];
         assert!(

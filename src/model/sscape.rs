@@ -23,6 +23,26 @@ pub enum Region {
 }
 
 impl Region {
+    /// The four regions, in code order.
+    pub const ALL: [Region; 4] = [Region::Body, Region::Head, Region::Hands, Region::Feet];
+
+    /// Per-vertex `values` grouped by the vertices' `regions` (the same length), in code
+    /// order; regions with no vertex left out.
+    pub fn group<T: Copy>(regions: &[Region], values: &[T]) -> Vec<(Region, Vec<T>)> {
+        Region::ALL
+            .into_iter()
+            .filter_map(|r| {
+                let v: Vec<T> = regions
+                    .iter()
+                    .zip(values)
+                    .filter(|(q, _)| **q == r)
+                    .map(|(_, x)| *x)
+                    .collect();
+                (!v.is_empty()).then_some((r, v))
+            })
+            .collect()
+    }
+
     /// The region with code `c` (see `Region as u8`).
     pub fn from_code(c: u8) -> Option<Region> {
         Some(match c {

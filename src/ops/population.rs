@@ -143,7 +143,7 @@ pub fn template(
     let model = pose_only_model(g, &b, &tpos)?;
     model::write_model(out, &model)?;
     let area = crate::population::template::area_shares(&tpos, &t.faces, &t.regions);
-    let regions = [Region::Body, Region::Head, Region::Hands, Region::Feet]
+    let regions = Region::ALL
         .iter()
         .map(|&r| {
             let n = t.regions.iter().filter(|&&q| q == r).count();

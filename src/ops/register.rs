@@ -324,24 +324,15 @@ pub struct RegionError {
 /// Per-vertex errors' mean per region (body, head, hands, feet; regions with no vertex left
 /// out).
 fn region_errors(e: &[f64], regions: &[crate::model::Region]) -> Vec<RegionError> {
-    use crate::model::Region;
     if regions.len() != e.len() {
         return Vec::new();
     }
-    [Region::Body, Region::Head, Region::Hands, Region::Feet]
+    crate::model::Region::group(regions, e)
         .into_iter()
-        .filter_map(|r| {
-            let v: Vec<f64> = e
-                .iter()
-                .zip(regions)
-                .filter(|(_, q)| **q == r)
-                .map(|(x, _)| *x)
-                .collect();
-            (!v.is_empty()).then(|| RegionError {
-                region: r.name().to_string(),
-                vertices: v.len(),
-                mean_mm: v.iter().sum::<f64>() / v.len() as f64,
-            })
+        .map(|(r, v)| RegionError {
+            region: r.name().to_string(),
+            vertices: v.len(),
+            mean_mm: v.iter().sum::<f64>() / v.len() as f64,
         })
         .collect()
 }

@@ -42,20 +42,23 @@ fn delta_to_model(d: [f32; 3]) -> Vec3 {
 
 impl TemplateTargets {
     pub fn new(a: &Assets, t: &Template) -> TemplateTargets {
-        // Each base-mesh vertex's share in template vertices (a template vertex is the
-        // midpoint of two body vertices, the same one twice for a body vertex).
-        let mut uses: Vec<Vec<u32>> = vec![Vec::new(); a.base.len()];
-        for (k, s) in t.sources.iter().enumerate() {
-            for &v in s {
-                uses[v as usize].push(k as u32);
+        // Each base-mesh vertex's share in template vertices: all of a template vertex that
+        // is a body vertex, half of one that is the midpoint of a body edge.
+        let mut uses: Vec<Vec<(u32, f64)>> = vec![Vec::new(); a.base.len()];
+        for (k, &[u, v]) in t.sources.iter().enumerate() {
+            if u == v {
+                uses[u as usize].push((k as u32, 1.0));
+            } else {
+                uses[u as usize].push((k as u32, 0.5));
+                uses[v as usize].push((k as u32, 0.5));
             }
         }
         let restrict = |deltas: &[(u32, [f32; 3])]| -> Sparse {
             deltas
                 .iter()
                 .flat_map(|&(i, d)| {
-                    let d = delta_to_model(d) * 0.5;
-                    uses[i as usize].iter().map(move |&k| (k, d))
+                    let d = delta_to_model(d);
+                    uses[i as usize].iter().map(move |&(k, s)| (k, d * s))
                 })
                 .collect()
         };

@@ -42,9 +42,9 @@ impl Template {
             .iter()
             .map(|&[u, v]| mean_weights(&rig.weights, u, v))
             .collect();
-        let fine_regions: Vec<Region> = fine_lists
-            .iter()
-            .map(|l| region_of_bone(dominant(l)))
+        let fine_weights = SkinWeights::from_lists(&fine_lists, 25)?;
+        let fine_regions: Vec<Region> = (0..fine_lists.len())
+            .map(|i| region_of_bone(fine_weights.dominant(i)))
             .collect();
         let simplified =
             simplify_by_area(&fine.positions, &fine.faces, &fine_regions, target_vertices)?;
@@ -172,16 +172,6 @@ fn mean_weights(w: &SkinWeights, u: u32, v: u32) -> Vec<(u32, f64)> {
     }
     out.sort_by_key(|e| e.0);
     out
-}
-
-/// The joint with the largest weight (the first of equals).
-fn dominant(l: &[(u32, f64)]) -> usize {
-    l.iter()
-        .fold(
-            (0, -1.0),
-            |b, &(j, w)| if w > b.1 { (j as usize, w) } else { b },
-        )
-        .0
 }
 
 /// The region of a vertex whose dominant bone is `bone` (of the 25 joints): the neck bone

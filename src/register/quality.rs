@@ -60,24 +60,18 @@ impl Quality {
         if regions.len() != self.per_vertex.len() {
             return self;
         }
-        self.regions = [Region::Body, Region::Head, Region::Hands, Region::Feet]
+        self.regions = Region::group(regions, &self.per_vertex)
             .into_iter()
-            .filter_map(|r| {
-                let d: Vec<Option<f64>> = regions
-                    .iter()
-                    .zip(&self.per_vertex)
-                    .filter(|(q, _)| **q == r)
-                    .map(|(_, d)| *d)
-                    .collect();
+            .map(|(r, d)| {
                 let counted: Vec<f64> = d.iter().flatten().copied().collect();
-                let n = d.len().max(1) as f64;
-                (!d.is_empty()).then(|| RegionQuality {
+                let n = d.len() as f64;
+                RegionQuality {
                     region: r.name().to_string(),
                     vertices: d.len(),
                     counted_fraction: counted.len() as f64 / n,
                     below_10_mm: counted.iter().filter(|&&x| x < 10.0).count() as f64 / n,
                     mean_mm: counted.iter().sum::<f64>() / counted.len().max(1) as f64,
-                })
+                }
             })
             .collect();
         self
