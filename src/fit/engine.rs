@@ -20,6 +20,7 @@ use crate::geometry::nearest::PointIndex;
 use crate::geometry::Vec3;
 use crate::model::{Jacobian, Pose, Region, SScape};
 use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
 
 /// Data for one frame (a depth view or a full scan), in that frame's coordinates (mm).
 pub struct FrameTarget {
@@ -1284,12 +1285,6 @@ impl Shaped {
         }
         self
     }
-
-    /// The model posed at `shape` and `pose`, as [`SScape::posed`].
-    fn posed(&mut self, model: &SScape, shape: &[f64], pose: &Pose) -> Vec<Vec3> {
-        let c = self.at(model, shape);
-        model.posed_from(&c.v, &c.joints, pose)
-    }
 }
 
 /// The parameter vector: `[shape (k) | scale | frame 0's pose (np) | frame 1's pose | ...]`,
@@ -1357,16 +1352,10 @@ pub fn fit(
     let pw = prior_weights(model, k, opts);
     let limits = angle_limits(model, opts);
     let mut report = FitReport::default();
-    let mut jac = Jacobian {
-        rows: 0,
-        cols: 0,
-        data: Vec::new(),
-        n_shape: 0,
-    };
     let mut mu = 1e-3;
     let mut last = f64::INFINITY;
     let mut shaped = Shaped::new();
-    let (mut m_buf, mut hf_buf) = (Vec::new(), Vec::new());
+    let mut buffers: Vec<FrameBuffers> = frames.iter().map(|_| FrameBuffers::default()).collect();
     for it in 0..opts.iterations.max(1) {
         let a = if opts.iterations > 1 {
             it as f64 / (opts.iterations - 1) as f64
@@ -1375,11 +1364,12 @@ pub fn fit(
         };
         let gate = opts.gate_start_mm + (opts.gate_end_mm - opts.gate_start_mm) * a;
         // 1. Correspondences for every frame at the current parameters.
+        let c = shaped.at(model, &state.shape);
         let pairs: Vec<Pairs> = frames
-            .iter()
+            .par_iter()
             .enumerate()
             .map(|(f, fr)| {
-                let pos = shaped.posed(model, &state.shape, &state.pose_with_scale(f));
+                let pos = model.posed_from(&c.v, &c.joints, &state.pose_with_scale(f));
                 correspondences(model, &pos, fr, &usable, gate, opts, &aids)
             })
             .collect();
@@ -1398,9 +1388,8 @@ pub fn fit(
             &lay,
             opts,
             &mut shaped,
-            &mut jac,
+            &mut buffers,
             free == Free::All,
-            (&mut m_buf, &mut hf_buf),
         );
         add_priors(&pw, state, &lay, &mut h, &mut g);
         hold_fixed(&mut h, &mut g, &lay, free, opts.free_scale);
@@ -1448,8 +1437,21 @@ pub fn fit(
     Ok(report)
 }
 
+/// Per frame, the memory [`normal_equations`] keeps across iterations: the Jacobian (a
+/// 6.5k-vertex, 100-component one is 12 MB), the stacked rows M and the frame's MᵀM.
+#[derive(Default)]
+struct FrameBuffers {
+    jac: Option<Jacobian>,
+    m: Vec<f64>,
+    hf: Vec<f64>,
+    /// The frame's gradient, by its Jacobian's columns.
+    g: Vec<f64>,
+}
+
 /// The Gauss-Newton matrix and gradient of the data and landmark terms of every frame at
-/// `state`, with the correspondences `pairs` held fixed (`lay.len()` square).
+/// `state`, with the correspondences `pairs` held fixed (`lay.len()` square). The frames'
+/// terms are formed in parallel and added in frame order (the same sums on any number of
+/// threads).
 #[allow(clippy::too_many_arguments)]
 fn normal_equations(
     model: &SScape,
@@ -1459,71 +1461,108 @@ fn normal_equations(
     lay: &Layout,
     opts: &FitOptions,
     shaped: &mut Shaped,
-    jac: &mut Jacobian,
+    buffers: &mut [FrameBuffers],
     shape_free: bool,
-    (m, hf): (&mut Vec<f64>, &mut Vec<f64>),
 ) -> (DMatrix<f64>, DVector<f64>) {
     let n = lay.len();
     // A stage that holds the shape needs no shape columns (hold_fixed would overwrite them):
     // the Jacobian is then taken against no coefficients and its columns start at the pose.
     let ks = if shape_free { state.shape.len() } else { 0 };
+    let c = shaped.at(model, &state.shape);
+    buffers
+        .par_iter_mut()
+        .zip(frames.par_iter().zip(pairs))
+        .enumerate()
+        .for_each(|(f, (buf, (fr, pr)))| {
+            frame_normal_equations(model, fr, pr, state, f, opts, c, ks, buf);
+        });
     let mut h = DMatrix::<f64>::zeros(n, n);
     let mut g = DVector::<f64>::zeros(n);
-    for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
-        let mut rows: Vec<u32> = pr.targets.iter().map(|t| t.0).collect();
-        let mut quads: Vec<Quad> = pr.targets.iter().map(|t| t.1).collect();
-        for &(v, l) in &fr.landmarks {
-            rows.push(v);
-            let mut q = Quad::zero();
-            q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
-            quads.push(q);
-        }
-        let c = shaped.at(model, &state.shape);
-        let pos = model.posed_with_jacobian_subset_from(
-            &state.shape[..ks],
-            &c.v,
-            &c.joints,
-            &state.pose_with_scale(f),
-            Some(&rows),
-            jac,
-        );
-        let cols = jac.cols;
+    for (f, buf) in buffers.iter().enumerate() {
+        let cols = buf.g.len();
         let map: Vec<usize> = (0..cols).map(|c| lay.global(f, c + lay.k - ks)).collect();
-        // Each pair's term is |Lᵀ (v - A⁻¹b)|² with A = L Lᵀ (A is positive definite:
-        // every pair has a point-to-point share), so the frame's Gauss-Newton matrix is
-        // MᵀM with M the stacked rows Lᵀ J (3 per vertex): one matrix product.
-        let rows3 = 3 * quads.len();
-        // M column-major in a buffer kept across iterations (no fresh 10 MB each time); the
-        // loop writes every entry, so the buffer is only sized, not cleared.
-        m.resize(rows3 * cols, 0.0);
-        for (e, q) in quads.iter().enumerate() {
-            let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
-            let grad = q.a * pos[e] - q.b;
-            let l =
-                q.a.cholesky()
-                    .map(|c| c.l())
-                    .unwrap_or_else(nalgebra::Matrix3::zeros);
-            for c in 0..cols {
-                let (j0, j1, j2) = (block[c], block[cols + c], block[2 * cols + c]);
-                let col = &mut m[c * rows3 + 3 * e..c * rows3 + 3 * e + 3];
-                if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
-                    col.fill(0.0);
-                    continue;
-                }
-                g[map[c]] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
-                for (r, x) in col.iter_mut().enumerate() {
-                    *x = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
-                }
-            }
+        for (c, &x) in buf.g.iter().enumerate() {
+            g[map[c]] += x;
         }
-        gram(m, rows3, cols, hf);
         for a in 0..cols {
             for b in 0..cols {
-                h[(map[a], map[b])] += hf[a + b * cols];
+                h[(map[a], map[b])] += buf.hf[a + b * cols];
             }
         }
     }
     (h, g)
+}
+
+/// Frame `f`'s part of [`normal_equations`], by its Jacobian's columns (the first `ks`
+/// shape coefficients, then the scale and the frame's pose): MᵀM into `buf.hf`, the
+/// gradient into `buf.g`.
+#[allow(clippy::too_many_arguments)]
+fn frame_normal_equations(
+    model: &SScape,
+    fr: &FrameTarget,
+    pr: &Pairs,
+    state: &FitState,
+    f: usize,
+    opts: &FitOptions,
+    c: &Shaped,
+    ks: usize,
+    buf: &mut FrameBuffers,
+) {
+    let mut rows: Vec<u32> = pr.targets.iter().map(|t| t.0).collect();
+    let mut quads: Vec<Quad> = pr.targets.iter().map(|t| t.1).collect();
+    for &(v, l) in &fr.landmarks {
+        rows.push(v);
+        let mut q = Quad::zero();
+        q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
+        quads.push(q);
+    }
+    let jac = buf.jac.get_or_insert_with(|| Jacobian {
+        rows: 0,
+        cols: 0,
+        data: Vec::new(),
+        n_shape: 0,
+    });
+    let pos = model.posed_with_jacobian_subset_from(
+        &state.shape[..ks],
+        &c.v,
+        &c.joints,
+        &state.pose_with_scale(f),
+        Some(&rows),
+        jac,
+    );
+    let cols = jac.cols;
+    buf.g.clear();
+    buf.g.resize(cols, 0.0);
+    let g = &mut buf.g;
+    // Each pair's term is |Lᵀ (v - A⁻¹b)|² with A = L Lᵀ (A is positive definite: every
+    // pair has a point-to-point share), so the frame's Gauss-Newton matrix is MᵀM with M the
+    // stacked rows Lᵀ J (3 per vertex): one matrix product.
+    let rows3 = 3 * quads.len();
+    // M column-major in a buffer kept across iterations (no fresh 10 MB each time); the loop
+    // writes every entry, so the buffer is only sized, not cleared.
+    let m = &mut buf.m;
+    m.resize(rows3 * cols, 0.0);
+    for (e, q) in quads.iter().enumerate() {
+        let block = &jac.data[3 * e * cols..3 * (e + 1) * cols];
+        let grad = q.a * pos[e] - q.b;
+        let l =
+            q.a.cholesky()
+                .map(|c| c.l())
+                .unwrap_or_else(nalgebra::Matrix3::zeros);
+        for c in 0..cols {
+            let (j0, j1, j2) = (block[c], block[cols + c], block[2 * cols + c]);
+            let col = &mut m[c * rows3 + 3 * e..c * rows3 + 3 * e + 3];
+            if j0 == 0.0 && j1 == 0.0 && j2 == 0.0 {
+                col.fill(0.0);
+                continue;
+            }
+            g[c] += j0 * grad.x + j1 * grad.y + j2 * grad.z;
+            for (r, x) in col.iter_mut().enumerate() {
+                *x = l[(0, r)] * j0 + l[(1, r)] * j1 + l[(2, r)] * j2;
+            }
+        }
+    }
+    gram(m, rows3, cols, &mut buf.hf);
 }
 
 /// `out` = MᵀM (`cols` square, column-major) of the column-major `rows` x `cols` matrix `m`.
@@ -1726,23 +1765,36 @@ fn energy(
     opts: &FitOptions,
     pw: &PriorWeights,
 ) -> f64 {
-    let mut e = 0.0;
-    for (f, (fr, pr)) in frames.iter().zip(pairs).enumerate() {
-        let pos = shaped.posed(model, &s.shape, &s.pose_with_scale(f));
-        for (i, q) in &pr.targets {
-            e += q.eval(&pos[*i as usize]);
-        }
-        for &(v, l) in &fr.landmarks {
-            e += opts.landmark_weight * (pos[v as usize] - l).norm_squared();
-        }
-        for (&x, w) in s.poses[f].angles.iter().zip(&pw.angle) {
-            e += w * x * x;
-        }
-        if f > 0 {
-            for (&x0, &x1) in s.poses[f - 1].angles.iter().zip(&s.poses[f].angles) {
-                e += pw.coupling * (x1 - x0).powi(2);
+    let c = shaped.at(model, &s.shape);
+    // Each frame's terms in parallel, added in frame order (the same sum on any number of
+    // threads).
+    let per_frame: Vec<f64> = frames
+        .par_iter()
+        .zip(pairs)
+        .enumerate()
+        .map(|(f, (fr, pr))| {
+            let mut e = 0.0;
+            let pos = model.posed_from(&c.v, &c.joints, &s.pose_with_scale(f));
+            for (i, q) in &pr.targets {
+                e += q.eval(&pos[*i as usize]);
             }
-        }
+            for &(v, l) in &fr.landmarks {
+                e += opts.landmark_weight * (pos[v as usize] - l).norm_squared();
+            }
+            for (&x, w) in s.poses[f].angles.iter().zip(&pw.angle) {
+                e += w * x * x;
+            }
+            if f > 0 {
+                for (&x0, &x1) in s.poses[f - 1].angles.iter().zip(&s.poses[f].angles) {
+                    e += pw.coupling * (x1 - x0).powi(2);
+                }
+            }
+            e
+        })
+        .collect();
+    let mut e = 0.0;
+    for x in per_frame {
+        e += x;
     }
     for q in 0..lay.k {
         e += pw.shape[q] * s.shape[q] * s.shape[q];
