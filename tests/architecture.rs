@@ -104,6 +104,76 @@ fn top_level_modules_have_no_import_cycle() {
     }
 }
 
+/// The submodules of top-level module `top` (`src/<top>/<child>.rs` or `src/<top>/<child>/`)
+/// -> the siblings their files name: `crate::<top>::<sibling>`, and `super::<sibling>` in a
+/// file whose parent is `top` (a child file, or a child directory's `mod.rs`).
+fn child_graph(top: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(top);
+    let mut children = BTreeMap::new();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+        if name != "mod" && (p.is_dir() || p.extension().is_some_and(|x| x == "rs")) {
+            children.insert(name, p);
+        }
+    }
+    let names: BTreeSet<String> = children.keys().cloned().collect();
+    let ids_after = |text: &str, prefix: &str| -> Vec<String> {
+        text.match_indices(prefix)
+            .map(|(i, _)| {
+                text[i + prefix.len()..]
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect()
+            })
+            .collect()
+    };
+    let mut g = BTreeMap::new();
+    for (m, p) in &children {
+        let mut uses = BTreeSet::new();
+        for f in sources(p) {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let mut ids = ids_after(&text, &format!("crate::{top}::"));
+            if f.parent() == Some(dir.as_path()) || f.ends_with(Path::new(m).join("mod.rs")) {
+                ids.extend(ids_after(&text, "super::"));
+            }
+            uses.extend(ids.into_iter().filter(|id| id != m && names.contains(id)));
+        }
+        g.insert(m.clone(), uses);
+    }
+    g
+}
+
+#[test]
+fn the_operations_and_the_fit_have_no_import_cycle() {
+    for top in ["ops", "fit"] {
+        let g = child_graph(top);
+        assert!(g.len() > 5, "{top}: found only {:?}", g.keys());
+        let cycles: Vec<String> = g
+            .keys()
+            .filter_map(|m| cycle_from(&g, m))
+            .map(|c| c.join(" -> "))
+            .collect();
+        assert!(cycles.is_empty(), "import cycles in {top}: {cycles:#?}");
+    }
+    // The check sees the uses it is meant to see.
+    assert!(child_graph("ops")["measure"].contains("reconstruct"));
+    assert!(child_graph("fit")["reconstruct"].contains("engine"));
+}
+
+#[test]
+fn no_file_of_the_fit_is_over_800_lines() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/fit");
+    let long: Vec<String> = sources(&dir)
+        .into_iter()
+        .filter_map(|f| {
+            let n = std::fs::read_to_string(&f).unwrap().lines().count();
+            (n > 800).then(|| format!("{} ({n} lines)", f.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "files over 800 lines: {long:#?}");
+}
+
 #[test]
 fn the_cycle_check_finds_a_cycle() {
     let mut g = BTreeMap::new();

@@ -17,6 +17,7 @@ use crate::model::{Region, SScape};
 
 pub mod ansur;
 pub mod check;
+pub mod file;
 pub use ansur::{find_omphalion, measure_ansur, AnsurMeasurements, BODY_DENSITY_KG_PER_L};
 
 /// Which part of the body a template vertex moves with (from its dominant skinning joint).

@@ -235,7 +235,7 @@ pub mod files {
     pub const SHAPE: &str = "shape.ply";
     /// The fitted parameters ([`super::Params`]).
     pub const PARAMS: &str = "params.json";
-    /// The measurements ([`crate::ops::measure::MeasurementsFile`]).
+    /// The measurements ([`crate::measure::file::MeasurementsFile`]).
     pub const MEASUREMENTS: &str = "measurements.json";
     /// The report ([`super::ReconstructReport`]).
     pub const REPORT: &str = "report.json";
@@ -561,7 +561,7 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
         pose_layout: "rotation (axis-angle, about the root joint), translation, one angle per non-root joint in the model's joint order".into(),
     };
     write_json_atomic(&dir.join(files::PARAMS), &params)?;
-    crate::ops::measure::write_measurements(
+    crate::measure::file::write_measurements(
         &dir.join(files::MEASUREMENTS),
         &body.measures,
         &body.ansur,

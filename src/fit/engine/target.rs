@@ -186,7 +186,7 @@ impl FrameTarget {
                     .into_iter()
                     .map(|(i, _)| self.points[i])
                     .collect();
-                let (_, e) = crate::fit::segment::principal_axes(&nb, 1);
+                let (_, e) = crate::geometry::pca::principal_axes(&nb, 1);
                 e.eigenvalues.min().max(0.0).sqrt()
             })
             .collect();

@@ -12,6 +12,14 @@ use crate::sensor::camera::Intrinsics;
 use crate::sensor::lnd::Landmarks;
 use nalgebra::{Matrix3, Rotation3};
 
+mod hands;
+mod start;
+
+pub use super::segment::lowest_cluster;
+use hands::absorbing;
+pub use hands::{free_hands, HAND_TOUCH_MM};
+pub use start::{faces_sensor, initial_pose, initial_pose_with};
+
 /// Which side of the person a frame shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -169,100 +177,6 @@ pub struct Reconstruction {
     pub frames_disagree_mm: f64,
     /// What the fits found implausible (frames that look swapped, or of two people).
     pub warnings: Vec<String>,
-}
-
-/// Root-joint height above the floor of the model's mean in its rest posture (mm).
-fn root_height(model: &SScape) -> f64 {
-    let mean = model.posed(&[], &model.zero_pose());
-    let low = mean.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
-    model.joints(&[])[model.skeleton.root].z - low
-}
-
-/// Crown height above the soles of the model's mean in its rest posture (mm).
-fn crown_height(model: &SScape) -> f64 {
-    let mean = model.posed(&[], &model.zero_pose());
-    let (lo, hi) = mean
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-            (a.min(p.z), b.max(p.z))
-        });
-    hi - lo
-}
-
-/// The starting pose for a frame: from its landmarks when at least 4 are given (see
-/// [`pose_from_landmarks`]), else model up along the frame's up, facing the sensor (front)
-/// or away from it (back), root above the floor under the centroid (without a floor, above
-/// the lowest points; with the feet beyond the frame's edge, below the highest by the mean's
-/// stature), 100 mm behind the visible surface.
-pub fn initial_pose_with(
-    model: &SScape,
-    s: &Segmented,
-    side: Side,
-    landmarks: &[(u32, Vec3)],
-) -> Result<Pose> {
-    if landmarks.len() >= 4 {
-        pose_from_landmarks(model, landmarks)
-    } else {
-        Ok(initial_pose(model, s, side))
-    }
-}
-
-/// The lowest of `values` that has at least `count` values within `span` above it (the
-/// soles' height, not a stray point's far below them); the minimum when no value has.
-pub fn lowest_cluster(values: &[f64], count: usize, span: f64) -> f64 {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
-    v.sort_unstable_by(f64::total_cmp);
-    let k = count.max(1) - 1;
-    (0..v.len().saturating_sub(k))
-        .find(|&i| v[i + k] - v[i] <= span)
-        .map(|i| v[i])
-        .or_else(|| v.first().copied())
-        .unwrap_or(0.0)
-}
-
-/// Whether a pose turns the model (which faces -y in its own frame) towards the sensor at
-/// the origin of the frame `s`: its facing direction against the direction to the points'
-/// centroid, across the vertical.
-pub fn faces_sensor(pose: &Pose, s: &Segmented) -> bool {
-    let n = s.points.len().max(1) as f64;
-    let c = s.points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
-    let u = s.up.normalize();
-    let facing = Rotation3::from_scaled_axis(pose.rotation) * Vec3::new(0.0, -1.0, 0.0);
-    let (f, v) = (facing - u * u.dot(&facing), c - u * u.dot(&c));
-    f.dot(&v) < 0.0
-}
-
-/// The starting pose of a frame without landmarks (see [`initial_pose_with`]).
-pub fn initial_pose(model: &SScape, s: &Segmented, side: Side) -> Pose {
-    let n = s.points.len().max(1) as f64;
-    let c = s.points.iter().fold(Vec3::zeros(), |a, p| a + p) / n;
-    let u = s.up.normalize();
-    let horiz = c - u * u.dot(&c);
-    let vdir = if horiz.norm() > 1e-6 {
-        horiz.normalize()
-    } else {
-        Vec3::new(0.0, 0.0, 1.0)
-    };
-    let face = if side == Side::Front { -vdir } else { vdir };
-    let ex = (-face).cross(&u);
-    let r = Matrix3::from_columns(&[ex, -face, u]);
-    let rot = Rotation3::from_matrix(&r).scaled_axis();
-    let heights: Vec<f64> = s.points.iter().map(|p| u.dot(p)).collect();
-    let floor_level = match s.floor {
-        Some((fu, d)) if fu.dot(&u) > 0.99 => d,
-        // Feet beyond the frame's edge, the head in view: the crown places the body.
-        _ if s.unseen == (true, false) => {
-            let down: Vec<f64> = heights.iter().map(|h| -h).collect();
-            -lowest_cluster(&down, 20, 30.0) - crown_height(model)
-        }
-        _ => lowest_cluster(&heights, 20, 30.0),
-    };
-    let target = c + u * (floor_level + root_height(model) - u.dot(&c)) + vdir * 100.0;
-    let j0 = model.joints(&[])[model.skeleton.root];
-    let mut p = model.zero_pose();
-    p.rotation = rot;
-    p.translation = target - j0;
-    p
 }
 
 /// Neighbours a point cloud's points (a frame given as a PLY or OBJ, without a depth image)
@@ -732,45 +646,6 @@ fn joint_start(
         ..opts.fit.clone()
     };
     (joint, jo)
-}
-
-/// A hand whose nearest vertex to the trunk or a leg is closer than this (mm) in a frame's
-/// fit touches the body: its data are the hip's or the thigh's as much as its own. On the
-/// validation set's true bodies a hand on the hip is 1-20 mm from it, every other hand
-/// 60 mm or more.
-pub const HAND_TOUCH_MM: f64 = 40.0;
-
-/// Which hands (`[left, right]`) touch neither the trunk nor a leg in any frame of `st`
-/// (nearest vertices [`HAND_TOUCH_MM`] or more apart).
-pub fn free_hands(model: &SScape, st: &FitState) -> [bool; 2] {
-    use crate::measure::Part;
-    let parts: Vec<Part> = (0..model.n_vertices())
-        .map(|i| Part::of_vertex(model, i))
-        .collect();
-    let mut free = [true; 2];
-    for f in 0..st.poses.len() {
-        let pos = posed_frame(model, st, f);
-        let body: Vec<Vec3> = (0..pos.len())
-            .filter(|&i| !parts[i].is_arm())
-            .map(|i| pos[i])
-            .collect();
-        let Ok(index) = crate::geometry::nearest::PointIndex::new(&body) else {
-            return [false; 2];
-        };
-        for (side, part) in [Part::LeftArm, Part::RightArm].into_iter().enumerate() {
-            let touches = (0..pos.len())
-                .filter(|&i| parts[i] == part && model.regions[i] == Region::Hands)
-                .any(|i| index.nearest(&pos[i]).1 < HAND_TOUCH_MM);
-            free[side] &= !touches;
-        }
-    }
-    free
-}
-
-/// The sides whose held hand takes its own data points: those `base` names and each hand
-/// that is not `free` (it touches the body, see [`free_hands`]).
-fn absorbing(base: [bool; 2], free: [bool; 2]) -> [bool; 2] {
-    [base[0] || !free[0], base[1] || !free[1]]
 }
 
 /// The joint fit: `opts.iterations` in all, the last `hand_iterations` of them with the hands

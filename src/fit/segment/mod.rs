@@ -11,6 +11,18 @@ use crate::sensor::camera::Intrinsics;
 use crate::sensor::depth::DepthFrame;
 use std::path::Path;
 
+mod cloud;
+mod smooth;
+mod warnings;
+
+pub use cloud::{from_cloud, ISOLATED_MM, ISOLATED_NEIGHBOURS};
+use cloud::{not_isolated, retain};
+pub use smooth::{estimate_normals, smooth_points, smooth_points_along_rays, RAY_SMOOTH_MAX_MM};
+pub use warnings::{
+    cut_edges, edge_warning, far_warning, no_floor_warning, same_view, shared_readings, BodyPart,
+    CutEdge, EDGE_CUT_PIXELS, FAR_MM, FEW_POINTS, SAME_VIEW_MM, SAME_VIEW_SHARE,
+};
+
 /// A segmented person, camera frame (mm).
 #[derive(Clone, Debug)]
 pub struct Segmented {
@@ -620,10 +632,7 @@ impl Segmented {
         // floor band may be cut: `soles_seen` false), and the floor term holds them there.
         let assumed = assume.then(|| {
             let heights: Vec<f64> = points.iter().map(|p| up.dot(p)).collect();
-            (
-                up,
-                crate::fit::reconstruct::lowest_cluster(&heights, 20, 30.0),
-            )
+            (up, lowest_cluster(&heights, 20, 30.0))
         });
         Segmented {
             kept: points.len(),
@@ -640,165 +649,6 @@ impl Segmented {
             warnings,
         }
     }
-}
-
-/// What a frame without a floor leaves the fit to assume: a frame whose readings are nearly
-/// all the person's (over 90% of them kept) had its background removed; either way the floor
-/// is assumed at the lowest person points (`by_head`: the feet beyond the frame's edge, no
-/// floor and the start placed from the head), and up along the person's long axis (`up`,
-/// camera frame): the person is assumed to stand upright.
-pub fn no_floor_warning(
-    path: &Path,
-    (kept, valid): (usize, usize),
-    up: &Vec3,
-    by_head: bool,
-) -> String {
-    let what = if kept as f64 >= 0.9 * valid as f64 {
-        format!("its background removed ({kept} of its {valid} readings are the person's)")
-    } else {
-        "the floor out of view or too little of it".to_string()
-    };
-    let tilt = up
-        .dot(&Vec3::new(0.0, -1.0, 0.0))
-        .clamp(-1.0, 1.0)
-        .acos()
-        .to_degrees();
-    let soles = if by_head {
-        "fitted without a floor, the feet out of view, the body started from the head down (the shape space's mean stature)"
-    } else {
-        "the floor assumed at the lowest person points (the soles)"
-    };
-    format!(
-        "{}: no floor in view ({what}): {soles}, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
-        path.display()
-    )
-}
-
-/// A person farther than this (median of the person's points from the sensor, mm) is said
-/// to be far ([`far_warning`]).
-pub const FAR_MM: f64 = 3200.0;
-/// A person with fewer points than this is said to be seen by few ([`far_warning`]).
-pub const FEW_POINTS: usize = 5000;
-
-/// A warning for a person far from the sensor or seen by few points (camera frame, mm),
-/// with the accuracy measured at such distances: the fit still runs, but the frame's noise
-/// grows with the distance and fewer points hold the shape.
-pub fn far_warning(path: &Path, points: &[Vec3]) -> Option<String> {
-    let median = median_distance(points)?;
-    if median <= FAR_MM && points.len() >= FEW_POINTS {
-        return None;
-    }
-    Some(format!(
-        "{}: the person is {:.1} m away, seen by {} points: expect a less accurate body (surface error, fit to truth, on the six fixture people: Kinect v1 at 2.5 m, 18,500-28,000 points, 2.8-3.6 mm; at 3.5 m, 9,400-14,200 points, 3.2-5.5 mm; v2 at 2.5 m, 6,900-10,900 points, 2.2-4.3 mm; at 4 m, 2,700-4,100 points, 3.0-8.4 mm); step nearer where the whole person stays in view",
-        path.display(),
-        median / 1000.0,
-        points.len()
-    ))
-}
-
-/// Person pixels on an image edge beyond which the person is said to be cut by it.
-pub const EDGE_CUT_PIXELS: usize = 5;
-
-/// The part of the body an edge's pixels show, by their height among the person's points.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum BodyPart {
-    /// Between the top and the bottom fifth.
-    ArmOrTrunk,
-    /// The bottom fifth.
-    Feet,
-    /// The top fifth.
-    Head,
-}
-
-impl BodyPart {
-    fn name(self) -> &'static str {
-        match self {
-            BodyPart::Head => "the head",
-            BodyPart::Feet => "the feet",
-            BodyPart::ArmOrTrunk => "an arm or the trunk",
-        }
-    }
-}
-
-/// An image edge the person touches: which, how many of the person's pixels lie on it,
-/// and what part of the body they are.
-#[derive(Clone, Debug)]
-pub struct CutEdge {
-    pub edge: &'static str,
-    pub pixels: usize,
-    pub parts: Vec<BodyPart>,
-}
-
-/// The image edges (top, bottom, left, right of a `w` x `h` grid) with at least
-/// [`EDGE_CUT_PIXELS`] of the person's `pixels` on them, each pixel's body part by its
-/// point's height along `up` among `points` (top fifth: the head; bottom fifth: the feet).
-pub fn cut_edges(pixels: &[usize], w: usize, h: usize, points: &[Vec3], up: &Vec3) -> Vec<CutEdge> {
-    if points.is_empty() || w < 3 || h < 3 {
-        return Vec::new();
-    }
-    let heights: Vec<f64> = points.iter().map(|p| up.dot(p)).collect();
-    let (lo, hi) = heights
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    let part = |i: usize| {
-        let t = (heights[i] - lo) / (hi - lo).max(1.0);
-        if t > 0.8 {
-            BodyPart::Head
-        } else if t < 0.2 {
-            BodyPart::Feet
-        } else {
-            BodyPart::ArmOrTrunk
-        }
-    };
-    let on_edge: [(&'static str, &dyn Fn(usize) -> bool); 4] = [
-        ("top", &|p| p / w == 0),
-        ("bottom", &|p| p / w == h - 1),
-        ("left", &|p| p.is_multiple_of(w)),
-        ("right", &|p| p % w == w - 1),
-    ];
-    on_edge
-        .iter()
-        .filter_map(|(edge, on)| {
-            let at: Vec<usize> = (0..pixels.len()).filter(|&i| on(pixels[i])).collect();
-            (at.len() >= EDGE_CUT_PIXELS).then(|| {
-                let mut parts: Vec<BodyPart> = at.iter().map(|&i| part(i)).collect();
-                parts.sort_unstable();
-                parts.dedup();
-                CutEdge {
-                    edge,
-                    pixels: at.len(),
-                    parts,
-                }
-            })
-        })
-        .collect()
-}
-
-/// A warning when the person's pixels touch the image's edges ([`cut_edges`]): which edge,
-/// and which part of the body lies there. The fit keeps what the frame does not show to
-/// the shape space's prior; measurements of the parts cut off are guesses.
-pub fn edge_warning(path: &Path, cut: &[CutEdge]) -> Option<String> {
-    let said: Vec<String> = cut
-        .iter()
-        .map(|c| {
-            let parts: Vec<&str> = c.parts.iter().map(|p| p.name()).collect();
-            format!(
-                "the {} edge ({} pixels: {})",
-                c.edge,
-                c.pixels,
-                parts.join(", ")
-            )
-        })
-        .collect();
-    (!said.is_empty()).then(|| {
-        format!(
-            "{}: the person is cut by {}: what lies beyond is not seen, and the body there comes from the shape space alone (its measurements are guesses); step back or aim the sensor so the whole person is in view",
-            path.display(),
-            said.join(" and ")
-        )
-    })
 }
 
 /// Join pixel regions across gaps: two regions are one when a boundary pixel of one has a
@@ -867,260 +717,15 @@ fn join_fragments(
     joined
 }
 
-/// An already segmented point cloud (mm, camera frame): normals from the file if it has
-/// them, up from its long axis.
-pub fn from_cloud(path: &Path, cloud: &Mesh) -> Result<Segmented> {
-    // Scanner output: points with non-finite coordinates are dropped, invalid normals
-    // estimated from the neighbours; beyond 5% of the points the file is refused.
-    let what = path.display().to_string();
-    let c = crate::geometry::normals::finite_cloud(&cloud.positions, cloud.normals.as_deref());
-    let dropped = c.dropped;
-    if dropped as f64 > 0.05 * cloud.len() as f64 {
-        return Err(Error::parse(
-            path,
-            0,
-            format!(
-                "{dropped} of {} points have non-finite coordinates (at most 5% are dropped)",
-                cloud.len()
-            ),
-        ));
-    }
-    if c.points.len() < 500 {
-        return Err(Error::parse(
-            path,
-            0,
-            format!(
-                "point cloud has {} points; a person needs at least 500",
-                c.points.len()
-            ),
-        ));
-    }
-    let mut warnings: Vec<String> = c.dropped_warning(&what).into_iter().collect();
-    let bad = c.invalid_normals;
-    let (points, given) = drop_isolated(c.points, c.normals, &what, &mut warnings)?;
-    let normals = match given {
-        Some(n) if bad == 0 => Some(n),
-        Some(mut n) if bad as f64 <= 0.05 * n.len() as f64 => {
-            crate::geometry::normals::repair_normals(&points, &mut n)?;
-            warnings.push(format!(
-                "{what}: {bad} of {} normals were non-finite or zero; estimated from their neighbours",
-                n.len()
-            ));
-            Some(n)
-        }
-        Some(n) => {
-            // Mostly invalid: all estimated downstream (oriented towards the sensor).
-            warnings.push(format!(
-                "{what}: {bad} of {} normals are non-finite or zero; all normals estimated from the points",
-                n.len()
-            ));
-            None
-        }
-        None => None,
-    };
-    let up = long_axis(&points);
-    Ok(Segmented {
-        valid_pixels: points.len(),
-        kept: points.len(),
-        points,
-        normals,
-        pixels: Vec::new(),
-        intrinsics: None,
-        depth_mm: Vec::new(),
-        floor: None,
-        floor_assumed: false,
-        up,
-        unseen: (false, false),
-        warnings,
-    })
-}
-
-/// Points of a segmented cloud with fewer than [`ISOLATED_NEIGHBOURS`] others within
-/// [`ISOLATED_MM`]: not part of the person's surface (a body seen at 5 m is sampled every
-/// 10 mm), and one of them far below the feet would set the start pose's floor.
-pub const ISOLATED_MM: f64 = 100.0;
-/// See [`ISOLATED_MM`].
-pub const ISOLATED_NEIGHBOURS: usize = 4;
-
-/// Which of `points` are not isolated ([`ISOLATED_MM`]), or None when none is; a warning
-/// naming `what` and `noun` (e.g. "points") counts the isolated ones.
-fn not_isolated(
-    points: &[Vec3],
-    what: &str,
-    noun: &str,
-    warnings: &mut Vec<String>,
-) -> Result<Option<Vec<bool>>> {
-    let iso = crate::geometry::nearest::isolated(points, ISOLATED_NEIGHBOURS, ISOLATED_MM)?;
-    let n_iso = iso.iter().filter(|&&b| b).count();
-    if n_iso == 0 {
-        return Ok(None);
-    }
-    warnings.push(format!(
-        "{what}: {n_iso} isolated {noun} (fewer than {ISOLATED_NEIGHBOURS} others within {ISOLATED_MM} mm) dropped"
-    ));
-    Ok(Some(iso.iter().map(|&b| !b).collect()))
-}
-
-/// The entries of `v` whose `keep` flag is set.
-fn retain<T>(v: Vec<T>, keep: &[bool]) -> Vec<T> {
-    v.into_iter()
-        .zip(keep)
-        .filter(|(_, &k)| k)
-        .map(|(x, _)| x)
-        .collect()
-}
-
-/// Drop a cloud's isolated points ([`ISOLATED_MM`]) and their normals, with a warning.
-fn drop_isolated(
-    points: Vec<Vec3>,
-    normals: Option<Vec<Vec3>>,
-    what: &str,
-    warnings: &mut Vec<String>,
-) -> Result<(Vec<Vec3>, Option<Vec<Vec3>>)> {
-    match not_isolated(&points, what, "points", warnings)? {
-        None => Ok((points, normals)),
-        Some(keep) => Ok((retain(points, &keep), normals.map(|n| retain(n, &keep)))),
-    }
-}
-
-/// Normals of a point cloud from its 16 nearest neighbours, oriented towards the origin.
-pub fn estimate_normals(points: &[Vec3]) -> Result<Vec<Vec3>> {
-    Ok(local_planes(points, 16)?.into_iter().map(|p| p.1).collect())
-}
-
-/// Depth noise removed: each point (mm) moved along its local plane's normal onto the plane
-/// fitted to its `k` nearest neighbours (itself included), and that normal (unit, towards
-/// the origin: the sensor). Returns (points, normals), N each. With k = 8 on a 5 mm grid
-/// (a Kinect v1 at 2.5 m) noise along the normal drops to about half while it is small
-/// against the neighbourhood (3 mm: 0.52x), less once it is as wide (8 mm: 0.82x), and a
-/// surface curved with radius R sinks by about r²/(4R) for a neighbourhood of radius r
-/// (0.1 mm on a 150 mm sphere; `tests/reconstruct.rs`). `k` < 3 returns the points
-/// unchanged with 16-neighbour normals.
-pub fn smooth_points(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
-    smooth_onto_planes(points, k, |p, c, n| p - n * n.dot(&(p - c)))
-}
-
-/// Depth noise removed as a depth sensor makes it: each point (mm, in the sensor's camera
-/// frame) moved along its own ray from the sensor (the origin) to the plane fitted to its
-/// `k` nearest neighbours, with that plane's normal (unit, towards the sensor). A depth
-/// sensor errs along the pixel's ray, its pixel's direction being right; moved along the
-/// plane's normal instead ([`smooth_points`]), a point where the surface turns away from the
-/// sensor (the body's sides) also moves across its ray, towards its neighbours' centroid, and
-/// with more neighbours the fitted body came out narrower (BENCHMARKS.md, "Reconstruction
-/// defaults"). A point whose plane lies within 15 degrees of its ray (beyond the sensor's
-/// grazing limit) stays where it is; no point moves more than [`RAY_SMOOTH_MAX_MM`]. `k` < 3
-/// returns the points unchanged with 16-neighbour normals.
-pub fn smooth_points_along_rays(points: &[Vec3], k: usize) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
-    let grazing = 75f64.to_radians().cos();
-    smooth_onto_planes(points, k, |p, c, n| {
-        let ray = p.normalize();
-        let along = n.dot(&ray);
-        if !along.is_finite() || along.abs() < grazing {
-            return *p;
-        }
-        p + ray * (n.dot(&(c - p)) / along).clamp(-RAY_SMOOTH_MAX_MM, RAY_SMOOTH_MAX_MM)
-    })
-}
-
-/// Each point moved by `onto(point, plane centroid, plane normal)` onto the plane fitted to
-/// its `k` nearest neighbours ([`local_planes`]), with that normal; `k` < 3 the points
-/// unchanged with 16-neighbour normals.
-fn smooth_onto_planes(
-    points: &[Vec3],
-    k: usize,
-    onto: impl Fn(&Vec3, Vec3, Vec3) -> Vec3,
-) -> Result<(Vec<Vec3>, Vec<Vec3>)> {
-    if k < 3 {
-        return Ok((points.to_vec(), estimate_normals(points)?));
-    }
-    let planes = local_planes(points, k)?;
-    Ok(points
-        .iter()
-        .zip(planes)
-        .map(|(p, (c, n))| (onto(p, c, n), n))
-        .unzip())
-}
-
-/// The farthest [`smooth_points_along_rays`] moves a point (mm): more than a Kinect v1's
-/// depth step at 3.5 m (35 mm), against a plane fitted near a fold.
-pub const RAY_SMOOTH_MAX_MM: f64 = 40.0;
-
-/// The plane fitted to each point's `k` nearest neighbours: their centroid and the unit
-/// normal (smallest principal axis) oriented towards the origin.
-fn local_planes(points: &[Vec3], k: usize) -> Result<Vec<(Vec3, Vec3)>> {
-    let index = crate::geometry::nearest::PointIndex::new(points)?;
-    Ok(points
-        .iter()
-        .map(|p| {
-            let nb: Vec<Vec3> = index
-                .nearest_n(p, k)
-                .into_iter()
-                .map(|(i, _)| points[i])
-                .collect();
-            let (c, e) = principal_axes(&nb, 1);
-            let n = principal_axis(&e, true);
-            (c, if n.dot(p) > 0.0 { -n } else { n })
-        })
-        .collect())
-}
-
-/// Points of two views closer than this (mm) are the same reading (see [`same_view`]).
-pub const SAME_VIEW_MM: f64 = 5.0;
-/// The share of the smaller view's points that lie on the other's beyond which two views
-/// are one (see [`same_view`]).
-pub const SAME_VIEW_SHARE: f64 = 0.9;
-
-/// The share of `b`'s points that repeat one of `a`'s within [`SAME_VIEW_MM`]: by pixel
-/// (the same pixel, depths this close) for two frames of one grid, else by the nearest
-/// point. A person's front and back frames share few (the surfaces differ); one frame given
-/// twice shares all.
-pub fn shared_readings(a: &Segmented, b: &Segmented) -> Result<f64> {
-    if b.points.is_empty() {
-        return Ok(0.0);
-    }
-    let grid = match (&a.intrinsics, &b.intrinsics) {
-        (Some(ka), Some(kb)) if (ka.width, ka.height) == (kb.width, kb.height) => {
-            Some(ka.width * ka.height)
-        }
-        _ => None,
-    };
-    let same = if let Some(n) = grid {
-        let mut z = vec![f64::NAN; n];
-        for (p, &px) in a.points.iter().zip(&a.pixels) {
-            if px < n {
-                z[px] = p.z;
-            }
-        }
-        b.points
-            .iter()
-            .zip(&b.pixels)
-            .filter(|(p, &px)| px < n && (z[px] - p.z).abs() < SAME_VIEW_MM)
-            .count()
-    } else {
-        if a.points.is_empty() {
-            return Ok(0.0);
-        }
-        let index = crate::geometry::nearest::PointIndex::new(&a.points)?;
-        b.points
-            .iter()
-            .filter(|p| index.nearest(p).1 < SAME_VIEW_MM)
-            .count()
-    };
-    Ok(same as f64 / b.points.len() as f64)
-}
-
-/// An error when the front and back views are one (see [`shared_readings`]): the same
-/// frame or cloud given twice, which the two-view fit would take for a person seen from
-/// one side twice and fill the unseen side from the prior (a five-person frame's one
-/// person given as both: hips 1,598 mm).
-pub fn same_view(front: &Segmented, back: &Segmented) -> Result<()> {
-    let (ab, ba) = (shared_readings(front, back)?, shared_readings(back, front)?);
-    let share = ab.max(ba);
-    if share >= SAME_VIEW_SHARE {
-        return Err(Error::invalid(format!(
-            "the front and back views are the same reading: {:.0}% of one view's person points repeat the other's (within {SAME_VIEW_MM:.0} mm; the fixtures' front and back frames share 0-10%): give the person's front and back, recorded after a half turn",
-            share * 100.0
-        )));
-    }
-    Ok(())
+/// The lowest of `values` that has at least `count` values within `span` above it (the
+/// soles' height, not a stray point's far below them); the minimum when no value has.
+pub fn lowest_cluster(values: &[f64], count: usize, span: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    v.sort_unstable_by(f64::total_cmp);
+    let k = count.max(1) - 1;
+    (0..v.len().saturating_sub(k))
+        .find(|&i| v[i + k] - v[i] <= span)
+        .map(|i| v[i])
+        .or_else(|| v.first().copied())
+        .unwrap_or(0.0)
 }
