@@ -27,7 +27,7 @@ pub struct FitOptions {
     /// tells a slight crouch from a taller body standing straight (the head and the soles
     /// stay where they are), so without it the fit bent knees and ankles and made the
     /// body's standard posture 15-60 mm too tall or too short on some subjects
-    /// (docs/true-body.md).
+    /// (BENCHMARKS.md's history).
     pub standing_sd: Option<f64>,
     /// S.d. (radians) of each joint angle's change from one frame to the next, when given:
     /// one person turning on the spot holds one posture, and what a frame cannot see (arms
@@ -63,14 +63,14 @@ pub struct FitOptions {
     pub floor_weight: f64,
     /// Share of point-to-point in each pair's residual (the rest is point-to-plane, along
     /// the normal `data_normals` chooses). More point-to-point makes
-    /// depth fits thinner (docs/true-body.md).
+    /// depth fits thinner (BENCHMARKS.md's history).
     pub point_to_point: f64,
     /// Point-to-point share of the data-to-model pairs (see `point_to_point`).
     pub point_to_point_data: f64,
     /// Model-to-data pairs measure along the data point's normal (true) or along the model
     /// vertex's (false). A depth frame's normals are estimated from noisy neighbours, and
     /// the plane distance along a noisy normal is partly a point distance, which pulls the
-    /// surface inwards as point-to-point pairs do (docs/true-body.md).
+    /// surface inwards as point-to-point pairs do (BENCHMARKS.md's history).
     pub data_normals: bool,
     /// Data-to-model pairs aim at the model's surface, not at the vertex's tangent plane.
     /// A data point paired with a vertex some way off lies below that vertex's tangent
@@ -101,7 +101,7 @@ pub struct FitOptions {
     /// the nearest model outline vertex (normal across the ray) within [`OUTLINE_GATE_PX`]
     /// is pulled out to the pixel's ray at its depth. The data stop at the sensor's grazing
     /// limit, short of the silhouette, and without this the fitted trunk came out 4-11 mm
-    /// too narrow and too thin (docs/true-body.md, "The silhouette"). 0: off.
+    /// too narrow and too thin (BENCHMARKS.md, "The silhouette"). 0: off.
     pub outline_weight: f64,
     /// Per side (`[left, right]`): a hand the fit does not match (`hands`) still takes its
     /// own data points: a data point nearer to one of its visible vertices than to any
@@ -110,7 +110,7 @@ pub struct FitOptions {
     /// hip under it (without the band the forearm's end reached over the hand's points and
     /// pushed the model's hand on). Off by default: early in a fit the model's hand can lie
     /// where the forearm's points are. A reconstruction turns it on for a hand that touches
-    /// the body, on the hip (docs/true-body.md, "Hands on the hips").
+    /// the body, on the hip (BENCHMARKS.md, "Hands on the hips").
     pub held_hands_absorb: [bool; 2],
 }
 

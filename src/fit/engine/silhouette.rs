@@ -15,7 +15,7 @@ pub const FREE_SPACE_MARGIN_MM: f64 = 20.0;
 /// How far (pixels) beyond the centre of the silhouette's pixel the free-space term puts a
 /// vertex over the background: the pixel's outer edge. The outermost person pixel's centre
 /// lies on average half a pixel inside the true outline; pulled to the centre, the head's
-/// top and the body's sides came in by that much (docs/true-body.md, "The floor and the
+/// top and the body's sides came in by that much (BENCHMARKS.md, "The floor and the
 /// free space's half pixel").
 pub const FREE_SPACE_EDGE_PX: f64 = 0.5;
 
@@ -28,14 +28,14 @@ pub const OUTLINE_GATE_PX: f64 = 4.0;
 /// outline lies on average. On Kinect v1 frames the trunk's true outline lies 0.95 px
 /// beyond the centre of its outermost person pixel (the pixels beyond read nothing at the
 /// sensor's grazing limit, or the jittered rays missed), on v2 frames 0.65-0.82 px; half a
-/// pixel would hold if the outline were only quantised (docs/true-body.md, "The outline's
+/// pixel would hold if the outline were only quantised (BENCHMARKS.md, "The outline's
 /// 0.8 pixel"). At the centre, the trunks whose sides the frames show (arms held away) came
 /// out 6-10 mm too narrow at the chest and waist. An arm's or a hand's target stays at the
 /// centre: the Kinect v1 arms already lie about 2 mm outside the truth where they face the
 /// camera, and moved out too the v1 bodies came out 2% too large. So does a body vertex's
 /// where an arm's or a hand's outline lies within [`OUTLINE_GATE_PX`] of the pixel, which
 /// may then be the arm's: with the hands on the hips the waist's silhouette is mostly the
-/// forearms' (docs/true-body.md, "The outline's outer half pixel").
+/// forearms' (BENCHMARKS.md, "The outline's outer half pixel").
 pub const OUTLINE_EDGE_PX: f64 = 0.8;
 
 /// How far (pixels) inside a silhouette pixel's centre the model's outline must lie before
@@ -48,7 +48,7 @@ pub const OUTLINE_TRUNK_SLACK_PX: f64 = 0.0;
 /// trunk where an arm's outline is near: half a pixel.
 /// The legs' and arms' surfaces facing a Kinect v1 already lie about 1 mm outside the truth,
 /// and pulled out from the pixel's centre the legs grew further and the bodies came out
-/// 1.5% too large (docs/true-body.md, "The outline's 0.8 pixel").
+/// 1.5% too large (BENCHMARKS.md, "The outline's 0.8 pixel").
 pub const OUTLINE_SLACK_PX: f64 = 0.5;
 
 /// What the outline term does with a model vertex's outline.
@@ -87,7 +87,7 @@ pub(super) struct Silhouette {
     /// Per vertex, what its outline does. Held: the vertices of a hand the fit does not
     /// match. A matched hand (in a reconstruction, each hand clear of the body in the joint
     /// fit's last iterations) is moved to its own silhouette like an arm: its place across
-    /// the image is what the frame shows best (docs/true-body.md, "The hands' outline").
+    /// the image is what the frame shows best (BENCHMARKS.md, "The hands' outline").
     pub(super) kinds: Vec<OutlineKind>,
 }
 

@@ -58,14 +58,14 @@ pub struct ReconstructOptions {
     /// hands, a hand's points pull the end of the forearm and nothing places the hand, and
     /// the hands were the worst-fitted tenth of the body (wrists 33 mm off on average); in
     /// every iteration, a back frame's arm the coupling had not yet brought to the front
-    /// frame's could hold on to the wrong points by its hand (docs/true-body.md, "The
+    /// frame's could hold on to the wrong points by its hand (BENCHMARKS.md, "The
     /// hands"). A hand that touches the body stays out and takes its own data points in the
     /// whole joint fit and in each frame's shape stage ([`FitOptions::held_hands_absorb`]).
     pub joint_hand_iterations: usize,
     /// Point-to-point share of the joint fit's pairs (both directions; the independent fits
     /// keep `fit.point_to_point`). Nearest-point pairs pull the surface inwards; once the
     /// independent fits have placed both frames, the joint fit needs less of their sliding
-    /// resistance (docs/true-body.md).
+    /// resistance (BENCHMARKS.md's history).
     pub joint_point_to_point: f64,
     /// The joint fit's shape prior s.d., as a multiple of each component's (the independent
     /// fits keep `fit.shape_sd_factor`): the joint fit sees both sides of the person and
@@ -116,7 +116,7 @@ impl Default for ReconstructOptions {
             joint_hand_iterations: 15,
             joint_point_to_point: 0.03,
             // Chosen with the 100-component space on both validation seeds
-            // (docs/true-body.md, "The joint fit's prior"; BENCHMARKS.md).
+            // (BENCHMARKS.md, "The joint fit's prior"; BENCHMARKS.md).
             joint_shape_sd_factor: 1.2,
             joint_max_data_points: 8000,
             landmark_weight: 1.0,
@@ -129,7 +129,7 @@ impl Default for ReconstructOptions {
                 crate::population::posture::Posture::HandsOnHips,
             ],
             // About the change a person makes between two frames (a few degrees at the
-            // shoulders and elbows); measured: docs/true-body.md.
+            // shoulders and elbows); measured: BENCHMARKS.md's history.
             pose_coupling_sd: Some(0.05),
             // Data-to-model pairs weigh 3 (they are what a partial view has: every data
             // point must lie on the model, while model vertices may see data only where the
@@ -145,13 +145,13 @@ impl Default for ReconstructOptions {
                 floor_weight: 0.3,
                 standing_sd: Some(0.1),
                 // The depth image around the person: where the model may not be (free
-                // space) and the outline it must reach; docs/true-body.md, "The
+                // space) and the outline it must reach; BENCHMARKS.md, "The
                 // silhouette" and "The joints" (0.1 since the model's joints are learned).
                 free_space_weight: 0.1,
                 outline_weight: 0.1,
                 // The shape prior's s.d., 0.7 of each component's (FitOptions' 0.5 was set
                 // before the silhouette terms and the learned joints; 0.7 gains on both
-                // validation seeds, 1.0 no more: docs/true-body.md, "The shape prior").
+                // validation seeds, 1.0 no more: BENCHMARKS.md, "The shape prior").
                 shape_sd_factor: 0.7,
                 ..FitOptions::default()
             },
@@ -659,7 +659,7 @@ fn joint_fit(
 ) -> Result<FitReport> {
     let late = hand_iterations.min(opts.iterations.saturating_sub(1));
     // A hand on the hip is left out and takes its own data points, so that they do not pull
-    // the forearm's end over them (docs/true-body.md, "Hands on the hips").
+    // the forearm's end over them (BENCHMARKS.md, "Hands on the hips").
     let early = FitOptions {
         iterations: opts.iterations - late,
         held_hands_absorb: absorbing(opts.held_hands_absorb, free_hands(model, st)),
