@@ -330,7 +330,9 @@ impl Params {
 /// Timings of a reconstruction (seconds).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Timings {
+    /// Reading the model; at the same time as the frames' loading.
     pub model_load: f64,
+    /// Reading and segmenting the frames (the two at once: the longer of them).
     pub load_and_segment: f64,
     /// Each fit stage's time.
     pub fits: BTreeMap<String, f64>,
@@ -486,10 +488,6 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
     // The output set is checked before the work and written all or nothing.
     let set = crate::io::output::OutputSet::begin(&inp.out)?;
     let dir = set.dir().to_path_buf();
-    let t0 = Instant::now();
-    let model = crate::model::read_model(&inp.model)?;
-    let t_model = t0.elapsed().as_secs_f64();
-    let t1 = Instant::now();
     let load_frame = |path: &Path, mask: &Option<PathBuf>| {
         load(
             path,
@@ -499,8 +497,28 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
             mask.as_deref(),
         )
     };
-    let mut front = load_frame(&inp.front, &inp.masks[0])?;
-    let back = load_frame(&inp.back, &inp.masks[1])?;
+    // The model and the two frames are read (and the frames segmented) at the same time;
+    // errors are reported in that order, as when they were read one after the other.
+    let timed = |f: &(dyn Fn() -> Result<Loaded> + Sync)| {
+        let t = Instant::now();
+        f().map(|x| (x, t.elapsed().as_secs_f64()))
+    };
+    let (model, (front, back)) = rayon::join(
+        || {
+            let t = Instant::now();
+            crate::model::read_model(&inp.model).map(|m| (m, t.elapsed().as_secs_f64()))
+        },
+        || {
+            rayon::join(
+                || timed(&|| load_frame(&inp.front, &inp.masks[0])),
+                || timed(&|| load_frame(&inp.back, &inp.masks[1])),
+            )
+        },
+    );
+    let (model, t_model) = model?;
+    let (mut front, t_front) = front?;
+    let (back, t_back) = back?;
+    let t_load = t_front.max(t_back);
     if let (Some(a), Some(b)) = (front.size, back.size) {
         if a != b {
             return Err(Error::invalid(format!(
@@ -509,7 +527,6 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
             )));
         }
     }
-    let t_load = t1.elapsed().as_secs_f64();
     let mut notes = Vec::new();
     let (lf, used_f) =
         read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg, &mut notes)?;
