@@ -14,6 +14,13 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Interrupted (Ctrl-C, SIGTERM): remove what is being staged, so that the output
+    // directories stay as they were and nothing is left beside them; exit as a shell does
+    // for SIGINT. Without the handler the next run would remove the staging directories.
+    let _ = ctrlc::set_handler(|| {
+        bodyfit::io::output::remove_live_staging();
+        std::process::exit(130);
+    });
     match cli::run(cli::Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -984,6 +984,49 @@ fn killed_runs_leave_one_complete_set(
 }
 
 #[test]
+fn an_interrupted_reconstruct_leaves_no_staging_directory() {
+    use std::time::{Duration, Instant};
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let tmp = tempfile::tempdir().unwrap();
+    let res = tmp.path().join("res");
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_bodyfit"))
+            .arg("reconstruct")
+            .arg("--front")
+            .arg(f1.join("front.png"))
+            .arg("--back")
+            .arg(f1.join("back.png"))
+            .arg("--out")
+            .arg(&res)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // The staging directory appears before the work (about 1.6 s of it) begins.
+        let stage = tmp.path().join(format!(".res.staging-{}", child.id()));
+        let t0 = Instant::now();
+        while !stage.exists() && t0.elapsed() < Duration::from_secs(5) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert!(
+            stage.exists(),
+            "no staging directory at {}",
+            stage.display()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+        // SAFETY: a signal sent to the child this test started and has not yet waited for.
+        assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(130), "signal {signal}: {status:?}");
+        let left: Vec<String> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(left.is_empty(), "signal {signal} left {left:?}");
+    }
+}
+
+#[test]
 fn a_killed_reconstruct_leaves_the_earlier_result_or_the_new_one() {
     let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
     let args = |out: &Path, k: &str| -> Vec<String> {

@@ -29,6 +29,24 @@ pub struct OutputSet {
     inside: bool,
 }
 
+/// The staging directories of this process's output sets that are neither committed nor
+/// dropped: what [`remove_live_staging`] removes when the process is interrupted.
+static LIVE: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Remove the staging directories of every output set of this process still being written:
+/// for an interrupt (SIGINT, SIGTERM) handler, so that a run stopped by the user leaves no
+/// staging directory behind (the output directories stay as they were; one being moved in
+/// from inside keeps its [`INCOMPLETE_MARKER`]).
+pub fn remove_live_staging() {
+    for stage in live().drain(..) {
+        let _ = std::fs::remove_dir_all(&stage);
+    }
+}
+
 /// The file an output directory written from inside holds while its entries are moved in.
 pub const INCOMPLETE_MARKER: &str = ".bodyfit-incomplete";
 
@@ -147,6 +165,7 @@ impl OutputSet {
             std::fs::remove_dir_all(&stage).map_err(|e| Error::io(&stage, e))?;
         }
         std::fs::create_dir(&stage).map_err(|e| Error::io(&stage, e))?;
+        live().push(stage.clone());
         Ok(OutputSet {
             out: out.to_path_buf(),
             stage,
@@ -186,6 +205,7 @@ impl OutputSet {
 
 impl Drop for OutputSet {
     fn drop(&mut self) {
+        live().retain(|p| p != &self.stage);
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.stage);
         }
