@@ -432,6 +432,60 @@ fn other_distances_and_kinect_v2_stay_close_to_the_clean_fit() {
 }
 
 #[test]
+fn a_wall_close_behind_the_person_is_not_taken_for_the_person() {
+    // Two fixture people recorded again with the room's wall 250 mm behind their position
+    // instead of 1,200 (the back about 130 mm from it; flying pixels between the two): the
+    // wall's region has its centre behind the person's, and was joined to the person as
+    // a fragment of it (238,763 points kept for 18,528; chest girth 1,294 mm for 846).
+    use bodyfit::population::capture::{fixture_subjects, record_subject, CaptureSettings};
+    let g = bodyfit::population::dataset::Generator::load(
+        &bodyfit::makehuman::wheel::default_wheel_path(),
+    )
+    .unwrap();
+    let set = CaptureSettings {
+        wall_behind_mm: 250.0,
+        ..Default::default()
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    for (id, s, seed) in fixture_subjects(&g, 4242).unwrap().into_iter().take(2) {
+        let clean = frames_error(&root().join("kinect").join(&id));
+        let d = tmp.path().join(&id);
+        record_subject(&g, &s, &id, &set, &d, seed).unwrap();
+        // Each frame's points kept, and whether a wall was said to be removed.
+        let kept = |dir: &Path| -> [(usize, bool); 2] {
+            let (f, b, k) = read_frames(dir);
+            [(f, "front.png"), (b, "back.png")].map(|(fr, name)| {
+                let s = bodyfit::fit::segment::segment_frame(&dir.join(name), &fr, &k).unwrap();
+                let said = s.warnings.iter().any(|w| w.contains("a wall"));
+                (s.points.len(), said)
+            })
+        };
+        let (n, nc) = (kept(&d), kept(&root().join("kinect").join(&id)));
+        let e = frames_error(&d);
+        eprintln!(
+            "{id}: {n:?} points ({nc:?} with the wall at 1.2 m), {e:.2} mm against {clean:.2}"
+        );
+        // Measured: M1 23,165 / 20,024 points (23,153 / 20,182 at 1.2 m), 2.95 mm against
+        // 2.90; F1 18,525 / 19,102 (18,528 / 18,965), 3.44 against 3.53.
+        for (a, c) in n.iter().zip(&nc) {
+            assert!(
+                (a.0 as f64) < 1.03 * c.0 as f64,
+                "{id}: {a:?} points for {c:?}"
+            );
+            assert!(!c.1, "{id}: a wall said to be removed at 1.2 m");
+        }
+        assert!(
+            n.iter().any(|a| a.1),
+            "{id}: no wall said to be removed: {n:?}"
+        );
+        assert!(
+            e <= 1.1 * clean + 0.2,
+            "{id}: {e:.2} mm vs {clean:.2} mm clean"
+        );
+    }
+}
+
+#[test]
 fn surface_noise_is_the_spread_about_the_local_plane() {
     use bodyfit::fit::engine::FrameTarget;
     // A tilted plane sampled every 4 mm (a Kinect's spacing at 2.5 m), noise along its normal.

@@ -481,13 +481,10 @@ fn read_frame_landmarks(
     Ok((lms, pairs.len()))
 }
 
-/// The protocol on frames on disk: load and segment both, fit, and write every output of
-/// [`files`] into `inp.out`, all or nothing. Returns the report (its `warnings` include
-/// what was noted about the inputs).
-pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
-    // The output set is checked before the work and written all or nothing.
-    let set = crate::io::output::OutputSet::begin(&inp.out)?;
-    let dir = set.dir().to_path_buf();
+/// The model and the two frames of `inp`, read (and the frames segmented) at the same time;
+/// errors in that order, as when they were read one after the other. With the seconds the
+/// model took, and the longer of the frames'.
+fn load_inputs(inp: &Inputs) -> Result<(SScape, f64, Loaded, Loaded, f64)> {
     let load_frame = |path: &Path, mask: &Option<PathBuf>| {
         load(
             path,
@@ -497,8 +494,6 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
             mask.as_deref(),
         )
     };
-    // The model and the two frames are read (and the frames segmented) at the same time;
-    // errors are reported in that order, as when they were read one after the other.
     let timed = |f: &(dyn Fn() -> Result<Loaded> + Sync)| {
         let t = Instant::now();
         f().map(|x| (x, t.elapsed().as_secs_f64()))
@@ -516,9 +511,20 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
         },
     );
     let (model, t_model) = model?;
-    let (mut front, t_front) = front?;
+    let (front, t_front) = front?;
     let (back, t_back) = back?;
     let t_load = t_front.max(t_back);
+    Ok((model, t_model, front, back, t_load))
+}
+
+/// The protocol on frames on disk: load and segment both, fit, and write every output of
+/// [`files`] into `inp.out`, all or nothing. Returns the report (its `warnings` include
+/// what was noted about the inputs).
+pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
+    // The output set is checked before the work and written all or nothing.
+    let set = crate::io::output::OutputSet::begin(&inp.out)?;
+    let dir = set.dir().to_path_buf();
+    let (model, t_model, mut front, back, t_load) = load_inputs(inp)?;
     if let (Some(a), Some(b)) = (front.size, back.size) {
         if a != b {
             return Err(Error::invalid(format!(

@@ -13,11 +13,14 @@ use std::path::Path;
 
 mod cloud;
 mod smooth;
+mod wall;
 mod warnings;
 
 pub use cloud::{from_cloud, ISOLATED_MM, ISOLATED_NEIGHBOURS};
 use cloud::{not_isolated, retain};
 pub use smooth::{estimate_normals, smooth_points, smooth_points_along_rays, RAY_SMOOTH_MAX_MM};
+use wall::without_wall;
+pub use wall::{find_wall, WALL_CUT_MM, WALL_MIN_SHARE, WALL_MIN_SPREAD_MM};
 pub use warnings::{
     cut_edges, edge_warning, far_warning, no_floor_warning, same_view, shared_readings, BodyPart,
     CutEdge, EDGE_CUT_PIXELS, FAR_MM, FEW_POINTS, SAME_VIEW_MM, SAME_VIEW_SHARE,
@@ -172,26 +175,30 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
             point_of[p] = e;
         }
     }
-    let g = Grid {
-        w,
-        h,
-        point_of: &point_of,
-        positions: &cloud.positions,
-    };
-    let (mut comp, mut regions) = connected_regions(&g);
     let up_guess = floor.map(|f| f.0).unwrap_or(Vec3::new(0.0, -1.0, 0.0));
-    let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
-        (0..regions.len())
-            .filter(|&r| is_human(&g, &regions[r], up_guess))
-            .collect()
+    let first = person_candidates(&Grid::new(w, h, &point_of, &cloud.positions), up_guess);
+    let mut warnings = Vec::new();
+    // No person: perhaps a wall close behind, joined to the person by flying pixels.
+    let (point_of, (comp, regions, human)) = match first.2.is_empty() {
+        true => match without_wall(&point_of, &cloud.positions, up_guess) {
+            Some((alone, (n, d))) => {
+                match person_candidates(&Grid::new(w, h, &alone, &cloud.positions), up_guess) {
+                    found if !found.2.is_empty() => {
+                        warnings.push(format!(
+                        "{}: a wall {:.2} m from the sensor stood close behind the person and was removed (the points within {WALL_CUT_MM:.0} mm of its plane and behind it)",
+                        path.display(),
+                        d.abs() / n.norm() / 1000.0
+                    ));
+                        (alone, found)
+                    }
+                    _ => (point_of, first),
+                }
+            }
+            None => (point_of, first),
+        },
+        false => (point_of, first),
     };
-    let mut human = humans(&regions);
-    if human.is_empty() {
-        // A person broken into fragments (dropouts across a limb or the body): join regions
-        // that come within a few pixels and 60 mm of each other, then look again.
-        regions = join_fragments(&regions, &mut comp, &point_of, &cloud.positions, w, h);
-        human = humans(&regions);
-    }
+    let g = Grid::new(w, h, &point_of, &cloud.positions);
     if human.is_empty() {
         return Err(Error::parse(
             path,
@@ -212,9 +219,28 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
         (*k, f),
         floor,
         valid,
-        Vec::new(),
+        warnings,
         true,
     ))
+}
+
+/// The connected regions of `g` (each pixel's region, each region's pixels) and the
+/// person-sized ones among them; a person broken into fragments (dropouts across a limb or
+/// the body) is joined first when no region is person-sized.
+fn person_candidates(g: &Grid, up: Vec3) -> (Vec<u32>, Vec<Vec<usize>>, Vec<usize>) {
+    let (mut comp, mut regions) = connected_regions(g);
+    let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
+        (0..regions.len())
+            .filter(|&r| is_human(g, &regions[r], up))
+            .collect()
+    };
+    let mut human = humans(&regions);
+    if human.is_empty() {
+        // Regions that come within a few pixels and 60 mm of each other, joined.
+        regions = join_fragments(&regions, &mut comp, g.point_of, g.positions, g.w, g.h);
+        human = humans(&regions);
+    }
+    (comp, regions, human)
 }
 
 /// A frame's pixel grid: its size, each pixel's point (usize::MAX: none) and the points.
@@ -225,7 +251,16 @@ struct Grid<'a> {
     positions: &'a [Vec3],
 }
 
-impl Grid<'_> {
+impl<'a> Grid<'a> {
+    fn new(w: usize, h: usize, point_of: &'a [usize], positions: &'a [Vec3]) -> Grid<'a> {
+        Grid {
+            w,
+            h,
+            point_of,
+            positions,
+        }
+    }
+
     fn point(&self, pixel: usize) -> Vec3 {
         self.positions[self.point_of[pixel]]
     }
@@ -474,8 +509,19 @@ fn person_regions(
             ),
         ));
     }
+    // A fragment of the person is smaller than the person and not part of a wall: a wall
+    // a few hundred mm behind the person has its centre there too (a region larger than
+    // the person, wider than a person, or a flat piece of 1000+ pixels is left out).
+    let fragment = |r: usize| {
+        let m = &regions[r];
+        if m.len() < 200 || m.len() >= regions[main].len() || !near(r) {
+            return false;
+        }
+        let s = region_shape(g, m, up);
+        s.wide < 1600.0 && (m.len() < 1000 || s.relief > 12.0)
+    };
     Ok((0..regions.len())
-        .filter(|&r| r == main || (regions[r].len() >= 200 && near(r)))
+        .filter(|&r| r == main || fragment(r))
         .collect())
 }
 

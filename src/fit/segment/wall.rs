@@ -1,0 +1,107 @@
+//! A wall close behind the person: found and removed when the person cannot be told from it.
+//!
+//! A depth sensor's flying pixels (readings between the person's edge and what lies behind
+//! it) join the person to a wall a few hundred mm behind into one region on the pixel
+//! grid; with the wall at a metre or more the gap is too wide for them to bridge. The wall
+//! is the large plane facing the sensor behind the person: removed, the person stands
+//! alone.
+
+use super::*;
+
+/// Points within this distance (mm) in front of the wall, and all behind it, go with it.
+pub const WALL_CUT_MM: f64 = 40.0;
+
+/// Fewest of the candidate points a wall holds (within 20 mm of its plane).
+pub const WALL_MIN_SHARE: f64 = 0.2;
+
+/// A wall is wider than a person: its inliers spread at least this far across (s.d. along
+/// their widest axis, mm; a uniform strip 1.6 m wide has 462).
+pub const WALL_MIN_SPREAD_MM: f64 = 460.0;
+
+/// The wall among `points` (camera frame, mm; the candidates above the floor): the plane
+/// with most inliers (within 20 mm) among planes within 30 degrees of vertical (`up` the
+/// floor's normal or the image's up), holding [`WALL_MIN_SHARE`] of the points and spread
+/// as a wall is ([`WALL_MIN_SPREAD_MM`]). Returns `(n, d)` with `n` towards the sensor:
+/// a point's height in front of the wall is `n·p - d`.
+pub fn find_wall(points: &[Vec3], up: Vec3, seed: u64) -> Option<(Vec3, f64)> {
+    if points.len() < 100 {
+        return None;
+    }
+    let mut rng = Rng::new(seed);
+    let sample: Vec<usize> = (0..points.len())
+        .step_by((points.len() / 5000).max(1))
+        .collect();
+    let mut best: Option<(usize, Vec3, f64)> = None;
+    for _ in 0..300 {
+        let (a, b, c) = (
+            points[rng.below(points.len())],
+            points[rng.below(points.len())],
+            points[rng.below(points.len())],
+        );
+        let n = (b - a).cross(&(c - a));
+        if n.norm() < 1e-6 {
+            continue;
+        }
+        let mut n = n.normalize();
+        // Towards the sensor at the origin.
+        if n.dot(&a) > 0.0 {
+            n = -n;
+        }
+        if n.dot(&up).abs() > 30f64.to_radians().sin() {
+            continue;
+        }
+        let d = n.dot(&a);
+        let count = sample
+            .iter()
+            .filter(|&&i| (n.dot(&points[i]) - d).abs() < 20.0)
+            .count();
+        if best.as_ref().is_none_or(|b| count > b.0) {
+            best = Some((count, n, d));
+        }
+    }
+    let (count, n, d) = best?;
+    if (count as f64) < WALL_MIN_SHARE * sample.len() as f64 {
+        return None;
+    }
+    let inl: Vec<Vec3> = points
+        .iter()
+        .copied()
+        .filter(|p| (n.dot(p) - d).abs() < 20.0)
+        .collect();
+    let (c, e) = principal_axes(&inl, 1);
+    let widest = e.eigenvalues.iter().copied().fold(0.0, f64::max);
+    if widest.sqrt() < WALL_MIN_SPREAD_MM {
+        return None;
+    }
+    let mut m = principal_axis(&e, true);
+    if m.dot(&n) < 0.0 {
+        m = -m;
+    }
+    Some((m, m.dot(&c)))
+}
+
+/// `point_of` (pixel -> point, `usize::MAX` for none) without the points of the wall found
+/// among its points ([`find_wall`]), and the wall; None without a wall.
+pub(super) fn without_wall(
+    point_of: &[usize],
+    positions: &[Vec3],
+    up: Vec3,
+) -> Option<(Vec<usize>, (Vec3, f64))> {
+    let candidates: Vec<Vec3> = point_of
+        .iter()
+        .filter(|&&e| e != usize::MAX)
+        .map(|&e| positions[e])
+        .collect();
+    let (n, d) = find_wall(&candidates, up, 23)?;
+    let kept = point_of
+        .iter()
+        .map(|&e| {
+            if e != usize::MAX && n.dot(&positions[e]) - d > WALL_CUT_MM {
+                e
+            } else {
+                usize::MAX
+            }
+        })
+        .collect();
+    Some((kept, (n, d)))
+}
