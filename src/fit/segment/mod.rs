@@ -12,12 +12,15 @@ use crate::sensor::depth::DepthFrame;
 use std::path::Path;
 
 mod cloud;
+mod planes;
 mod smooth;
 mod wall;
 mod warnings;
 
 pub use cloud::{from_cloud, ISOLATED_MM, ISOLATED_NEIGHBOURS};
 use cloud::{not_isolated, retain};
+use planes::{best_plane, plane_inliers_axes, plane_sample};
+pub use planes::{find_floor, FLOOR_BELOW_MM, FLOOR_CUT_MM, FLOOR_MAX_BELOW, FLOOR_MIN_SPREAD_MM};
 pub use smooth::{estimate_normals, smooth_points, smooth_points_along_rays, RAY_SMOOTH_MAX_MM};
 use wall::without_wall;
 pub use wall::{find_wall, WALL_CUT_MM, WALL_MIN_SHARE, WALL_MIN_SPREAD_MM};
@@ -60,92 +63,6 @@ pub struct Segmented {
     pub warnings: Vec<String>,
 }
 
-/// Points within this distance of the floor (mm) are removed with it.
-pub const FLOOR_CUT_MM: f64 = 40.0;
-
-/// A floor candidate with more than [`FLOOR_MAX_BELOW`] of the points this far (mm) below
-/// it is not the floor.
-pub const FLOOR_BELOW_MM: f64 = 80.0;
-/// See [`FLOOR_BELOW_MM`].
-pub const FLOOR_MAX_BELOW: f64 = 0.03;
-/// The floor's inliers spread at least this far (s.d. across their second axis, mm; a
-/// uniform strip 0.5 m wide has 144).
-pub const FLOOR_MIN_SPREAD_MM: f64 = 150.0;
-
-/// Fit the floor: the plane with most inliers (within 20 mm) among planes whose normal is
-/// within 40 degrees of image-up (-y) and with almost nothing below it ([`FLOOR_BELOW_MM`]).
-/// Returns (up, offset) or None when no plane holds 5% of the points or its inliers are not
-/// spread as a floor's are ([`FLOOR_MIN_SPREAD_MM`]).
-pub fn find_floor(points: &[Vec3], seed: u64) -> Option<(Vec3, f64)> {
-    if points.len() < 100 {
-        return None;
-    }
-    let mut rng = Rng::new(seed);
-    let image_up = Vec3::new(0.0, -1.0, 0.0);
-    let sample: Vec<usize> = (0..points.len())
-        .step_by((points.len() / 5000).max(1))
-        .collect();
-    let mut best: Option<(usize, Vec3, f64)> = None;
-    for _ in 0..300 {
-        let (a, b, c) = (
-            points[rng.below(points.len())],
-            points[rng.below(points.len())],
-            points[rng.below(points.len())],
-        );
-        let n = (b - a).cross(&(c - a));
-        if n.norm() < 1e-6 {
-            continue;
-        }
-        let mut n = n.normalize();
-        if n.dot(&image_up) < 0.0 {
-            n = -n;
-        }
-        if n.dot(&image_up) < 40f64.to_radians().cos() {
-            continue;
-        }
-        let d = n.dot(&a);
-        let (mut count, mut below) = (0, 0);
-        for &i in &sample {
-            let h = n.dot(&points[i]) - d;
-            count += usize::from(h.abs() < 20.0);
-            below += usize::from(h < -FLOOR_BELOW_MM);
-        }
-        // A floor has nothing under it: a plane with the legs below is inside the person
-        // (a frame with its background removed has no floor to find).
-        if below as f64 > FLOOR_MAX_BELOW * sample.len() as f64 {
-            continue;
-        }
-        if best.as_ref().is_none_or(|b| count > b.0) {
-            best = Some((count, n, d));
-        }
-    }
-    let (count, n, d) = best?;
-    if count * 20 < sample.len() {
-        return None;
-    }
-    // Refine by least squares over the inliers (the smallest principal axis).
-    let inl: Vec<Vec3> = points
-        .iter()
-        .copied()
-        .filter(|p| (n.dot(p) - d).abs() < 20.0)
-        .collect();
-    let (c, e) = principal_axes(&inl, 1);
-    // A floor is large: its inliers spread over a metre or more both ways (the soles of a
-    // person whose background was removed are a plane a third of that).
-    let spread = e.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min);
-    let middle = e.eigenvalues.iter().sum::<f64>()
-        - spread
-        - e.eigenvalues.iter().copied().fold(0.0, f64::max);
-    if middle.max(0.0).sqrt() < FLOOR_MIN_SPREAD_MM {
-        return None;
-    }
-    let mut m = principal_axis(&e, true);
-    if m.dot(&n) < 0.0 {
-        m = -m;
-    }
-    Some((m, m.dot(&c)))
-}
-
 /// The long axis of a point set, oriented towards image-up.
 pub fn long_axis(points: &[Vec3]) -> Vec3 {
     let v = principal_axis(&principal_axes(points, 1).1, false);
@@ -181,13 +98,13 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     // No person: perhaps a wall close behind, joined to the person by flying pixels.
     let (point_of, (comp, regions, human)) = match first.2.is_empty() {
         true => match without_wall(&point_of, &cloud.positions, up_guess) {
-            Some((alone, (n, d))) => {
+            Some((alone, (_, d))) => {
                 match person_candidates(&Grid::new(w, h, &alone, &cloud.positions), up_guess) {
                     found if !found.2.is_empty() => {
                         warnings.push(format!(
                         "{}: a wall {:.2} m from the sensor stood close behind the person and was removed (the points within {WALL_CUT_MM:.0} mm of its plane and behind it)",
                         path.display(),
-                        d.abs() / n.norm() / 1000.0
+                        d.abs() / 1000.0
                     ));
                         (alone, found)
                     }

@@ -27,48 +27,24 @@ pub fn find_wall(points: &[Vec3], up: Vec3, seed: u64) -> Option<(Vec3, f64)> {
     if points.len() < 100 {
         return None;
     }
-    let mut rng = Rng::new(seed);
-    let sample: Vec<usize> = (0..points.len())
-        .step_by((points.len() / 5000).max(1))
-        .collect();
-    let mut best: Option<(usize, Vec3, f64)> = None;
-    for _ in 0..300 {
-        let (a, b, c) = (
-            points[rng.below(points.len())],
-            points[rng.below(points.len())],
-            points[rng.below(points.len())],
-        );
-        let n = (b - a).cross(&(c - a));
-        if n.norm() < 1e-6 {
-            continue;
-        }
-        let mut n = n.normalize();
-        // Towards the sensor at the origin.
-        if n.dot(&a) > 0.0 {
-            n = -n;
-        }
+    let sample = plane_sample(points);
+    let (count, n, d) = best_plane(points, seed, |n, a| {
+        // Towards the sensor at the origin, within 30 degrees of vertical.
+        let n = if n.dot(&a) > 0.0 { -n } else { n };
         if n.dot(&up).abs() > 30f64.to_radians().sin() {
-            continue;
+            return None;
         }
         let d = n.dot(&a);
         let count = sample
             .iter()
             .filter(|&&i| (n.dot(&points[i]) - d).abs() < 20.0)
             .count();
-        if best.as_ref().is_none_or(|b| count > b.0) {
-            best = Some((count, n, d));
-        }
-    }
-    let (count, n, d) = best?;
+        Some((count, n, d))
+    })?;
     if (count as f64) < WALL_MIN_SHARE * sample.len() as f64 {
         return None;
     }
-    let inl: Vec<Vec3> = points
-        .iter()
-        .copied()
-        .filter(|p| (n.dot(p) - d).abs() < 20.0)
-        .collect();
-    let (c, e) = principal_axes(&inl, 1);
+    let (c, e) = plane_inliers_axes(points, n, d);
     let widest = e.eigenvalues.iter().copied().fold(0.0, f64::max);
     if widest.sqrt() < WALL_MIN_SPREAD_MM {
         return None;
