@@ -1781,9 +1781,25 @@ fn a_frame_with_its_background_removed_gives_the_raw_frames_body() {
     assert!(!raw_err.contains("no floor"), "{raw_err}");
     let (mf, mb) = (f1.join("front_mask.png"), f1.join("back_mask.png"));
     let masks = ["--mask-front", s(&mf), "--mask-back", s(&mb)];
-    for (name, extra) in [("plain", &[][..]), ("masked", &masks[..])] {
+    // `--up` the floor's normal in F1's cameras (0.0002, -0.993, -0.117 from the raw frames):
+    // stature 1,572.1 mm with it, as the raw frames' 1,572.1; 1,570.0 along the person's
+    // long axis (measured).
+    let up = ["--up", "0,-0.993,-0.118"];
+    for (name, extra) in [("plain", &[][..]), ("masked", &masks[..]), ("up", &up[..])] {
         let (shape, m, err) = reconstruct_ok(&p("front.png"), &p("back.png"), &p(name), extra);
         assert!(err.contains("its background removed"), "{name}: {err}");
+        assert_eq!(
+            err.contains("up as given (--up)"),
+            name == "up",
+            "{name}: {err}"
+        );
+        if name == "up" {
+            let (a, b) = (
+                m["stature_mm"].as_f64().unwrap(),
+                raw["stature_mm"].as_f64().unwrap(),
+            );
+            assert!((a - b).abs() < 1.0, "--up: stature {a} against {b}");
+        }
         let d = mean_vertex_distance(&shape, &raw_shape);
         assert!(
             d < 2.5,
@@ -1794,6 +1810,36 @@ fn a_frame_with_its_background_removed_gives_the_raw_frames_body() {
             assert!((a - b).abs() < 12.0, "{name}: {key} {a} against {b}");
         }
     }
+}
+
+/// `--up` is three numbers, not all zero; a frame whose floor is in view keeps the floor's
+/// up and says so when the given one is far from it.
+#[test]
+fn up_is_checked_and_a_floor_in_view_wins() {
+    let tmp = tempfile::tempdir().unwrap();
+    let f1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/kinect/F1");
+    let (front, back) = (f1.join("front.png"), f1.join("back.png"));
+    for bad in ["0,0,0", "0,-1", "0,nan,1", "up"] {
+        let e = fails(&[
+            "reconstruct",
+            "--front",
+            s(&front),
+            "--back",
+            s(&back),
+            "--up",
+            bad,
+            "--out",
+            s(&tmp.path().join("o")),
+        ]);
+        assert!(e.contains("--up"), "{bad}: {e}");
+    }
+    let (_, m, err) = reconstruct_ok(&front, &back, &tmp.path().join("side"), &["--up", "1,0,0"]);
+    assert!(
+        err.contains("the floor in view stands 90 degrees from the up given (--up)"),
+        "{err}"
+    );
+    let stature = m["stature_mm"].as_f64().unwrap();
+    assert!((stature - 1572.1).abs() < 1.0, "stature {stature}");
 }
 
 /// One reading given as both views (issue 47 item 5) is refused, naming the cause: a depth

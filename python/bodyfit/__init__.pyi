@@ -83,6 +83,7 @@ def reconstruct(
     fit_components: int = 100,
     mask_front: Optional[npt.ArrayLike] = None,
     mask_back: Optional[npt.ArrayLike] = None,
+    up: Optional[npt.ArrayLike] = None,
 ) -> Reconstruction:
     """A body from a front and a back depth frame (``bodyfit reconstruct``).
 
@@ -91,7 +92,9 @@ def reconstruct(
     matrix ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`` in pixels. ``model``: a Model, a path,
     or None for the built-in broad model. ``components``/``fit_components``: as the command
     line's flags. ``mask_front``/``mask_back``: person masks of the frame's shape (non-zero =
-    person) that replace the person search."""
+    person) that replace the person search. ``up``: the person's up ``(x, y, z)`` in the
+    camera's frame (x right, y down, z forward), for frames without a floor in view, as the
+    command line's ``--up``."""
 
 class Registration(TypedDict):
     vertices: npt.NDArray[np.float64]

@@ -398,7 +398,7 @@ fn segment(
 /// Reconstruct a body from a front and a back depth frame (the command line's
 /// `reconstruct`). Returns a dict of numpy arrays and plain values; see the stub file.
 #[pyfunction]
-#[pyo3(signature = (front, back, K, depth_scale=1000.0, model=None, components=0, fit_components=100, mask_front=None, mask_back=None))]
+#[pyo3(signature = (front, back, K, depth_scale=1000.0, model=None, components=0, fit_components=100, mask_front=None, mask_back=None, up=None))]
 #[allow(non_snake_case, clippy::too_many_arguments)]
 fn reconstruct<'py>(
     py: Python<'py>,
@@ -411,7 +411,22 @@ fn reconstruct<'py>(
     fit_components: i64,
     mask_front: Option<&Bound<'py, PyAny>>,
     mask_back: Option<&Bound<'py, PyAny>>,
+    up: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let up = up
+        .map(|u| {
+            let v: Vec<f64> = u
+                .extract()
+                .map_err(|_| err("up: expected three numbers (x, y, z in the camera's frame)"))?;
+            match v[..] {
+                [x, y, z] => Ok(bodyfit::geometry::Vec3::new(x, y, z)),
+                _ => Err(err(format!(
+                    "up: expected three numbers (x, y, z in the camera's frame), got {}",
+                    v.len()
+                ))),
+            }
+        })
+        .transpose()?;
     let count = |name: &str, v: i64| -> PyResult<usize> {
         usize::try_from(v).map_err(|_| {
             PyValueError::new_err(format!(
@@ -458,8 +473,12 @@ fn reconstruct<'py>(
     };
     let (body, sf, sb) = py
         .detach(|| -> bodyfit::Result<_> {
-            let sf = segment("front", &ff, &k, mf.as_ref())?;
-            let sb = segment("back", &fb, &k, mb.as_ref())?;
+            let mut sf = segment("front", &ff, &k, mf.as_ref())?;
+            let mut sb = segment("back", &fb, &k, mb.as_ref())?;
+            if let Some(u) = up {
+                sf.assume_up(Path::new("front"), u)?;
+                sb.assume_up(Path::new("back"), u)?;
+            }
             let none = Vec::new();
             let body =
                 bodyfit::ops::reconstruct::reconstruct_body(m, &sf, &sb, [&none, &none], &opts)?;

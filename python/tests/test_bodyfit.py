@@ -226,6 +226,16 @@ def test_reconstruct_argument_errors_name_the_argument():
         bodyfit.reconstruct(front, back, bad)
 
 
+def test_up_is_checked_and_a_floor_in_view_wins():
+    front, back, K = frames()
+    with pytest.raises(bodyfit.BodyfitError, match="up: expected three numbers"):
+        bodyfit.reconstruct(front, back, K, up=[0.0, -1.0])
+    with pytest.raises(bodyfit.BodyfitError, match="is not a direction"):
+        bodyfit.reconstruct(front, back, K, up=[0.0, 0.0, 0.0])
+    r = bodyfit.reconstruct(front, back, K, up=np.array([1.0, 0.0, 0.0]))
+    assert any("the floor in view stands 90 degrees" in w for w in r["warnings"]), r["warnings"]
+
+
 def test_register_gives_the_cli_registration(tmp_path):
     scan = F1 / "laser" / "scan.ply"
     lms = json.loads((F1 / "laser" / "landmarks.json").read_text())["landmarks"]

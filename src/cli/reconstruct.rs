@@ -52,9 +52,33 @@ pub struct Args {
     /// Person mask of the back frame (as --mask-front).
     #[arg(long)]
     pub mask_back: Option<PathBuf>,
+    /// The person's up in the cameras' frame, X,Y,Z (x right, y down, z forward, any
+    /// length; e.g. 0,-1,0 for a level camera): a frame without a floor in view (its
+    /// background removed, the floor out of view) stands the person along it instead of
+    /// along the person's long axis; a floor seen in the frame is used instead, with a
+    /// warning when the two differ by more than 20 degrees.
+    #[arg(long, value_parser = parse_up)]
+    pub up: Option<bodyfit::geometry::Vec3>,
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// `X,Y,Z`: three finite numbers, not all zero.
+fn parse_up(s: &str) -> Result<bodyfit::geometry::Vec3, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("--up {s:?}: {e} (expected X,Y,Z, e.g. 0,-1,0)"))?;
+    match v[..] {
+        [x, y, z] if [x, y, z].iter().all(|c| c.is_finite()) && (x, y, z) != (0.0, 0.0, 0.0) => {
+            Ok(bodyfit::geometry::Vec3::new(x, y, z))
+        }
+        _ => Err(format!(
+            "--up {s:?}: three finite numbers, not all zero, are needed (X,Y,Z in the cameras' frame, e.g. 0,-1,0)"
+        )),
+    }
 }
 
 pub fn run(a: Args) -> bodyfit::Result<()> {
@@ -69,6 +93,7 @@ pub fn run(a: Args) -> bodyfit::Result<()> {
         fit_components: a.fit_components,
         landmarks: [a.landmarks_front, a.landmarks_back],
         masks: [a.mask_front, a.mask_back],
+        up: a.up,
         out: a.out.clone(),
     })?;
     print_warnings(&r.body.warnings);

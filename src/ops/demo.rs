@@ -95,6 +95,7 @@ pub fn demo_subject(
             [None, None]
         },
         masks: [None, None],
+        up: None,
         out: run.join(files::FIT),
     })?;
     let ev = evaluate(&EvalInputs {

@@ -260,6 +260,10 @@ pub struct Inputs {
     /// Person masks of the front and the back frame (PNG, non-zero = person), if any: the
     /// person search is skipped for that frame.
     pub masks: [Option<PathBuf>; 2],
+    /// The person's up in the cameras' frame (x right, y down, z forward; any length), if
+    /// known: a frame without a floor in view takes it instead of the person's long axis
+    /// ([`Segmented::assume_up`]).
+    pub up: Option<Vec3>,
     pub out: PathBuf,
 }
 
@@ -511,8 +515,12 @@ fn load_inputs(inp: &Inputs) -> Result<(SScape, f64, Loaded, Loaded, f64)> {
         },
     );
     let (model, t_model) = model?;
-    let (front, t_front) = front?;
-    let (back, t_back) = back?;
+    let (mut front, t_front) = front?;
+    let (mut back, t_back) = back?;
+    if let Some(up) = inp.up {
+        front.seg.assume_up(&inp.front, up)?;
+        back.seg.assume_up(&inp.back, up)?;
+    }
     let t_load = t_front.max(t_back);
     Ok((model, t_model, front, back, t_load))
 }

@@ -25,8 +25,9 @@ pub use smooth::{estimate_normals, smooth_points, smooth_points_along_rays, RAY_
 use wall::without_wall;
 pub use wall::{find_wall, WALL_CUT_MM, WALL_MIN_SHARE, WALL_MIN_SPREAD_MM};
 pub use warnings::{
-    cut_edges, edge_warning, far_warning, no_floor_warning, same_view, shared_readings, BodyPart,
-    CutEdge, EDGE_CUT_PIXELS, FAR_MM, FEW_POINTS, SAME_VIEW_MM, SAME_VIEW_SHARE,
+    cut_edges, edge_warning, far_warning, no_floor_warning, no_floor_warning_with, same_view,
+    shared_readings, BodyPart, CutEdge, EDGE_CUT_PIXELS, FAR_MM, FEW_POINTS, SAME_VIEW_MM,
+    SAME_VIEW_SHARE,
 };
 
 /// A segmented person, camera frame (mm).
@@ -563,6 +564,43 @@ pub fn segment_masked(
 }
 
 impl Segmented {
+    /// Take `up` (the camera's frame, any length) as the person's up where the frame shows
+    /// no floor: the frame's up, the floor assumed at the lowest person points along it, and
+    /// the no-floor warning said again. A frame with a floor in view keeps the floor's up,
+    /// with a warning when `up` differs from it by more than 20 degrees. `path` names the
+    /// frame in the warnings.
+    pub fn assume_up(&mut self, path: &Path, up: Vec3) -> Result<()> {
+        let norm = up.norm();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return Err(Error::invalid(format!(
+                "up ({}, {}, {}) is not a direction",
+                up.x, up.y, up.z
+            )));
+        }
+        let up = up / norm;
+        if let (Some((seen, _)), false) = (self.floor, self.floor_assumed) {
+            let deg = seen.dot(&up).clamp(-1.0, 1.0).acos().to_degrees();
+            if deg > 20.0 {
+                self.warnings.push(format!(
+                    "{}: the floor in view stands {deg:.0} degrees from the up given (--up); the floor's up is used",
+                    path.display()
+                ));
+            }
+            return Ok(());
+        }
+        self.up = up;
+        let said = format!("{}: no floor in view", path.display());
+        if let Some(w) = self.warnings.iter_mut().find(|w| w.starts_with(&said)) {
+            let by_head = self.unseen == (true, false);
+            *w = no_floor_warning_with(path, (self.kept, self.valid_pixels), &up, by_head, true);
+        }
+        if self.floor_assumed {
+            let heights: Vec<f64> = self.points.iter().map(|p| up.dot(p)).collect();
+            self.floor = Some((up, lowest_cluster(&heights, 20, 30.0)));
+        }
+        Ok(())
+    }
+
     /// A person segmented from a depth frame (points and their pixels): up is the floor's
     /// normal, else the person's long axis. A person cut by the frame's edge is said in the
     /// warnings ([`edge_warning`]).

@@ -14,6 +14,17 @@ pub fn no_floor_warning(
     up: &Vec3,
     by_head: bool,
 ) -> String {
+    no_floor_warning_with(path, (kept, valid), up, by_head, false)
+}
+
+/// [`no_floor_warning`], with `up` as given (`given`: `--up`) or along the person's long axis.
+pub fn no_floor_warning_with(
+    path: &Path,
+    (kept, valid): (usize, usize),
+    up: &Vec3,
+    by_head: bool,
+    given: bool,
+) -> String {
     let what = if kept as f64 >= 0.9 * valid as f64 {
         format!("its background removed ({kept} of its {valid} readings are the person's)")
     } else {
@@ -29,8 +40,13 @@ pub fn no_floor_warning(
     } else {
         "the floor assumed at the lowest person points (the soles)"
     };
+    let along = if given {
+        "up as given (--up)"
+    } else {
+        "up along the person's long axis"
+    };
     format!(
-        "{}: no floor in view ({what}): {soles}, up along the person's long axis ({tilt:.0} degrees from the image's up), assuming the person stands upright",
+        "{}: no floor in view ({what}): {soles}, {along} ({tilt:.0} degrees from the image's up), assuming the person stands upright",
         path.display()
     )
 }
