@@ -18,15 +18,18 @@ fn sources(p: &Path) -> Vec<PathBuf> {
     out
 }
 
-/// Top-level module -> the top-level modules its files name.
-fn graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-    let binary = |n: &str| n == "main" || n == "lib" || n == "cli";
+type Graph = BTreeMap<String, BTreeSet<String>>;
+
+/// The modules in `dir` (`NAME.rs` or `NAME/`, but not those named in `skip`) -> the others
+/// of them a file of theirs names after one of `prefixes(module, file)`.
+fn module_graph(dir: &Path, skip: &[&str], prefixes: impl Fn(&str, &Path) -> Vec<String>) -> Graph {
     let mut modules = BTreeMap::new();
-    for e in std::fs::read_dir(&src).unwrap() {
+    for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-        if !binary(&name) && (p.is_dir() || p.extension().is_some_and(|x| x == "rs")) {
+        if !skip.contains(&name.as_str())
+            && (p.is_dir() || p.extension().is_some_and(|x| x == "rs"))
+        {
             modules.insert(name, p);
         }
     }
@@ -36,14 +39,15 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
         let mut uses = BTreeSet::new();
         for f in sources(p) {
             let text = std::fs::read_to_string(&f).unwrap();
-            for (i, _) in text.match_indices("crate::") {
-                let rest = &text[i + 7..];
-                let id: String = rest
-                    .chars()
-                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                    .collect();
-                if &id != m && names.contains(&id) {
-                    uses.insert(id);
+            for prefix in prefixes(m, &f) {
+                for (i, _) in text.match_indices(prefix.as_str()) {
+                    let id: String = text[i + prefix.len()..]
+                        .chars()
+                        .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                        .collect();
+                    if &id != m && names.contains(&id) {
+                        uses.insert(id);
+                    }
                 }
             }
         }
@@ -52,8 +56,14 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
     g
 }
 
+/// Top-level module -> the top-level modules its files name.
+fn graph() -> Graph {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    module_graph(&src, &["main", "lib", "cli"], |_, _| vec!["crate::".into()])
+}
+
 /// A cycle through `start`, if there is one: the path of modules back to it.
-fn cycle_from(g: &BTreeMap<String, BTreeSet<String>>, start: &str) -> Option<Vec<String>> {
+fn cycle_from(g: &Graph, start: &str) -> Option<Vec<String>> {
     let mut stack = vec![(start.to_string(), vec![start.to_string()])];
     let mut seen = BTreeSet::new();
     while let Some((m, path)) = stack.pop() {
@@ -107,41 +117,15 @@ fn top_level_modules_have_no_import_cycle() {
 /// The submodules of top-level module `top` (`src/<top>/<child>.rs` or `src/<top>/<child>/`)
 /// -> the siblings their files name: `crate::<top>::<sibling>`, and `super::<sibling>` in a
 /// file whose parent is `top` (a child file, or a child directory's `mod.rs`).
-fn child_graph(top: &str) -> BTreeMap<String, BTreeSet<String>> {
+fn child_graph(top: &str) -> Graph {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(top);
-    let mut children = BTreeMap::new();
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-        if name != "mod" && (p.is_dir() || p.extension().is_some_and(|x| x == "rs")) {
-            children.insert(name, p);
+    module_graph(&dir, &["mod"], |m, f| {
+        let mut p = vec![format!("crate::{top}::")];
+        if f.parent() == Some(dir.as_path()) || f.ends_with(Path::new(m).join("mod.rs")) {
+            p.push("super::".into());
         }
-    }
-    let names: BTreeSet<String> = children.keys().cloned().collect();
-    let ids_after = |text: &str, prefix: &str| -> Vec<String> {
-        text.match_indices(prefix)
-            .map(|(i, _)| {
-                text[i + prefix.len()..]
-                    .chars()
-                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-                    .collect()
-            })
-            .collect()
-    };
-    let mut g = BTreeMap::new();
-    for (m, p) in &children {
-        let mut uses = BTreeSet::new();
-        for f in sources(p) {
-            let text = std::fs::read_to_string(&f).unwrap();
-            let mut ids = ids_after(&text, &format!("crate::{top}::"));
-            if f.parent() == Some(dir.as_path()) || f.ends_with(Path::new(m).join("mod.rs")) {
-                ids.extend(ids_after(&text, "super::"));
-            }
-            uses.extend(ids.into_iter().filter(|id| id != m && names.contains(id)));
-        }
-        g.insert(m.clone(), uses);
-    }
-    g
+        p
+    })
 }
 
 #[test]

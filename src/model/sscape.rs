@@ -122,7 +122,7 @@ pub struct SScapeParts {
 /// Jacobian of the posed vertices: `3N x P` row-major, row `3i + c` is coordinate `c` of
 /// vertex `i`; columns are `[shape (K) | pose (6 + J - 1) | scale (1)]`, units mm per unit
 /// of each parameter (mm/mm for shape, mm/rad for angles, mm/mm for translation).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Jacobian {
     pub rows: usize,
     pub cols: usize,
@@ -384,12 +384,7 @@ impl SScape {
     /// it uses the SO(3) left Jacobian; for shape it includes the joints' movement with the
     /// shape (the regressor's derivative chained through every transform).
     pub fn posed_with_jacobian(&self, shape: &[f64], pose: &Pose) -> (Vec<Vec3>, Jacobian) {
-        let mut jac = Jacobian {
-            rows: 0,
-            cols: 0,
-            data: Vec::new(),
-            n_shape: 0,
-        };
+        let mut jac = Jacobian::default();
         let posed = self.posed_with_jacobian_into(shape, pose, &mut jac);
         (posed, jac)
     }

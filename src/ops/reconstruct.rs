@@ -485,6 +485,12 @@ fn read_frame_landmarks(
     Ok((lms, pairs.len()))
 }
 
+/// `f`'s result and the seconds it took.
+fn timed<T>(f: impl FnOnce() -> Result<T>) -> Result<(T, f64)> {
+    let t = Instant::now();
+    f().map(|x| (x, t.elapsed().as_secs_f64()))
+}
+
 /// The model and the two frames of `inp`, read (and the frames segmented) at the same time;
 /// errors in that order, as when they were read one after the other. With the seconds the
 /// model took, and the longer of the frames'.
@@ -498,19 +504,12 @@ fn load_inputs(inp: &Inputs) -> Result<(SScape, f64, Loaded, Loaded, f64)> {
             mask.as_deref(),
         )
     };
-    let timed = |f: &(dyn Fn() -> Result<Loaded> + Sync)| {
-        let t = Instant::now();
-        f().map(|x| (x, t.elapsed().as_secs_f64()))
-    };
     let (model, (front, back)) = rayon::join(
-        || {
-            let t = Instant::now();
-            crate::model::read_model(&inp.model).map(|m| (m, t.elapsed().as_secs_f64()))
-        },
+        || timed(|| crate::model::read_model(&inp.model)),
         || {
             rayon::join(
-                || timed(&|| load_frame(&inp.front, &inp.masks[0])),
-                || timed(&|| load_frame(&inp.back, &inp.masks[1])),
+                || timed(|| load_frame(&inp.front, &inp.masks[0])),
+                || timed(|| load_frame(&inp.back, &inp.masks[1])),
             )
         },
     );
@@ -546,18 +545,18 @@ pub fn reconstruct(inp: &Inputs) -> Result<ReconstructReport> {
         read_frame_landmarks(&model, inp.landmarks[0].as_deref(), &front.seg, &mut notes)?;
     let (lb, used_b) =
         read_frame_landmarks(&model, inp.landmarks[1].as_deref(), &back.seg, &mut notes)?;
-    let t2 = Instant::now();
-    let body = reconstruct_body(
-        &model,
-        &front.seg,
-        &back.seg,
-        [&lf, &lb],
-        &BodyOptions {
-            components: inp.components,
-            fit_components: inp.fit_components,
-        },
-    )?;
-    let t_fit = t2.elapsed().as_secs_f64();
+    let (body, t_fit) = timed(|| {
+        reconstruct_body(
+            &model,
+            &front.seg,
+            &back.seg,
+            [&lf, &lb],
+            &BodyOptions {
+                components: inp.components,
+                fit_components: inp.fit_components,
+            },
+        )
+    })?;
     let r = &body.fit;
     write_mesh(
         &dir.join(files::FIT_FRONT),

@@ -36,7 +36,7 @@ impl Shaped {
 /// 6.5k-vertex, 100-component one is 12 MB), the stacked rows M and the frame's MᵀM.
 #[derive(Default)]
 pub(super) struct FrameBuffers {
-    pub(super) jac: Option<Jacobian>,
+    pub(super) jac: Jacobian,
     pub(super) m: Vec<f64>,
     pub(super) hf: Vec<f64>,
     /// The frame's gradient, by its Jacobian's columns.
@@ -111,12 +111,7 @@ pub(super) fn frame_normal_equations(
         q.add(opts.landmark_weight, &l, &Vec3::zeros(), 1.0);
         quads.push(q);
     }
-    let jac = buf.jac.get_or_insert_with(|| Jacobian {
-        rows: 0,
-        cols: 0,
-        data: Vec::new(),
-        n_shape: 0,
-    });
+    let jac = &mut buf.jac;
     let pos = model.posed_with_jacobian_subset_from(
         &state.shape[..ks],
         &c.v,

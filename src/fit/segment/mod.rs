@@ -22,12 +22,11 @@ use cloud::{not_isolated, retain};
 use planes::{best_plane, plane_inliers_axes, plane_sample};
 pub use planes::{find_floor, FLOOR_BELOW_MM, FLOOR_CUT_MM, FLOOR_MAX_BELOW, FLOOR_MIN_SPREAD_MM};
 pub use smooth::{estimate_normals, smooth_points, smooth_points_along_rays, RAY_SMOOTH_MAX_MM};
-use wall::without_wall;
+use wall::person_apart_from_wall;
 pub use wall::{find_wall, WALL_CUT_MM, WALL_MIN_SHARE, WALL_MIN_SPREAD_MM};
 pub use warnings::{
-    cut_edges, edge_warning, far_warning, no_floor_warning, no_floor_warning_with, same_view,
-    shared_readings, BodyPart, CutEdge, EDGE_CUT_PIXELS, FAR_MM, FEW_POINTS, SAME_VIEW_MM,
-    SAME_VIEW_SHARE,
+    cut_edges, edge_warning, far_warning, no_floor_warning, same_view, shared_readings, BodyPart,
+    CutEdge, EDGE_CUT_PIXELS, FAR_MM, FEW_POINTS, SAME_VIEW_MM, SAME_VIEW_SHARE,
 };
 
 /// A segmented person, camera frame (mm).
@@ -97,24 +96,21 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     let first = person_candidates(&Grid::new(w, h, &point_of, &cloud.positions), up_guess);
     let mut warnings = Vec::new();
     // No person: perhaps a wall close behind, joined to the person by flying pixels.
-    let (point_of, (comp, regions, human)) = match first.2.is_empty() {
-        true => match without_wall(&point_of, &cloud.positions, up_guess) {
-            Some((alone, (_, d))) => {
-                match person_candidates(&Grid::new(w, h, &alone, &cloud.positions), up_guess) {
-                    found if !found.2.is_empty() => {
-                        warnings.push(format!(
-                        "{}: a wall {:.2} m from the sensor stood close behind the person and was removed (the points within {WALL_CUT_MM:.0} mm of its plane and behind it)",
-                        path.display(),
-                        d.abs() / 1000.0
-                    ));
-                        (alone, found)
-                    }
-                    _ => (point_of, first),
-                }
-            }
-            None => (point_of, first),
-        },
-        false => (point_of, first),
+    let apart = if first.2.is_empty() {
+        person_apart_from_wall(
+            path,
+            &Grid::new(w, h, &point_of, &cloud.positions),
+            up_guess,
+        )
+    } else {
+        None
+    };
+    let (point_of, (comp, regions, human)) = match apart {
+        Some((alone, found, said)) => {
+            warnings.push(said);
+            (alone, found)
+        }
+        None => (point_of, first),
     };
     let g = Grid::new(w, h, &point_of, &cloud.positions);
     if human.is_empty() {
@@ -142,10 +138,14 @@ pub fn segment_frame(path: &Path, f: &DepthFrame, k: &Intrinsics) -> Result<Segm
     ))
 }
 
+/// Each pixel's region (`u32::MAX`: none), each region's pixels, and the person-sized
+/// regions among them ([`person_candidates`]).
+type Candidates = (Vec<u32>, Vec<Vec<usize>>, Vec<usize>);
+
 /// The connected regions of `g` (each pixel's region, each region's pixels) and the
 /// person-sized ones among them; a person broken into fragments (dropouts across a limb or
 /// the body) is joined first when no region is person-sized.
-fn person_candidates(g: &Grid, up: Vec3) -> (Vec<u32>, Vec<Vec<usize>>, Vec<usize>) {
+fn person_candidates(g: &Grid, up: Vec3) -> Candidates {
     let (mut comp, mut regions) = connected_regions(g);
     let humans = |regions: &[Vec<usize>]| -> Vec<usize> {
         (0..regions.len())
@@ -592,7 +592,7 @@ impl Segmented {
         let said = format!("{}: no floor in view", path.display());
         if let Some(w) = self.warnings.iter_mut().find(|w| w.starts_with(&said)) {
             let by_head = self.unseen == (true, false);
-            *w = no_floor_warning_with(path, (self.kept, self.valid_pixels), &up, by_head, true);
+            *w = no_floor_warning(path, (self.kept, self.valid_pixels), &up, by_head, true);
         }
         if self.floor_assumed {
             let heights: Vec<f64> = self.points.iter().map(|p| up.dot(p)).collect();
@@ -624,7 +624,13 @@ impl Segmented {
         let assume = floor.is_none() && soles_seen && !unseen.0;
         if floor.is_none() && soles_seen {
             let n = (points.len(), valid_pixels);
-            warnings.push(no_floor_warning(path, n, &up, unseen == (true, false)));
+            warnings.push(no_floor_warning(
+                path,
+                n,
+                &up,
+                unseen == (true, false),
+                false,
+            ));
         }
         warnings.extend(edge_warning(path, &cut));
         warnings.extend(far_warning(path, &points));

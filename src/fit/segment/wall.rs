@@ -56,28 +56,41 @@ pub fn find_wall(points: &[Vec3], up: Vec3, seed: u64) -> Option<(Vec3, f64)> {
     Some((m, m.dot(&c)))
 }
 
-/// `point_of` (pixel -> point, `usize::MAX` for none) without the points of the wall found
-/// among its points ([`find_wall`]), and the wall; None without a wall.
-pub(super) fn without_wall(
-    point_of: &[usize],
-    positions: &[Vec3],
+/// The person of grid `g` once the wall found among its points ([`find_wall`]) is removed:
+/// the grid's pixel -> point map without the wall's points, the regions and person-sized
+/// ones of what is left ([`person_candidates`]), and the warning that says so. None
+/// without a wall, or with no person-sized region left.
+pub(super) fn person_apart_from_wall(
+    path: &Path,
+    g: &Grid,
     up: Vec3,
-) -> Option<(Vec<usize>, (Vec3, f64))> {
-    let candidates: Vec<Vec3> = point_of
+) -> Option<(Vec<usize>, Candidates, String)> {
+    let candidates: Vec<Vec3> = g
+        .point_of
         .iter()
         .filter(|&&e| e != usize::MAX)
-        .map(|&e| positions[e])
+        .map(|&e| g.positions[e])
         .collect();
     let (n, d) = find_wall(&candidates, up, 23)?;
-    let kept = point_of
+    let alone: Vec<usize> = g
+        .point_of
         .iter()
         .map(|&e| {
-            if e != usize::MAX && n.dot(&positions[e]) - d > WALL_CUT_MM {
+            if e != usize::MAX && n.dot(&g.positions[e]) - d > WALL_CUT_MM {
                 e
             } else {
                 usize::MAX
             }
         })
         .collect();
-    Some((kept, (n, d)))
+    let found = person_candidates(&Grid::new(g.w, g.h, &alone, g.positions), up);
+    if found.2.is_empty() {
+        return None;
+    }
+    let said = format!(
+        "{}: a wall {:.2} m from the sensor stood close behind the person and was removed (the points within {WALL_CUT_MM:.0} mm of its plane and behind it)",
+        path.display(),
+        d.abs() / 1000.0
+    );
+    Some((alone, found, said))
 }

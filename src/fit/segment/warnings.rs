@@ -6,19 +6,10 @@ use super::*;
 /// What a frame without a floor leaves the fit to assume: a frame whose readings are nearly
 /// all the person's (over 90% of them kept) had its background removed; either way the floor
 /// is assumed at the lowest person points (`by_head`: the feet beyond the frame's edge, no
-/// floor and the start placed from the head), and up along the person's long axis (`up`,
-/// camera frame): the person is assumed to stand upright.
+/// floor and the start placed from the head), and up along `up` (camera frame): the
+/// person's long axis, or the up given (`given`: `--up`); the person is assumed to stand
+/// upright.
 pub fn no_floor_warning(
-    path: &Path,
-    (kept, valid): (usize, usize),
-    up: &Vec3,
-    by_head: bool,
-) -> String {
-    no_floor_warning_with(path, (kept, valid), up, by_head, false)
-}
-
-/// [`no_floor_warning`], with `up` as given (`given`: `--up`) or along the person's long axis.
-pub fn no_floor_warning_with(
     path: &Path,
     (kept, valid): (usize, usize),
     up: &Vec3,
